@@ -1,0 +1,1 @@
+//! Reading particle positions from PLY and legacy VTK files.
