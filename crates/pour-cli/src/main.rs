@@ -1,3 +1,5 @@
-fn main() {
-    println!("Hello, world!");
+//! The `pour` command.
+
+fn main() -> std::process::ExitCode {
+    pour_cli::main_with_args(std::env::args_os())
 }

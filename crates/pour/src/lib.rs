@@ -21,6 +21,7 @@ pub mod preset;
 pub mod scene;
 pub mod simulation;
 pub mod solver;
+pub mod summary;
 pub mod surface;
 pub mod vessel;
 

@@ -1,7 +1,23 @@
-//! Scenes: what to simulate, read from TOML files with precise errors.
+//! Scenes: what to simulate, read from TOML files and checked field by field.
+//!
+//! A scene file has top-level run settings, a `[liquid]` table, a `[vessel]` table, one
+//! or more `[[source]]` tables and optional `[domain]` and `[camera]` tables; the format,
+//! with every default, is in the README. Unknown fields are errors. [`Scene::from_toml`]
+//! returns a [`Scene`] in which every default is filled in and every value checked, so a
+//! scene that loads can run.
 
-use crate::math::Vec3;
+mod raw;
+mod validate;
+
+use crate::boundary::Domain;
+use crate::emitter::StreamSpec;
+use crate::math::{Real, Vec3};
+use crate::neighbors::NeighborMethod;
+use crate::preset::{PaperParams, Preset};
+use crate::vessel::Vessel;
 use serde::{Deserialize, Serialize};
+
+pub use raw::RawScene;
 
 /// The camera of rendered pictures; every field is optional and the renderer frames the
 /// vessel and the pour when a field is not given.
@@ -19,3 +35,187 @@ pub struct CameraConfig {
     /// Image height (pixels), default 720.
     pub height_px: Option<u32>,
 }
+
+/// The liquid: its model and its look.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Liquid {
+    /// The preset the parameters come from.
+    pub preset: Preset,
+    /// Colour name (`red-wine`, `water`, or `custom`).
+    pub colour_name: String,
+    /// Colour as linear RGB in 0..1.
+    pub colour_rgb: [f32; 3],
+    /// Every parameter of the model, overrides applied.
+    pub params: PaperParams,
+}
+
+/// How the walls are lined with fixed particles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FixedParticles {
+    /// Distance between neighbouring fixed particles (m).
+    pub spacing_m: Real,
+    /// Radius of a fixed particle (m), larger than a liquid particle's (paper §3.3).
+    pub radius_m: Real,
+}
+
+/// Where the liquid comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Source {
+    /// A block of particles on a cubic lattice, present from the start.
+    Block {
+        /// Centre of the block (m).
+        center_m: Vec3,
+        /// Number of particles.
+        count: usize,
+        /// Lattice spacing (m).
+        spacing_m: Real,
+        /// Initial velocity (m/s).
+        velocity_m_s: Vec3,
+    },
+    /// A pouring stream.
+    Stream {
+        /// Centre of the nozzle (m).
+        position_m: Vec3,
+        /// Direction of the jet (unit).
+        direction: Vec3,
+        /// Jet speed (m/s).
+        speed_m_s: Real,
+        /// Jet radius (m).
+        radius_m: Real,
+        /// Particles per second (`None`: the jet's natural rate).
+        rate_per_s: Option<Real>,
+        /// When the nozzle opens (s).
+        start_s: Real,
+        /// Particles emitted in all.
+        count: usize,
+    },
+}
+
+impl Source {
+    /// Number of particles this source brings.
+    pub fn count(&self) -> usize {
+        match self {
+            Source::Block { count, .. } | Source::Stream { count, .. } => *count,
+        }
+    }
+
+    /// The emitter specification of a stream.
+    pub fn stream_spec(&self) -> Option<StreamSpec> {
+        match *self {
+            Source::Stream {
+                position_m,
+                direction,
+                speed_m_s,
+                radius_m,
+                rate_per_s,
+                start_s,
+                count,
+            } => Some(StreamSpec {
+                position_m,
+                direction,
+                speed_m_s,
+                radius_m,
+                rate_per_s,
+                start_s,
+                count,
+            }),
+            Source::Block { .. } => None,
+        }
+    }
+}
+
+/// A checked scene with every default filled in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// Short name (used for the default output folder).
+    pub name: String,
+    /// One line on what it shows.
+    pub description: String,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Output frames per second of simulated time.
+    pub fps: f64,
+    /// Neighbour search.
+    pub neighbors: NeighborMethod,
+    /// A fixed time step (s), or `None` for the adaptive one.
+    pub time_step_s: Option<Real>,
+    /// The liquid.
+    pub liquid: Liquid,
+    /// The vessel.
+    pub vessel: Vessel,
+    /// The vessel's fixed particles.
+    pub fixed_particles: FixedParticles,
+    /// The domain (floor and side walls).
+    pub domain: Domain,
+    /// The sources.
+    pub sources: Vec<Source>,
+    /// The camera.
+    pub camera: CameraConfig,
+}
+
+/// Changes asked for on the command line, applied before the scene is checked.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Total particle count, shared among the sources in proportion to their counts.
+    pub particles: Option<usize>,
+    /// Simulated time (s).
+    pub duration_s: Option<f64>,
+    /// Frames per second.
+    pub fps: Option<f64>,
+    /// Neighbour search.
+    pub neighbors: Option<NeighborMethod>,
+}
+
+/// The built-in scenes: name, TOML text.
+pub const BUILT_IN: [(&str, &str); 4] = [
+    ("glass", include_str!("../../../scenes/glass.toml")),
+    ("bowl", include_str!("../../../scenes/bowl.toml")),
+    ("cube", include_str!("../../../scenes/cube.toml")),
+    ("trapezoid", include_str!("../../../scenes/trapezoid.toml")),
+];
+
+impl Scene {
+    /// Parses and checks the TOML text of a scene; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str, overrides: &Overrides) -> crate::Result<Scene> {
+        let raw: RawScene = toml::from_str(text).map_err(|e| crate::Error::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        validate::resolve(raw, file, overrides)
+    }
+
+    /// A built-in scene by name.
+    pub fn built_in(name: &str, overrides: &Overrides) -> crate::Result<Scene> {
+        let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            crate::Error::invalid(
+                "<command line>",
+                "scene",
+                format!(
+                    "no built-in scene `{name}`; the built-ins are {}",
+                    BUILT_IN.map(|(n, _)| n).join(", ")
+                ),
+            )
+        })?;
+        Scene::from_toml(text, &format!("<built-in {name}>"), overrides)
+    }
+
+    /// Reads a scene file.
+    pub fn from_file(path: &std::path::Path, overrides: &Overrides) -> crate::Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io(path, e))?;
+        Scene::from_toml(&text, &path.display().to_string(), overrides)
+    }
+
+    /// Total number of particles of all sources.
+    pub fn particle_count(&self) -> usize {
+        self.sources.iter().map(Source::count).sum()
+    }
+
+    /// Number of output frames after the initial one.
+    pub fn frame_count(&self) -> usize {
+        (self.duration_s * self.fps).round() as usize
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,1 +1,280 @@
-//! Simulation.
+//! The simulation: owns the state and advances it (the paper's §4 (4), steps ① to ⑥).
+//!
+//! One step: emit due particles; neighbour search; density and pressure (①, ②);
+//! pressure, viscosity and surface-tension forces, gravity and the walls (③, ④); the
+//! leapfrog update of velocity and position (⑤, eq. 9); the geometric guard behind the
+//! wall response (⑥). The time step is adaptive (Courant and force conditions under the
+//! preset's bound) or fixed, and steps are shortened so that frames fall on exact times.
+
+use crate::boundary::PenaltyBoundary;
+use crate::emitter::{StreamEmitter, block_positions};
+use crate::math::{Real, Vec3, deterministic_sum};
+use crate::neighbors::{NeighborSearch, NeighborStats, compare_with_exact};
+use crate::particles::Particles;
+use crate::scene::{Scene, Source};
+use crate::solver::Muller2003;
+use crate::{Error, Result};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Figures gathered while running.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Smallest time step taken (s).
+    pub min_time_step_s: f64,
+    /// Largest time step taken (s).
+    pub max_time_step_s: f64,
+    /// Times the geometric guard had to put a particle back (the penalty alone let it
+    /// into a wall or out of the domain).
+    pub guard_corrections: u64,
+    /// Largest relative density error max|ρ − ρ0|/ρ0 seen at any step.
+    pub max_density_error_seen: f64,
+}
+
+/// Relative density error of the particles: (max, mean) of |ρ − ρ0|/ρ0.
+pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
+    let n = particles.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let err = |i: usize| ((particles.density[i] - rho0).abs() / rho0) as f64;
+    let max = (0..n).into_par_iter().map(err).reduce(|| 0.0, f64::max);
+    let mean = deterministic_sum(n, err) / n as f64;
+    (max, mean)
+}
+
+/// A running simulation of one scene.
+#[derive(Debug)]
+pub struct Simulation {
+    scene: Scene,
+    particles: Particles,
+    solver: Muller2003,
+    search: NeighborSearch,
+    boundary: PenaltyBoundary,
+    emitters: Vec<StreamEmitter>,
+    previous_position: Vec<Vec3>,
+    time_s: f64,
+    stats: RunStats,
+}
+
+impl Simulation {
+    /// Sets up `scene`: blocks placed, emitters ready, walls lined, time zero.
+    pub fn new(scene: Scene) -> Self {
+        let params = scene.liquid.params;
+        let rho0 = params.rest_density_kg_m3;
+        let mut particles = Particles::new(params.particle_mass_kg);
+        particles.reserve(scene.particle_count());
+        let spacing = params.rest_spacing_m();
+        let mut emitters = Vec::new();
+        for source in &scene.sources {
+            match *source {
+                Source::Block {
+                    center_m,
+                    count,
+                    spacing_m,
+                    velocity_m_s,
+                } => {
+                    for x in block_positions(center_m, count, spacing_m) {
+                        particles.push(x, velocity_m_s, rho0);
+                    }
+                }
+                Source::Stream { .. } => {
+                    let spec = source.stream_spec().expect("a stream source");
+                    emitters.push(StreamEmitter::new(spec, spacing));
+                }
+            }
+        }
+        let boundary = PenaltyBoundary::new(
+            scene.vessel,
+            scene.domain,
+            scene.fixed_particles.spacing_m,
+            scene.fixed_particles.radius_m,
+            params.particle_radius_m(),
+            params.boundary_stiffness,
+            params.boundary_damping,
+        );
+        let mut search = NeighborSearch::new(scene.neighbors, params.support_radius_m);
+        search.update(&particles.position);
+        Self {
+            solver: Muller2003::new(params),
+            previous_position: Vec::with_capacity(scene.particle_count()),
+            scene,
+            particles,
+            search,
+            boundary,
+            emitters,
+            time_s: 0.0,
+            stats: RunStats {
+                min_time_step_s: f64::INFINITY,
+                ..Default::default()
+            },
+        }
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Figures gathered so far.
+    pub fn stats(&self) -> RunStats {
+        self.stats
+    }
+
+    /// The walls.
+    pub fn boundary(&self) -> &PenaltyBoundary {
+        &self.boundary
+    }
+
+    /// Emission slots the stream emitters skipped because liquid was there.
+    pub fn blocked_emissions(&self) -> u64 {
+        self.emitters.iter().map(StreamEmitter::blocked).sum()
+    }
+
+    /// Whether every source has delivered all its particles.
+    pub fn sources_done(&self) -> bool {
+        self.emitters.iter().all(StreamEmitter::done)
+    }
+
+    /// How the neighbour search of this run differs from the exact one, now.
+    pub fn neighbor_stats(&mut self) -> NeighborStats {
+        self.search.update(&self.particles.position);
+        compare_with_exact(&self.search, &self.particles.position)
+    }
+
+    /// Densities and pressures for the current positions (also computed by every step;
+    /// call this to read them for a state that was just emitted into).
+    pub fn refresh_density(&mut self) -> Result<()> {
+        if !self.search.update(&self.particles.position) {
+            return Err(self.diverged("positions are not finite or spread beyond the grid"));
+        }
+        self.solver
+            .compute_density_pressure(&mut self.particles, &self.search);
+        Ok(())
+    }
+
+    fn diverged(&self, message: impl Into<String>) -> Error {
+        Error::Diverged {
+            step: self.stats.steps,
+            time_s: self.time_s,
+            message: message.into(),
+        }
+    }
+
+    /// Advances to time `t_end` (s) exactly, in as many steps as stability needs.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<()> {
+        while self.time_s < t_end - 1e-12 {
+            self.step(t_end)?;
+        }
+        Ok(())
+    }
+
+    /// One step, not past `t_end`.
+    pub fn step(&mut self, t_end: f64) -> Result<()> {
+        let rho0 = self.solver.params.rest_density_kg_m3;
+        for e in &mut self.emitters {
+            e.emit(self.time_s, &mut self.particles, &self.search, rho0);
+        }
+        if !self.search.update(&self.particles.position) {
+            return Err(self.diverged("positions are not finite or spread beyond the grid"));
+        }
+        self.solver
+            .compute_density_pressure(&mut self.particles, &self.search);
+        self.solver
+            .compute_accelerations(&mut self.particles, &self.search, &self.boundary);
+
+        let (dt, last) = self.time_step(t_end);
+        self.integrate(dt as Real);
+        // The last step of an interval lands on its end exactly, so frames are at exact
+        // times and no sliver step follows.
+        self.time_s = if last { t_end } else { self.time_s + dt };
+        self.stats.steps += 1;
+        self.stats.min_time_step_s = self.stats.min_time_step_s.min(dt);
+        self.stats.max_time_step_s = self.stats.max_time_step_s.max(dt);
+        self.check_state()
+    }
+
+    /// The stable step, shortened so that `t_end` is met in whole equal steps; and
+    /// whether it is the last one.
+    fn time_step(&self, t_end: f64) -> (f64, bool) {
+        let dt = match self.scene.time_step_s {
+            Some(dt) => dt,
+            None => {
+                let p = &self.particles;
+                let max_speed = p
+                    .velocity
+                    .par_iter()
+                    .map(|v| v.length())
+                    .reduce(|| 0.0, Real::max);
+                let max_accel = p
+                    .acceleration
+                    .par_iter()
+                    .map(|a| a.length())
+                    .reduce(|| 0.0, Real::max);
+                self.solver.stable_time_step(max_speed, max_accel)
+            }
+        } as f64;
+        let remaining = t_end - self.time_s;
+        let steps = (remaining / dt).ceil().max(1.0);
+        (remaining / steps, steps <= 1.0)
+    }
+
+    /// Leapfrog (paper eq. 9, SPEC §1): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) +
+    /// Δt v(t+½); v(t) = (v(t−½) + v(t+½))/2. Then the guard.
+    fn integrate(&mut self, dt: Real) {
+        let boundary = &self.boundary;
+        self.previous_position.clear();
+        self.previous_position
+            .extend_from_slice(&self.particles.position);
+        let p = &mut self.particles;
+        let corrections: u64 = p
+            .position
+            .par_iter_mut()
+            .zip(p.velocity.par_iter_mut())
+            .zip(p.velocity_half.par_iter_mut())
+            .zip(p.acceleration.par_iter())
+            .zip(self.previous_position.par_iter())
+            .with_min_len(2048)
+            .map(|((((x, v), v_half), a), &x_prev)| {
+                let half_new = *v_half + *a * dt;
+                *x += half_new * dt;
+                let mut v_new = half_new;
+                let acted = boundary.confine(x_prev, x, &mut v_new);
+                *v = 0.5 * (*v_half + v_new);
+                *v_half = v_new;
+                acted as u64
+            })
+            .sum();
+        self.stats.guard_corrections += corrections;
+    }
+
+    fn check_state(&mut self) -> Result<()> {
+        let p = &self.particles;
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+            !(p.position[i].is_finite()
+                && p.velocity_half[i].is_finite()
+                && p.density[i].is_finite())
+        });
+        if let Some(i) = bad {
+            return Err(self.diverged(format!(
+                "particle {i} has a non-finite state (x = {:?}, v = {:?}, ρ = {}): the time step is too large for the forces",
+                p.position[i], p.velocity_half[i], p.density[i]
+            )));
+        }
+        let (max_err, _) = density_error(p, self.solver.params.rest_density_kg_m3);
+        self.stats.max_density_error_seen = self.stats.max_density_error_seen.max(max_err);
+        Ok(())
+    }
+}

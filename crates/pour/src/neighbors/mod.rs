@@ -1,1 +1,190 @@
-//! Neighbour search.
+//! Neighbour search, three ways behind one interface ([`NeighborSearch`]):
+//!
+//! - [`NeighborMethod::Exact`] (the default): a uniform grid of cell edge h, the 27 cells
+//!   around a particle and the kernel's cut-off. Equals brute force.
+//! - [`NeighborMethod::PaperBlock`]: the paper's block method (§3.1): space is cut into
+//!   axis-aligned voxels of edge 2h and the particles of one voxel are each other's
+//!   neighbours, with no distance test. It misses neighbours across voxel faces and
+//!   visits far ones that the kernel then zeroes; [`compare_with_exact`] counts both.
+//! - [`NeighborMethod::BruteForce`]: all pairs, O(N²), the oracle of the tests.
+//!
+//! Neighbour sets include the particle itself (the SPH density sum does).
+
+mod grid;
+
+pub use grid::{MAX_CELLS, UniformGrid, parallel_bounds};
+
+use crate::math::{Real, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Which neighbour search to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NeighborMethod {
+    /// Uniform grid, exact (default).
+    #[default]
+    Exact,
+    /// The paper's voxel blocks of edge 2h, no distance test.
+    PaperBlock,
+    /// All pairs; for tests.
+    BruteForce,
+}
+
+impl NeighborMethod {
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            NeighborMethod::Exact => "exact",
+            NeighborMethod::PaperBlock => "paper-block",
+            NeighborMethod::BruteForce => "brute-force",
+        }
+    }
+}
+
+/// A neighbour search over one set of particles for one support radius.
+#[derive(Clone, Debug)]
+pub struct NeighborSearch {
+    method: NeighborMethod,
+    support_radius: Real,
+    grid: UniformGrid,
+}
+
+impl NeighborSearch {
+    /// A search of the given method for support radius `h` (m).
+    pub fn new(method: NeighborMethod, support_radius: Real) -> Self {
+        let cell = match method {
+            NeighborMethod::PaperBlock => 2.0 * support_radius,
+            _ => support_radius,
+        };
+        Self {
+            method,
+            support_radius,
+            grid: UniformGrid::new(cell),
+        }
+    }
+
+    /// The method.
+    pub fn method(&self) -> NeighborMethod {
+        self.method
+    }
+
+    /// The support radius h (m).
+    pub fn support_radius(&self) -> Real {
+        self.support_radius
+    }
+
+    /// Rebuilds the search for new positions; `false` if the positions are not finite or
+    /// spread too far for the grid.
+    pub fn update(&mut self, positions: &[Vec3]) -> bool {
+        match self.method {
+            NeighborMethod::BruteForce => positions.iter().all(|p| p.is_finite()),
+            _ => self.grid.rebuild(positions),
+        }
+    }
+
+    /// Calls `f(j, x_i − x_j, |x_i − x_j|²)` for each neighbour `j` of the particle at
+    /// `x_i` (itself included). `positions` must be those of the last [`Self::update`].
+    #[inline]
+    pub fn for_each_neighbor(
+        &self,
+        x_i: Vec3,
+        positions: &[Vec3],
+        mut f: impl FnMut(usize, Vec3, Real),
+    ) {
+        let h2 = self.support_radius * self.support_radius;
+        match self.method {
+            NeighborMethod::Exact => self.grid.for_each_candidate(x_i, |j, x_j| {
+                let r = x_i - x_j;
+                let q2 = r.length_squared();
+                if q2 < h2 {
+                    f(j, r, q2);
+                }
+            }),
+            NeighborMethod::PaperBlock => self.grid.for_each_in_cell(x_i, |j, x_j| {
+                let r = x_i - x_j;
+                f(j, r, r.length_squared());
+            }),
+            NeighborMethod::BruteForce => {
+                for (j, &x_j) in positions.iter().enumerate() {
+                    let r = x_i - x_j;
+                    let q2 = r.length_squared();
+                    if q2 < h2 {
+                        f(j, r, q2);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// How a method's neighbour sets differ from the exact ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct NeighborStats {
+    /// The method compared.
+    pub method: NeighborMethod,
+    /// Ordered pairs (i, j), i ≠ j, closer than h: the exact neighbour pairs.
+    pub exact_pairs: u64,
+    /// Ordered pairs (i, j), i ≠ j, the method reports.
+    pub reported_pairs: u64,
+    /// Exact pairs the method does not report.
+    pub missed_pairs: u64,
+    /// Reported pairs farther than h (visited, but the kernels give them zero weight).
+    pub extra_pairs: u64,
+    /// Mean number of exact neighbours per particle (itself excluded).
+    pub mean_exact_neighbors: f64,
+}
+
+/// Counts the pairs that `search` misses or adds against the exact neighbour sets.
+/// `search` must have been updated with `positions`.
+pub fn compare_with_exact(search: &NeighborSearch, positions: &[Vec3]) -> NeighborStats {
+    let mut exact = NeighborSearch::new(NeighborMethod::Exact, search.support_radius);
+    let mut stats = NeighborStats {
+        method: search.method,
+        ..Default::default()
+    };
+    if !exact.update(positions) {
+        return stats;
+    }
+    let h2 = search.support_radius * search.support_radius;
+    let per_particle: Vec<[u64; 4]> = (0..positions.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            let x_i = positions[i];
+            let mut reported = Vec::new();
+            search.for_each_neighbor(x_i, positions, |j, _, _| {
+                if j != i {
+                    reported.push(j)
+                }
+            });
+            reported.sort_unstable();
+            let mut counts = [0u64; 4];
+            exact.for_each_neighbor(x_i, positions, |j, _, _| {
+                if j != i {
+                    counts[0] += 1;
+                    if reported.binary_search(&j).is_err() {
+                        counts[2] += 1;
+                    }
+                }
+            });
+            counts[1] = reported.len() as u64;
+            counts[3] = reported
+                .iter()
+                .filter(|&&j| (positions[j] - x_i).length_squared() >= h2)
+                .count() as u64;
+            counts
+        })
+        .collect();
+    for c in per_particle {
+        stats.exact_pairs += c[0];
+        stats.reported_pairs += c[1];
+        stats.missed_pairs += c[2];
+        stats.extra_pairs += c[3];
+    }
+    stats.mean_exact_neighbors = stats.exact_pairs as f64 / positions.len().max(1) as f64;
+    stats
+}
+
+#[cfg(test)]
+mod tests;

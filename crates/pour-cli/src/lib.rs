@@ -1,0 +1,80 @@
+//! The `pour` command line: argument parsing, progress and files around the `pour`
+//! library. [`run`] is what the binary calls, so tests call the same code users run.
+
+mod bench_cmd;
+mod run_cmd;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+use std::process::ExitCode;
+
+pub use bench_cmd::BenchArgs;
+pub use run_cmd::RunArgs;
+
+/// Simulate liquid poured into vessels (SPH), reconstruct its surface, render it.
+#[derive(Debug, Parser)]
+#[command(name = "pour", version, about, long_about = None)]
+pub struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scene: a built-in name or a scene file (default: the built-in `glass`).
+    Run(RunArgs),
+    /// List the built-in scenes.
+    Scenes,
+    /// Measure the speed of one SPH step and of the neighbour search.
+    Bench(BenchArgs),
+}
+
+/// Runs the command line `args` (program name first).
+pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
+    let cli = Cli::try_parse_from(args)?;
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            anyhow::bail!("--threads: expected at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| anyhow::anyhow!("--threads: {e}"))?;
+    }
+    match cli.command {
+        Command::Run(args) => run_cmd::run(&args),
+        Command::Scenes => {
+            for (name, text) in pour::scene::BUILT_IN {
+                let scene = pour::scene::Scene::from_toml(text, name, &Default::default())?;
+                println!("{name:<10} {}", scene.description);
+            }
+            Ok(())
+        }
+        Command::Bench(args) => bench_cmd::run(&args),
+    }
+}
+
+/// [`run`], with errors printed as `pour: error: ...` and a non-zero exit code.
+pub fn main_with_args(args: impl IntoIterator<Item = OsString>) -> ExitCode {
+    match run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if let Some(clap_err) = e.downcast_ref::<clap::Error>() {
+                let _ = clap_err.print();
+                return if clap_err.use_stderr() {
+                    ExitCode::from(2)
+                } else {
+                    ExitCode::SUCCESS
+                };
+            }
+            eprintln!("pour: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,112 @@
+use super::*;
+use proptest::prelude::*;
+
+fn neighbor_sets(search: &NeighborSearch, positions: &[Vec3]) -> Vec<Vec<usize>> {
+    positions
+        .iter()
+        .map(|&x| {
+            let mut v = Vec::new();
+            search.for_each_neighbor(x, positions, |j, _, _| v.push(j));
+            v.sort_unstable();
+            v
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn exact_grid_equals_brute_force(
+        pts in prop::collection::vec((-1.0f32..1.0, -1.0f32..1.0, -0.5f32..0.5), 0..400),
+        h in 0.02f32..0.5,
+        shift in -10.0f32..10.0,
+    ) {
+        let positions: Vec<Vec3> = pts.into_iter().map(|(x, y, z)| Vec3::new(x + shift, y, z)).collect();
+        let mut grid = NeighborSearch::new(NeighborMethod::Exact, h);
+        let mut brute = NeighborSearch::new(NeighborMethod::BruteForce, h);
+        prop_assert!(grid.update(&positions));
+        prop_assert!(brute.update(&positions));
+        prop_assert_eq!(neighbor_sets(&grid, &positions), neighbor_sets(&brute, &positions));
+    }
+}
+
+#[test]
+fn grid_handles_points_on_cell_faces_and_duplicates() {
+    let h = 0.1;
+    let mut positions = Vec::new();
+    for i in 0..5 {
+        for j in 0..5 {
+            positions.push(Vec3::new(i as f32 * h, j as f32 * h, 0.0));
+            positions.push(Vec3::new(i as f32 * h, j as f32 * h, 0.0));
+        }
+    }
+    let mut grid = NeighborSearch::new(NeighborMethod::Exact, h * 1.0001);
+    let mut brute = NeighborSearch::new(NeighborMethod::BruteForce, h * 1.0001);
+    grid.update(&positions);
+    brute.update(&positions);
+    assert_eq!(
+        neighbor_sets(&grid, &positions),
+        neighbor_sets(&brute, &positions)
+    );
+}
+
+#[test]
+fn empty_and_non_finite_inputs() {
+    let mut grid = NeighborSearch::new(NeighborMethod::Exact, 0.1);
+    assert!(grid.update(&[]));
+    assert!(!grid.update(&[Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0)]));
+    let mut visited = 0;
+    grid.for_each_neighbor(Vec3::ZERO, &[], |_, _, _| visited += 1);
+    assert_eq!(visited, 0);
+    // Points spread over kilometres do not make a dense grid.
+    assert!(!grid.update(&[Vec3::ZERO, Vec3::splat(1.0e4)]));
+}
+
+#[test]
+fn paper_block_misses_and_extras_are_counted() {
+    // A jittered lattice at the paper's spacing and support radius.
+    let (s, h) = (0.0271f32, 0.0457f32);
+    let mut positions = Vec::new();
+    for i in 0..12 {
+        for j in 0..12 {
+            for k in 0..12 {
+                let jitter = ((i * 7 + j * 13 + k * 29) % 17) as f32 / 17.0 - 0.5;
+                positions.push(
+                    Vec3::new(i as f32, j as f32, k as f32) * s + Vec3::splat(0.1 * s * jitter),
+                );
+            }
+        }
+    }
+    let mut block = NeighborSearch::new(NeighborMethod::PaperBlock, h);
+    assert!(block.update(&positions));
+    let stats = compare_with_exact(&block, &positions);
+    // Brute-force recount of both figures.
+    let voxel = |p: Vec3| (p / (2.0 * h)).floor();
+    let (mut missed, mut extra, mut exact) = (0u64, 0u64, 0u64);
+    for (i, &a) in positions.iter().enumerate() {
+        for (j, &b) in positions.iter().enumerate() {
+            if i == j {
+                continue;
+            }
+            let near = (a - b).length_squared() < h * h;
+            let same = voxel(a) == voxel(b);
+            exact += near as u64;
+            missed += (near && !same) as u64;
+            extra += (same && !near) as u64;
+        }
+    }
+    assert_eq!(stats.exact_pairs, exact);
+    assert_eq!(stats.missed_pairs, missed);
+    assert_eq!(stats.extra_pairs, extra);
+    assert!(
+        missed > 0 && extra > 0,
+        "the block method is not exact: {stats:?}"
+    );
+    let exact_search = {
+        let mut e = NeighborSearch::new(NeighborMethod::Exact, h);
+        e.update(&positions);
+        e
+    };
+    let none = compare_with_exact(&exact_search, &positions);
+    assert_eq!((none.missed_pairs, none.extra_pairs), (0, 0));
+}

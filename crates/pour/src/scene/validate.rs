@@ -1,0 +1,567 @@
+//! From a [`RawScene`] to a checked [`Scene`]: defaults, overrides, and every check that
+//! a run needs, each failing with the file, the field and what is expected.
+
+use super::raw::{RawColour, RawScene, RawSource, RawVessel};
+use super::{FixedParticles, Liquid, Overrides, Scene, Source};
+use crate::boundary::Domain;
+use crate::emitter::StreamEmitter;
+use crate::math::{Aabb, Real, Vec3};
+use crate::preset::PaperParams;
+use crate::vessel::{Vessel, VesselShape};
+use crate::{Error, Result};
+
+/// More particles than this are refused (memory and sense).
+pub const MAX_PARTICLES: usize = 50_000_000;
+
+struct Checker<'a> {
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, field: &str, message: impl Into<String>) -> Error {
+        Error::invalid(self.file, field, message)
+    }
+
+    /// A finite value in `[lo, hi]`.
+    fn range<T: Into<f64> + Copy>(
+        &self,
+        field: &str,
+        v: T,
+        lo: f64,
+        hi: f64,
+        unit: &str,
+    ) -> Result<T> {
+        let x: f64 = v.into();
+        if !x.is_finite() || x < lo || x > hi {
+            return Err(self.err(
+                field,
+                format!("{x} is out of range: expected a value from {lo} to {hi} {unit}"),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A finite value `> 0` and `≤ hi`.
+    fn positive<T: Into<f64> + Copy>(&self, field: &str, v: T, hi: f64, unit: &str) -> Result<T> {
+        let x: f64 = v.into();
+        if !x.is_finite() || x <= 0.0 || x > hi {
+            return Err(self.err(
+                field,
+                format!("{x} is not allowed: expected a value above 0 and at most {hi} {unit}"),
+            ));
+        }
+        Ok(v)
+    }
+
+    fn vec(&self, field: &str, v: [f32; 3], limit: f64) -> Result<Vec3> {
+        for (k, c) in v.iter().enumerate() {
+            self.range(&format!("{field}[{k}]"), *c, -limit, limit, "m")?;
+        }
+        Ok(Vec3::from(v))
+    }
+
+    fn required<T>(&self, field: &str, v: Option<T>, what: &str) -> Result<T> {
+        v.ok_or_else(|| self.err(field, format!("missing: expected {what}")))
+    }
+}
+
+/// Fills in defaults, applies `overrides`, and checks everything.
+pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene> {
+    let c = Checker { file };
+    let params = raw.liquid.params.unwrap_or_default();
+    check_params(&c, &params)?;
+    let spacing = params.rest_spacing_m();
+
+    let duration_s = c.positive(
+        "duration_s",
+        overrides.duration_s.or(raw.duration_s).unwrap_or(5.0),
+        86_400.0,
+        "s",
+    )?;
+    let fps = c.positive(
+        "fps",
+        overrides.fps.or(raw.fps).unwrap_or(25.0),
+        1000.0,
+        "frames per second",
+    )?;
+    if duration_s * fps > 1.0e6 {
+        return Err(c.err(
+            "fps",
+            format!(
+                "{} frames are too many: duration_s × fps must be at most 1000000",
+                duration_s * fps
+            ),
+        ));
+    }
+    let neighbors = overrides.neighbors.or(raw.neighbors).unwrap_or_default();
+
+    let raw_vessel = c.required("vessel", raw.vessel.clone(), "a [vessel] table")?;
+    let (vessel, fixed_particles) = resolve_vessel(&c, &raw_vessel, &params)?;
+
+    let max_dt = params
+        .boundary_stability_limit_s()
+        .min(params.max_time_step_s / params.courant_number * 2.0);
+    let time_step_s = match raw.time_step_s {
+        Some(dt) => Some(c.positive("time_step_s", dt, max_dt as f64, &format!(
+            "s: a step above {max_dt:.5} s is not stable for the wall stiffness {} /s² and damping {} /s (leapfrog needs Δt < 2/√stiff and Δt < 2/damp)",
+            params.boundary_stiffness, params.boundary_damping))?),
+        None => None,
+    };
+
+    let colour = match &raw.liquid.colour {
+        None => ("water".to_string(), WATER),
+        Some(RawColour::Named(n)) => match n.as_str() {
+            "water" => (n.clone(), WATER),
+            "red-wine" => (n.clone(), RED_WINE),
+            _ => {
+                return Err(c.err(
+                    "liquid.colour",
+                    format!("unknown colour `{n}`: expected `red-wine`, `water` or [r, g, b]"),
+                ));
+            }
+        },
+        Some(RawColour::Rgb(rgb)) => {
+            for (k, v) in rgb.iter().enumerate() {
+                c.range(&format!("liquid.colour[{k}]"), *v, 0.0, 1.0, "(linear RGB)")?;
+            }
+            ("custom".to_string(), *rgb)
+        }
+    };
+
+    if raw.source.is_empty() {
+        return Err(c.err(
+            "source",
+            "missing: expected at least one [[source]] table (kind = \"block\" or \"stream\")",
+        ));
+    }
+    let raw_total: usize = raw.source.iter().map(raw_count).sum();
+    let mut sources = Vec::new();
+    let mut assigned = 0usize;
+    for (k, s) in raw.source.iter().enumerate() {
+        let count = match overrides.particles {
+            // Shared in proportion; the last source takes the remainder.
+            Some(total) if k + 1 == raw.source.len() => total.saturating_sub(assigned),
+            Some(total) => {
+                ((raw_count(s) as f64 / raw_total.max(1) as f64) * total as f64).round() as usize
+            }
+            None => raw_count(s),
+        };
+        assigned += count;
+        sources.push(resolve_source(&c, k, s, count, spacing)?);
+    }
+    let total = sources.iter().map(Source::count).sum::<usize>();
+    let count_field = if overrides.particles.is_some() {
+        "--particles"
+    } else {
+        "source.count"
+    };
+    if total == 0 {
+        return Err(c.err(count_field, "zero particles: expected at least 1"));
+    }
+    if total > MAX_PARTICLES {
+        return Err(c.err(
+            count_field,
+            format!("{total} particles: expected at most {MAX_PARTICLES}"),
+        ));
+    }
+
+    let domain = resolve_domain(&c, &raw, &vessel, &sources, spacing)?;
+    for (k, s) in sources.iter().enumerate() {
+        check_source_placement(&c, k, s, &vessel, &domain, &params)?;
+    }
+
+    Ok(Scene {
+        name: raw.name.unwrap_or_else(|| "scene".to_string()),
+        description: raw.description.unwrap_or_default(),
+        duration_s,
+        fps,
+        neighbors,
+        time_step_s,
+        liquid: Liquid {
+            preset: raw.liquid.preset.unwrap_or_default(),
+            colour_name: colour.0,
+            colour_rgb: colour.1,
+            params,
+        },
+        vessel,
+        fixed_particles,
+        domain,
+        sources,
+        camera: raw.camera,
+    })
+}
+
+/// Linear RGB of water: pale blue-green.
+pub const WATER: [f32; 3] = [0.55, 0.75, 0.85];
+/// Linear RGB of red wine: deep red.
+pub const RED_WINE: [f32; 3] = [0.35, 0.02, 0.06];
+
+fn raw_count(s: &RawSource) -> usize {
+    match s {
+        RawSource::Block { count, .. } | RawSource::Stream { count, .. } => count.unwrap_or(2000),
+    }
+}
+
+fn check_params(c: &Checker, p: &PaperParams) -> Result<()> {
+    let f = |name: &str| format!("liquid.params.{name}");
+    c.positive(&f("particle_mass_kg"), p.particle_mass_kg, 1.0e3, "kg")?;
+    c.positive(
+        &f("rest_density_kg_m3"),
+        p.rest_density_kg_m3,
+        1.0e5,
+        "kg/m³",
+    )?;
+    c.range(&f("gas_stiffness"), p.gas_stiffness, 0.0, 1.0e6, "m²/s²")?;
+    let s = p.rest_spacing_m() as f64;
+    c.range(
+        &f("support_radius_m"),
+        p.support_radius_m,
+        1.2 * s,
+        4.0 * s,
+        &format!("m (between 1.2 and 4 rest spacings; the rest spacing (m/ρ0)^⅓ is {s:.4} m)"),
+    )?;
+    c.range(&f("viscosity_pa_s"), p.viscosity_pa_s, 0.0, 1.0e4, "Pa·s")?;
+    c.range(
+        &f("surface_tension_n_m"),
+        p.surface_tension_n_m,
+        0.0,
+        1.0e3,
+        "N/m",
+    )?;
+    c.range(
+        &f("surface_threshold_per_m"),
+        p.surface_threshold_per_m,
+        0.0,
+        1.0e6,
+        "1/m",
+    )?;
+    c.range(&f("gravity_m_s2"), p.gravity_m_s2, 0.0, 1.0e3, "m/s²")?;
+    c.positive(
+        &f("boundary_stiffness"),
+        p.boundary_stiffness,
+        1.0e9,
+        "1/s²",
+    )?;
+    c.range(
+        &f("boundary_damping"),
+        p.boundary_damping,
+        0.0,
+        1.0e6,
+        "1/s",
+    )?;
+    c.positive(&f("courant_number"), p.courant_number, 1.0, "")?;
+    let limit = p.boundary_stability_limit_s() as f64;
+    c.positive(
+        &f("max_time_step_s"),
+        p.max_time_step_s,
+        limit,
+        &format!("s: above {limit:.5} s leapfrog is unstable for the wall stiffness and damping"),
+    )?;
+    Ok(())
+}
+
+fn resolve_vessel(c: &Checker, v: &RawVessel, p: &PaperParams) -> Result<(Vessel, FixedParticles)> {
+    let shape_name = c.required(
+        "vessel.shape",
+        v.shape.as_deref(),
+        "`glass`, `bowl`, `cube` or `trapezoid`",
+    )?;
+    let min = 2.0 * p.rest_spacing_m() as f64;
+    let unit = format!("m (a vessel must be at least two particle spacings, {min:.4} m, across)");
+    let dim = |field: &str, x: Option<f32>| -> Result<f32> {
+        let x = c.required(
+            &format!("vessel.{field}"),
+            x,
+            &format!("the {field} of a {shape_name}"),
+        )?;
+        c.range(&format!("vessel.{field}"), x, min, 100.0, &unit)
+    };
+    let unexpected = |fields: &[(&str, bool)]| -> Result<()> {
+        for (name, present) in fields {
+            if *present {
+                return Err(c.err(
+                    &format!("vessel.{name}"),
+                    format!("not a dimension of a {shape_name}"),
+                ));
+            }
+        }
+        Ok(())
+    };
+    let shape = match shape_name {
+        "glass" => {
+            unexpected(&[
+                ("width_m", v.width_m.is_some()),
+                ("bottom_width_m", v.bottom_width_m.is_some()),
+                ("top_width_m", v.top_width_m.is_some()),
+            ])?;
+            let radius_m = dim("radius_m", v.radius_m)?;
+            let height_m = dim("height_m", v.height_m)?;
+            if height_m < radius_m {
+                return Err(c.err("vessel.height_m", format!("{height_m} m is less than the radius {radius_m} m: a glass is at least as deep as its hemispherical bottom (use shape = \"bowl\")")));
+            }
+            VesselShape::Glass { radius_m, height_m }
+        }
+        "bowl" => {
+            unexpected(&[
+                ("height_m", v.height_m.is_some()),
+                ("width_m", v.width_m.is_some()),
+                ("bottom_width_m", v.bottom_width_m.is_some()),
+                ("top_width_m", v.top_width_m.is_some()),
+            ])?;
+            VesselShape::Bowl {
+                radius_m: dim("radius_m", v.radius_m)?,
+            }
+        }
+        "cube" => {
+            unexpected(&[
+                ("radius_m", v.radius_m.is_some()),
+                ("bottom_width_m", v.bottom_width_m.is_some()),
+                ("top_width_m", v.top_width_m.is_some()),
+            ])?;
+            let width_m = dim("width_m", v.width_m)?;
+            let height_m = match v.height_m {
+                Some(h) => c.range("vessel.height_m", h, min, 100.0, &unit)?,
+                None => width_m,
+            };
+            VesselShape::Cube { width_m, height_m }
+        }
+        "trapezoid" => {
+            unexpected(&[
+                ("radius_m", v.radius_m.is_some()),
+                ("width_m", v.width_m.is_some()),
+            ])?;
+            VesselShape::Trapezoid {
+                bottom_width_m: dim("bottom_width_m", v.bottom_width_m)?,
+                top_width_m: dim("top_width_m", v.top_width_m)?,
+                height_m: dim("height_m", v.height_m)?,
+            }
+        }
+        other => {
+            return Err(c.err(
+                "vessel.shape",
+                format!("unknown shape `{other}`: expected `glass`, `bowl`, `cube` or `trapezoid`"),
+            ));
+        }
+    };
+    let radius = c.positive(
+        "vessel.fixed_particle_radius_m",
+        v.fixed_particle_radius_m.unwrap_or(0.015),
+        1.0,
+        "m",
+    )?;
+    let spacing = v.fixed_particle_spacing_m.unwrap_or(0.012);
+    c.positive("vessel.fixed_particle_spacing_m", spacing, (2.0 * radius) as f64, &format!(
+        "m (at most twice the fixed-particle radius {radius} m, so that the lining has no holes)"))?;
+    let liquid_r = p.particle_radius_m();
+    if radius + liquid_r <= spacing * 0.75 {
+        return Err(c.err("vessel.fixed_particle_spacing_m", "the lining would let particles through: spacing must be below 4/3 of fixed radius + particle radius"));
+    }
+    let t = v.wall_thickness_m.unwrap_or(0.03);
+    c.range("vessel.wall_thickness_m", t, (2.0 * radius) as f64, 10.0, &format!(
+        "m (at least two fixed-particle radii, {:.4} m, so the inner and outer linings do not overlap)", 2.0 * radius))?;
+    let position_m = c.vec("vessel.position_m", v.position_m.unwrap_or([0.0; 3]), 1.0e4)?;
+    Ok((
+        Vessel {
+            shape,
+            position_m,
+            wall_thickness_m: t,
+        },
+        FixedParticles {
+            spacing_m: spacing,
+            radius_m: radius,
+        },
+    ))
+}
+
+fn resolve_source(
+    c: &Checker,
+    k: usize,
+    s: &RawSource,
+    count: usize,
+    spacing: Real,
+) -> Result<Source> {
+    let f = |name: &str| format!("source[{k}].{name}");
+    Ok(match s {
+        RawSource::Block {
+            center_m,
+            spacing_m,
+            velocity_m_s,
+            ..
+        } => {
+            let sp = spacing_m.unwrap_or(spacing);
+            c.range(
+                &f("spacing_m"),
+                sp,
+                0.5 * spacing as f64,
+                4.0 * spacing as f64,
+                &format!("m (from half to four rest spacings; the rest spacing is {spacing:.4} m)"),
+            )?;
+            Source::Block {
+                center_m: c.vec(&f("center_m"), *center_m, 1.0e4)?,
+                count,
+                spacing_m: sp,
+                velocity_m_s: {
+                    let v = velocity_m_s.unwrap_or([0.0; 3]);
+                    for (i, x) in v.iter().enumerate() {
+                        c.range(
+                            &format!("{}[{i}]", f("velocity_m_s")),
+                            *x,
+                            -100.0,
+                            100.0,
+                            "m/s",
+                        )?;
+                    }
+                    Vec3::from(v)
+                },
+            }
+        }
+        RawSource::Stream {
+            position_m,
+            direction,
+            speed_m_s,
+            radius_m,
+            rate_per_s,
+            start_s,
+            ..
+        } => {
+            let dir = Vec3::from(direction.unwrap_or([0.0, 0.0, -1.0]));
+            if !dir.is_finite() || dir.length() < 1e-6 {
+                return Err(c.err(&f("direction"), "expected a non-zero vector"));
+            }
+            let speed = c.positive(&f("speed_m_s"), *speed_m_s, 100.0, "m/s")?;
+            let radius = c.range(&f("radius_m"), *radius_m, 0.0, 10.0, "m")?;
+            let start = c.range(&f("start_s"), start_s.unwrap_or(0.0), 0.0, 86_400.0, "s")?;
+            let src = Source::Stream {
+                position_m: c.vec(&f("position_m"), *position_m, 1.0e4)?,
+                direction: dir.normalize(),
+                speed_m_s: speed,
+                radius_m: radius,
+                rate_per_s: *rate_per_s,
+                start_s: start,
+                count,
+            };
+            if let Some(rate) = rate_per_s {
+                let mut natural_spec = src.stream_spec().expect("a stream");
+                natural_spec.rate_per_s = None;
+                let natural = StreamEmitter::new(natural_spec, spacing).natural_rate();
+                c.positive(&f("rate_per_s"), *rate, natural, &format!(
+                    "particles/s: a jet of radius {radius} m at {speed} m/s delivers at most {natural:.1} particles/s without putting particles on top of each other"))?;
+            }
+            src
+        }
+    })
+}
+
+/// Every place a source puts particles, roughly: for a block its lattice box, for a stream
+/// its nozzle disc.
+fn source_bounds(s: &Source) -> Aabb {
+    match *s {
+        Source::Block {
+            center_m,
+            count,
+            spacing_m,
+            ..
+        } => {
+            let n = (count as f64).cbrt().ceil() as f32;
+            Aabb {
+                min: center_m,
+                max: center_m,
+            }
+            .padded(0.5 * n * spacing_m + spacing_m)
+        }
+        Source::Stream {
+            position_m,
+            radius_m,
+            ..
+        } => Aabb {
+            min: position_m,
+            max: position_m,
+        }
+        .padded(radius_m + 0.05),
+    }
+}
+
+fn resolve_domain(
+    c: &Checker,
+    raw: &RawScene,
+    vessel: &Vessel,
+    sources: &[Source],
+    spacing: Real,
+) -> Result<Domain> {
+    let axis = vessel.position_m;
+    let default_half = (2.5 * vessel.outer_half_extent()).max(0.5);
+    let half = match raw.domain.half_width_m {
+        Some(h) => c.range(
+            "domain.half_width_m",
+            h,
+            vessel.outer_half_extent() as f64 + 2.0 * spacing as f64,
+            1.0e3,
+            "m (the side walls must clear the vessel)",
+        )?,
+        None => default_half,
+    };
+    let mut top = vessel.rim_z() + 0.5;
+    for s in sources {
+        let b = source_bounds(s);
+        top = top.max(b.max.z + 0.5);
+    }
+    let floor = vessel.outer_bottom_z();
+    let height = match raw.domain.height_m {
+        Some(h) => c.positive("domain.height_m", h, 1.0e3, "m")?,
+        None => top - floor,
+    };
+    let bounds = Aabb {
+        min: Vec3::new(axis.x - half, axis.y - half, floor),
+        max: Vec3::new(axis.x + half, axis.y + half, floor + height),
+    };
+    let cells = (bounds.size() / spacing).ceil();
+    if (cells.x as f64) * (cells.y as f64) * (cells.z as f64) > crate::neighbors::MAX_CELLS as f64 {
+        return Err(c.err("domain.half_width_m", "the domain is too large for the particle size: it would need more than 2^27 grid cells"));
+    }
+    Ok(Domain { bounds })
+}
+
+fn check_source_placement(
+    c: &Checker,
+    k: usize,
+    s: &Source,
+    vessel: &Vessel,
+    domain: &Domain,
+    p: &PaperParams,
+) -> Result<()> {
+    let inner = domain.bounds.padded(-p.particle_radius_m());
+    match s {
+        Source::Block {
+            center_m,
+            count,
+            spacing_m,
+            ..
+        } => {
+            for x in crate::emitter::block_positions(*center_m, *count, *spacing_m) {
+                if vessel.in_wall(x) || vessel.wall_sdf(x) < p.particle_radius_m() {
+                    return Err(c.err(&format!("source[{k}].center_m"), format!(
+                        "the block puts a particle at {x:?}, in or touching the vessel's wall: move it clear of the wall")));
+                }
+                if !inner.contains(x) {
+                    return Err(c.err(
+                        &format!("source[{k}].center_m"),
+                        format!(
+                            "the block puts a particle at {x:?}, outside the domain {:?}..{:?}",
+                            domain.bounds.min, domain.bounds.max
+                        ),
+                    ));
+                }
+            }
+        }
+        Source::Stream { position_m, .. } => {
+            if vessel.wall_sdf(*position_m) < p.particle_radius_m() || !inner.contains(*position_m)
+            {
+                return Err(c.err(
+                    &format!("source[{k}].position_m"),
+                    "the nozzle is in the vessel's wall or outside the domain",
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,142 @@
+//! The `paper` solver: weakly compressible SPH of Müller, Charypar & Gross 2003 with the
+//! equation of state P = K(ρ − ρ0) (Song et al. 2012, §3.2), read as SPEC §1 says.
+//!
+//! - density  ρ_i = Σ_j m W_poly6(|x_i − x_j|)  (j = i included)
+//! - pressure f_i^p = −Σ_{j≠i} m (P_i + P_j)/(2ρ_j) ∇W_spiky(x_i − x_j)
+//! - viscosity f_i^v = μ Σ_{j≠i} m (v_j − v_i)/ρ_j ∇²W_visc(|x_i − x_j|)
+//! - surface tension (Müller §3.3): n_i = Σ_j m/ρ_j ∇W_poly6, κ-term ∇²c_i =
+//!   Σ_j m/ρ_j ∇²W_poly6, f_i^s = −σ ∇²c_i n_i/|n_i| where |n_i| > l
+//! - a_i = (f^p + f^v + f^s)/ρ_i + g + wall response
+//!
+//! Both passes are gather loops: each particle writes only its own slots.
+
+use crate::boundary::PenaltyBoundary;
+use crate::kernel::Muller2003Kernels;
+use crate::math::{Real, Vec3};
+use crate::neighbors::NeighborSearch;
+use crate::particles::Particles;
+use crate::preset::{PaperParams, PressureForm};
+use rayon::prelude::*;
+
+/// Particles per rayon task: large enough that scheduling does not show.
+const CHUNK: usize = 512;
+
+/// The solver of the `paper` preset.
+#[derive(Clone, Debug)]
+pub struct Muller2003 {
+    /// Its parameters.
+    pub params: PaperParams,
+    kernels: Muller2003Kernels,
+}
+
+impl Muller2003 {
+    /// A solver with `params`.
+    pub fn new(params: PaperParams) -> Self {
+        Self {
+            params,
+            kernels: Muller2003Kernels::new(params.support_radius_m),
+        }
+    }
+
+    /// The kernels.
+    pub fn kernels(&self) -> &Muller2003Kernels {
+        &self.kernels
+    }
+
+    /// Densities and pressures of all particles (paper eqs. 5 and 6).
+    pub fn compute_density_pressure(&self, particles: &mut Particles, search: &NeighborSearch) {
+        let k = &self.kernels;
+        let (m, stiffness, rho0) = (
+            particles.mass_kg,
+            self.params.gas_stiffness,
+            self.params.rest_density_kg_m3,
+        );
+        let positions = &particles.position;
+        particles
+            .density
+            .par_iter_mut()
+            .zip(particles.pressure.par_iter_mut())
+            .zip(positions.par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|((rho, p), &x_i)| {
+                let mut sum = 0.0;
+                search.for_each_neighbor(x_i, positions, |_, _, q2| sum += k.poly6(q2));
+                *rho = m * sum;
+                *p = stiffness * (*rho - rho0);
+            });
+    }
+
+    /// Accelerations of all particles from pressure, viscosity, surface tension, gravity
+    /// and the walls. Needs current densities and pressures.
+    pub fn compute_accelerations(
+        &self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        boundary: &PenaltyBoundary,
+    ) {
+        let k = &self.kernels;
+        let prm = &self.params;
+        let m = particles.mass_kg;
+        let gravity = Vec3::new(0.0, 0.0, -prm.gravity_m_s2);
+        let Particles {
+            position,
+            velocity,
+            acceleration,
+            density,
+            pressure,
+            normal,
+            ..
+        } = particles;
+        let (position, velocity, density, pressure) =
+            (&*position, &*velocity, &*density, &*pressure);
+        acceleration
+            .par_iter_mut()
+            .zip(normal.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (acc, n_out))| {
+                let (x_i, v_i, rho_i, p_i) = (position[i], velocity[i], density[i], pressure[i]);
+                let mut f_pressure = Vec3::ZERO;
+                let mut f_viscosity = Vec3::ZERO;
+                let mut n = Vec3::ZERO;
+                let mut laplacian = 0.0;
+                search.for_each_neighbor(x_i, position, |j, r, q2| {
+                    let rho_j = density[j];
+                    let volume_j = m / rho_j;
+                    laplacian += volume_j * k.poly6_laplacian(q2);
+                    if j == i {
+                        return;
+                    }
+                    let q = q2.sqrt();
+                    let grad = k.spiky_gradient(r, q);
+                    let pair = match prm.pressure_form {
+                        PressureForm::MullerSymmetric => (p_i + pressure[j]) / (2.0 * rho_j),
+                        PressureForm::PaperDifference => (p_i - pressure[j]) / (2.0 * rho_i),
+                    };
+                    f_pressure -= grad * (m * pair);
+                    f_viscosity += (velocity[j] - v_i) * (volume_j * k.viscosity_laplacian(q));
+                    n += k.poly6_gradient(r, q2) * volume_j;
+                });
+                let mut force = f_pressure + f_viscosity * prm.viscosity_pa_s;
+                let n_len = n.length();
+                if n_len > prm.surface_threshold_per_m {
+                    force -= n * (prm.surface_tension_n_m * laplacian / n_len);
+                }
+                *n_out = n;
+                *acc = force / rho_i + gravity + boundary.acceleration(x_i, v_i);
+            });
+    }
+
+    /// The time step for the current state: the largest that the preset's bound, the
+    /// Courant condition on velocity and sound speed, and the force condition allow.
+    pub fn stable_time_step(&self, max_speed: Real, max_accel: Real) -> Real {
+        let p = &self.params;
+        let h = p.support_radius_m;
+        let cfl = p.courant_number * h / (p.sound_speed_m_s() + max_speed).max(1e-6);
+        let force = p.courant_number * (h / max_accel.max(1e-6)).sqrt();
+        p.max_time_step_s
+            .min(0.5 * p.boundary_stability_limit_s())
+            .min(cfl)
+            .min(force)
+    }
+}

@@ -1,0 +1,82 @@
+//! `summary.json`: what a run did, with everything needed to check it again.
+
+use crate::neighbors::NeighborStats;
+use crate::scene::Scene;
+use crate::simulation::{RunStats, Simulation, density_error};
+use serde::{Deserialize, Serialize};
+
+/// The summary of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// The program and its version.
+    pub program: String,
+    /// The scene as run, every default filled in (vessel shape and dimensions included).
+    pub scene: Scene,
+    /// Particles at the end.
+    pub particle_count: usize,
+    /// Fixed particles lining the vessel.
+    pub fixed_particle_count: usize,
+    /// Frames written (the initial one included).
+    pub frames: usize,
+    /// Figures gathered while running (steps, time steps, guard corrections).
+    pub run: RunStats,
+    /// Simulated time (s).
+    pub simulated_time_s: f64,
+    /// Wall-clock time of the simulation (s).
+    pub wall_time_s: f64,
+    /// Total mass at the start, sources' full count included (kg).
+    pub total_mass_first_kg: f64,
+    /// Total mass at the end (kg).
+    pub total_mass_last_kg: f64,
+    /// Particles not in the vessel at the end (spilled over the rim, or never arrived).
+    pub particles_outside_vessel: usize,
+    /// Particles inside the wall material at the end (always 0 unless something is wrong).
+    pub particles_in_wall: usize,
+    /// max |ρ − ρ0|/ρ0 at the end.
+    pub max_density_error: f64,
+    /// mean |ρ − ρ0|/ρ0 at the end.
+    pub mean_density_error: f64,
+    /// Mean density at the end (kg/m³).
+    pub mean_density_kg_m3: f64,
+    /// Kinetic energy at the end (J).
+    pub kinetic_energy_j: f64,
+    /// Emission slots skipped because liquid was there.
+    pub blocked_emissions: u64,
+    /// The neighbour search of the run compared with the exact one, at the end.
+    pub neighbor_search: NeighborStats,
+}
+
+impl RunSummary {
+    /// The summary of `sim` now; `frames` written, `wall_time_s` spent.
+    pub fn of(sim: &mut Simulation, frames: usize, wall_time_s: f64) -> Self {
+        let neighbor_search = sim.neighbor_stats();
+        let scene = sim.scene().clone();
+        let p = sim.particles();
+        let rho0 = scene.liquid.params.rest_density_kg_m3;
+        let (max_err, mean_err) = density_error(p, rho0);
+        let vessel = scene.vessel;
+        let outside = p.position.iter().filter(|&&x| !vessel.holds(x)).count();
+        let in_wall = p.position.iter().filter(|&&x| vessel.in_wall(x)).count();
+        let n = p.len().max(1) as f64;
+        Self {
+            program: format!("pour {}", env!("CARGO_PKG_VERSION")),
+            particle_count: p.len(),
+            fixed_particle_count: sim.boundary().fixed_count(),
+            frames,
+            run: sim.stats(),
+            simulated_time_s: sim.time_s(),
+            wall_time_s,
+            total_mass_first_kg: scene.particle_count() as f64 * p.mass_kg as f64,
+            total_mass_last_kg: p.total_mass(),
+            particles_outside_vessel: outside,
+            particles_in_wall: in_wall,
+            max_density_error: max_err,
+            mean_density_error: mean_err,
+            mean_density_kg_m3: p.density.iter().map(|&d| d as f64).sum::<f64>() / n,
+            kinetic_energy_j: p.kinetic_energy(),
+            blocked_emissions: sim.blocked_emissions(),
+            neighbor_search,
+            scene,
+        }
+    }
+}
