@@ -1,0 +1,3 @@
+//! Benchmarks of the pour engine against peer libraries.
+
+fn main() {}

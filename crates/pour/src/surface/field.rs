@@ -1,0 +1,369 @@
+//! The sparse grid and the scalar field sampled on it.
+//!
+//! Grid points sit at integer multiples of the cell size `c` (the world origin is a grid
+//! point), so the grid does not depend on the particles' bounding box. The grid is cut
+//! into blocks of [`BLOCK_CELLS`]³ cells; a block exists only if some particle's kernel
+//! support reaches one of its points, so memory grows with the liquid, never with the
+//! box around it. Each block is sampled on its own `(BLOCK_CELLS + 1)³` points; points on
+//! a face shared by two blocks get bit-identical values in both, because each value is a
+//! sum over the same particles in the same (global, sorted) order.
+//!
+//! The field is the SPH colour field of Müller, Charypar & Gross 2003 (§4.4),
+//! `c(x) = Σ_j V_j W(x − x_j, h)` with particle volumes `V_j = 1 / Σ_k W(x_j − x_k, h)`
+//! (the particles' own number density, so the field is 1 in the bulk whatever the
+//! spacing, and an isolated particle still reaches 1 at its centre) and the poly6 kernel
+//! `W ∝ (1 − q²/h²)³` (Müller 2003 eq. 20; its normalisation cancels).
+
+use crate::math::Vec3;
+use rayon::prelude::*;
+
+/// Cells along each edge of a block.
+pub const BLOCK_CELLS: i32 = 16;
+/// Grid points along each edge of a block.
+pub const BLOCK_POINTS: usize = BLOCK_CELLS as usize + 1;
+/// Grid points in a block.
+pub const BLOCK_LEN: usize = BLOCK_POINTS * BLOCK_POINTS * BLOCK_POINTS;
+
+/// Block coordinates are stored biased by this in 17 bits each.
+const BLOCK_BIAS: i32 = 1 << 16;
+/// Largest particle coordinate, in cells, that the packed keys can hold.
+pub const MAX_CELL_COORD: f32 = ((BLOCK_BIAS - 2) * BLOCK_CELLS) as f32;
+
+/// Packs block coordinates into a key whose order is z-major (z, then y, then x).
+pub fn block_key(b: [i32; 3]) -> u64 {
+    let f = |v: i32| (v + BLOCK_BIAS) as u64;
+    (f(b[2]) << 34) | (f(b[1]) << 17) | f(b[0])
+}
+
+/// Inverse of [`block_key`].
+pub fn block_coords(key: u64) -> [i32; 3] {
+    let f = |v: u64| (v & 0x1_FFFF) as i32 - BLOCK_BIAS;
+    [f(key), f(key >> 17), f(key >> 34)]
+}
+
+/// The poly6 kernel's shape `(1 − q²/h²)³`, zero outside the support.
+#[inline(always)]
+fn poly6_shape(q2: f32, inv_h2: f32) -> f32 {
+    let t = (1.0 - q2 * inv_h2).max(0.0);
+    t * t * t
+}
+
+/// The particles binned by block, and by sub-cells of at least the support radius for
+/// the neighbour search, with their colour-field volumes.
+pub struct BinnedParticles {
+    cell_m: f32,
+    support_m: f32,
+    /// Sub-cells per block edge (a power of two).
+    subcells: i32,
+    /// Positions sorted by (block, sub-cell, input index).
+    positions: Vec<Vec3>,
+    /// Colour-field volume of each sorted particle (dimensionless).
+    volumes: Vec<f32>,
+    /// Keys of the occupied blocks, ascending.
+    block_keys: Vec<u64>,
+    /// Particle range of block `b`: `block_starts[b]..block_starts[b + 1]`.
+    block_starts: Vec<u32>,
+    /// Keys `(block key << 12) | sub-cell` of the occupied sub-cells, ascending.
+    sub_keys: Vec<u64>,
+    /// Particle range of sub-cell `s`: `sub_starts[s]..sub_starts[s + 1]`.
+    sub_starts: Vec<u32>,
+    /// First sub-cell of block `b`: `block_subs[b]..block_subs[b + 1]`.
+    block_subs: Vec<u32>,
+}
+
+impl BinnedParticles {
+    /// Sorts `positions` into blocks of `cell_m` cells and computes their volumes for
+    /// support radius `support_m`. Positions must be finite and within
+    /// [`MAX_CELL_COORD`] cells of the origin.
+    pub fn new(positions: &[Vec3], cell_m: f32, support_m: f32) -> Self {
+        let inv_c = 1.0 / cell_m;
+        let mut subcells = BLOCK_CELLS;
+        while subcells > 1 && (BLOCK_CELLS / subcells) as f32 * cell_m < support_m {
+            subcells /= 2;
+        }
+        let sub_len = BLOCK_CELLS / subcells;
+        let mut keyed: Vec<(u64, u32)> = positions
+            .par_iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let q = (p * inv_c).floor();
+                let q = [q.x as i32, q.y as i32, q.z as i32];
+                let b = q.map(|v| v.div_euclid(BLOCK_CELLS));
+                let s = q.map(|v| v.rem_euclid(BLOCK_CELLS) / sub_len);
+                let sub = ((s[2] * subcells + s[1]) * subcells + s[0]) as u64;
+                ((block_key(b) << 12) | sub, i as u32)
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        let sorted: Vec<Vec3> = keyed
+            .par_iter()
+            .map(|&(_, i)| positions[i as usize])
+            .collect();
+
+        let mut block_keys = Vec::new();
+        let mut block_starts = Vec::new();
+        let mut block_subs = Vec::new();
+        let mut sub_keys = Vec::new();
+        let mut sub_starts = Vec::new();
+        for (i, &(key, _)) in keyed.iter().enumerate() {
+            if sub_keys.last() != Some(&key) {
+                let bkey = key >> 12;
+                if block_keys.last() != Some(&bkey) {
+                    block_keys.push(bkey);
+                    block_starts.push(i as u32);
+                    block_subs.push(sub_keys.len() as u32);
+                }
+                sub_keys.push(key);
+                sub_starts.push(i as u32);
+            }
+        }
+        block_starts.push(keyed.len() as u32);
+        sub_starts.push(keyed.len() as u32);
+        block_subs.push(sub_keys.len() as u32);
+
+        let mut binned = BinnedParticles {
+            cell_m,
+            support_m,
+            subcells,
+            positions: sorted,
+            volumes: Vec::new(),
+            block_keys,
+            block_starts,
+            sub_keys,
+            sub_starts,
+            block_subs,
+        };
+        binned.volumes = binned.compute_volumes();
+        binned
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// `V_i = 1 / Σ_j W(x_i − x_j)`: the inverse number density from the neighbours in
+    /// the 27 (or more) surrounding sub-cells, summed in sorted order.
+    fn compute_volumes(&self) -> Vec<f32> {
+        let h2 = self.support_m * self.support_m;
+        let inv_h2 = 1.0 / h2;
+        let sub_side_m = (BLOCK_CELLS / self.subcells) as f32 * self.cell_m;
+        let reach = (self.support_m / sub_side_m).ceil().max(1.0) as i32;
+        let per_block: Vec<Vec<f32>> = (0..self.block_keys.len())
+            .into_par_iter()
+            .map(|b| {
+                let bc = block_coords(self.block_keys[b]);
+                let first = self.block_starts[b] as usize;
+                let mut out = vec![0.0f32; self.block_starts[b + 1] as usize - first];
+                let mut ranges = Vec::new();
+                for s in self.block_subs[b] as usize..self.block_subs[b + 1] as usize {
+                    let sub = (self.sub_keys[s] & 0xFFF) as i32;
+                    let n = self.subcells;
+                    let local = [sub % n, (sub / n) % n, sub / (n * n)];
+                    let g = [0, 1, 2].map(|a| bc[a] * n + local[a]);
+                    ranges.clear();
+                    for dz in -reach..=reach {
+                        for dy in -reach..=reach {
+                            for dx in -reach..=reach {
+                                let gg = [g[0] + dx, g[1] + dy, g[2] + dz];
+                                let nb = gg.map(|v| v.div_euclid(n));
+                                let ns = gg.map(|v| v.rem_euclid(n));
+                                let key = (block_key(nb) << 12)
+                                    | ((ns[2] * n + ns[1]) * n + ns[0]) as u64;
+                                if let Ok(k) = self.sub_keys.binary_search(&key) {
+                                    ranges.push(
+                                        self.sub_starts[k] as usize
+                                            ..self.sub_starts[k + 1] as usize,
+                                    );
+                                }
+                            }
+                        }
+                    }
+                    for i in self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize {
+                        let p = self.positions[i];
+                        let mut sum = 0.0f32;
+                        for r in &ranges {
+                            for q in &self.positions[r.clone()] {
+                                let d2 = (*q - p).length_squared();
+                                if d2 < h2 {
+                                    sum += poly6_shape(d2, inv_h2);
+                                }
+                            }
+                        }
+                        // The particle itself always contributes 1.
+                        out[i - first] = 1.0 / sum.max(1.0);
+                    }
+                }
+                out
+            })
+            .collect();
+        per_block.concat()
+    }
+
+    /// Keys of every block that some particle's support reaches, ascending.
+    pub fn active_blocks(&self) -> Vec<u64> {
+        let inv_c = 1.0 / self.cell_m;
+        let h = self.support_m;
+        let mut keys: Vec<u64> = (0..self.block_keys.len())
+            .into_par_iter()
+            .flat_map_iter(|b| {
+                let ps = &self.positions
+                    [self.block_starts[b] as usize..self.block_starts[b + 1] as usize];
+                let (lo, hi) = ps
+                    .iter()
+                    .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
+                        (lo.min(p), hi.max(p))
+                    });
+                let lo = point_range_lo(lo, h, inv_c).map(|v| div_ceil(v, BLOCK_CELLS) - 1);
+                let hi = point_range_hi(hi, h, inv_c).map(|v| v.div_euclid(BLOCK_CELLS));
+                let mut out = Vec::new();
+                for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            out.push(block_key([x, y, z]));
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        keys.par_sort_unstable();
+        keys.dedup();
+        keys
+    }
+
+    /// Samples the colour field on the `(BLOCK_CELLS + 1)³` points of block `key` into
+    /// `out` (x fastest, then y, then z).
+    pub fn sample_block(&self, key: u64, out: &mut [f32]) {
+        out.fill(0.0);
+        let c = self.cell_m;
+        let inv_c = 1.0 / c;
+        let h = self.support_m;
+        let h2 = h * h;
+        let inv_h2 = 1.0 / h2;
+        let b = block_coords(key);
+        let base = b.map(|v| v * BLOCK_CELLS);
+        let top = base.map(|v| v + BLOCK_CELLS);
+        let reach = (h / (BLOCK_CELLS as f32 * c)).floor() as i32 + 1;
+        let np = BLOCK_POINTS;
+        for dz in -reach..=reach {
+            for dy in -reach..=reach {
+                for dx in -reach..=reach {
+                    let nkey = block_key([b[0] + dx, b[1] + dy, b[2] + dz]);
+                    let Ok(nb) = self.block_keys.binary_search(&nkey) else {
+                        continue;
+                    };
+                    let range = self.block_starts[nb] as usize..self.block_starts[nb + 1] as usize;
+                    for (p, &vol) in self.positions[range.clone()]
+                        .iter()
+                        .zip(&self.volumes[range])
+                    {
+                        let lo = point_range_lo(*p, h, inv_c);
+                        let hi = point_range_hi(*p, h, inv_c);
+                        let klo = lo[2].max(base[2]);
+                        let khi = hi[2].min(top[2]);
+                        let jlo = lo[1].max(base[1]);
+                        let jhi = hi[1].min(top[1]);
+                        if klo > khi || jlo > jhi || lo[0] > top[0] || hi[0] < base[0] {
+                            continue;
+                        }
+                        for k in klo..=khi {
+                            let dz = k as f32 * c - p.z;
+                            let dz2 = dz * dz;
+                            for j in jlo..=jhi {
+                                let dy = j as f32 * c - p.y;
+                                let r2 = dy * dy + dz2;
+                                if r2 >= h2 {
+                                    continue;
+                                }
+                                let w = (h2 - r2).sqrt();
+                                let ilo = (((p.x - w) * inv_c).ceil() as i32).max(base[0]);
+                                let ihi = (((p.x + w) * inv_c).floor() as i32).min(top[0]);
+                                let row =
+                                    ((k - base[2]) as usize * np + (j - base[1]) as usize) * np;
+                                for i in ilo..=ihi {
+                                    let dx = i as f32 * c - p.x;
+                                    let q2 = dx * dx + r2;
+                                    out[row + (i - base[0]) as usize] +=
+                                        vol * poly6_shape(q2, inv_h2);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Lowest grid index per axis within `h` of `p`.
+#[inline]
+fn point_range_lo(p: Vec3, h: f32, inv_c: f32) -> [i32; 3] {
+    let v = ((p - Vec3::splat(h)) * inv_c).ceil();
+    [v.x as i32, v.y as i32, v.z as i32]
+}
+
+/// Highest grid index per axis within `h` of `p`.
+#[inline]
+fn point_range_hi(p: Vec3, h: f32, inv_c: f32) -> [i32; 3] {
+    let v = ((p + Vec3::splat(h)) * inv_c).floor();
+    [v.x as i32, v.y as i32, v.z as i32]
+}
+
+fn div_ceil(a: i32, b: i32) -> i32 {
+    -(-a).div_euclid(b)
+}
+
+/// The colour of a solid half-space seen from signed distance `d` (m, positive outside
+/// the solid) with the poly6 kernel of support `h`: the fraction of the kernel's mass
+/// inside the solid, `½ − (315/256) P(d/h)` with `P(u) = u − 4u³/3 + 6u⁵/5 − 4u⁷/7 + u⁹/9`
+/// (the kernel integrated over planes, Müller 2003 eq. 20). 1 deep in the solid, ½ on
+/// its surface, 0 beyond `h`.
+pub fn solid_colour(d: f32, h: f32) -> f32 {
+    if d >= h {
+        return 0.0;
+    }
+    if d <= -h {
+        return 1.0;
+    }
+    let u = (d / h).clamp(-1.0, 1.0);
+    let u2 = u * u;
+    let p = u * (1.0 + u2 * (-4.0 / 3.0 + u2 * (6.0 / 5.0 + u2 * (-4.0 / 7.0 + u2 / 9.0))));
+    0.5 - 315.0 / 256.0 * p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_round_trip_and_order_z_major() {
+        for b in [[0, 0, 0], [-5, 7, 3], [65000, -65000, 12]] {
+            assert_eq!(block_coords(block_key(b)), b);
+        }
+        assert!(block_key([5, 0, 0]) < block_key([0, 1, 0]));
+        assert!(block_key([0, 9, 0]) < block_key([0, 0, 1]));
+    }
+
+    #[test]
+    fn solid_colour_limits() {
+        assert!((solid_colour(0.0, 1.0) - 0.5).abs() < 1e-6);
+        assert!(solid_colour(1.0, 1.0).abs() < 1e-6);
+        assert!((solid_colour(-1.0, 1.0) - 1.0).abs() < 1e-6);
+        assert!(solid_colour(0.3, 1.0) < solid_colour(0.1, 1.0));
+    }
+
+    #[test]
+    fn isolated_particle_has_unit_volume_and_peak() {
+        let b = BinnedParticles::new(&[Vec3::new(0.0, 0.0, 0.0)], 0.1, 0.4);
+        assert_eq!(b.volumes, vec![1.0]);
+        let mut out = vec![0.0; BLOCK_LEN];
+        b.sample_block(block_key([0, 0, 0]), &mut out);
+        assert!((out[0] - 1.0).abs() < 1e-6);
+    }
+}
