@@ -76,6 +76,124 @@ fn ball_is_closed_oriented_one_piece_and_right_size() {
 }
 
 #[test]
+fn volume_converges_as_the_cell_shrinks() {
+    let points = ball(Vec3::ZERO, R, SPACING, 0.2);
+    let v_exact = 4.0 / 3.0 * PI * (R as f64).powi(3);
+    let errors: Vec<f64> = [1.0f32, 0.5, 0.25]
+        .iter()
+        .map(|&f| {
+            let mut params = SurfaceParams::new(0.5 * SPACING);
+            params.cell_size_m *= f;
+            let m = mesh(&points, &params);
+            assert_closed(&m);
+            m.volume() / v_exact - 1.0
+        })
+        .collect();
+    eprintln!("relative volume errors at cell r, r/2, r/4: {errors:?}");
+    assert!(errors.iter().all(|e| e.abs() < 0.03));
+    // The change from halving the cell shrinks: the mesh converges to the field's surface.
+    assert!((errors[2] - errors[1]).abs() < (errors[1] - errors[0]).abs() + 1e-4);
+}
+
+#[test]
+fn two_separated_balls_give_two_components() {
+    let mut points = ball(Vec3::ZERO, 0.1, SPACING, 0.2);
+    points.extend(ball(Vec3::new(0.35, 0.0, 0.0), 0.1, SPACING, 0.2));
+    let m = mesh(&points, &SurfaceParams::new(0.5 * SPACING));
+    assert_closed(&m);
+    assert_eq!(m.connected_components(), 2);
+}
+
+#[test]
+fn a_single_particle_gives_a_small_closed_blob() {
+    let p = Vec3::new(0.01, -0.02, 0.5);
+    let params = SurfaceParams::new(0.5 * SPACING);
+    let m = mesh(&[p], &params);
+    assert_closed(&m);
+    assert_eq!(m.connected_components(), 1);
+    let extent = m.bounds().size().max_element();
+    assert!(
+        extent > SPACING && extent < 4.0 * params.support_radius_m,
+        "{extent}"
+    );
+    assert!(m.volume() > 0.0);
+}
+
+#[test]
+fn no_particles_give_an_empty_mesh() {
+    let m = mesh(&[], &SurfaceParams::new(0.01));
+    assert!(m.is_empty() && m.vertices.is_empty() && m.normals.is_empty());
+}
+
+#[test]
+fn output_does_not_depend_on_the_thread_count() {
+    let points = ball(Vec3::new(0.05, 0.0, 0.0), 0.2, SPACING, 0.3);
+    let params = SurfaceParams::new(0.5 * SPACING);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool")
+            .install(|| mesh(&points, &params))
+    };
+    let one = run(1);
+    for threads in [2, 3, 7] {
+        assert_eq!(run(threads), one, "{threads} threads");
+    }
+}
+
+#[test]
+fn bad_parameters_and_positions_are_errors() {
+    let mut params = SurfaceParams::new(0.01);
+    params.cell_size_m = 0.0;
+    assert!(reconstruct_surface(&[Vec3::ZERO], &params, None).is_err());
+    let params = SurfaceParams::new(0.01);
+    assert!(reconstruct_surface(&[Vec3::new(f32::NAN, 0.0, 0.0)], &params, None).is_err());
+    assert!(reconstruct_surface(&[Vec3::splat(1e9)], &params, None).is_err());
+}
+
+/// Liquid resting on a floor (the solid `z < 0`): the mesh's bottom is flat at the floor,
+/// not bumpy above it and never below it.
+#[test]
+fn liquid_on_a_floor_meets_it_flush() {
+    let s = SPACING;
+    let r = 0.5 * s;
+    let mut points = Vec::new();
+    for k in 0..6 {
+        for j in 0..10 {
+            for i in 0..10 {
+                points.push(Vec3::new(i as f32 * s, j as f32 * s, r + k as f32 * s));
+            }
+        }
+    }
+    let floor = |p: Vec3| p.z;
+    let params = SurfaceParams::new(r);
+    let m = reconstruct_surface(&points, &params, Some(&floor)).expect("valid");
+    assert_closed(&m);
+    let min_z = m.vertices.iter().map(|v| v.z).fold(f32::INFINITY, f32::min);
+    assert!(min_z > -1e-4, "mesh enters the floor: {min_z}");
+    // Vertices under the middle of the slab lie on the floor itself.
+    let bottom: Vec<f32> = m
+        .vertices
+        .iter()
+        .filter(|v| {
+            v.z < 2.0 * r && (v.x - 4.5 * s).abs() < 3.0 * s && (v.y - 4.5 * s).abs() < 3.0 * s
+        })
+        .map(|v| v.z)
+        .collect();
+    assert!(!bottom.is_empty());
+    assert!(bottom.iter().all(|z| z.abs() < 1e-4), "{bottom:?}");
+    // Without the floor the bottom would hang below it.
+    let free = mesh(&points, &params);
+    let free_min = free
+        .vertices
+        .iter()
+        .map(|v| v.z)
+        .fold(f32::INFINITY, f32::min);
+    assert!(free_min < -0.1 * r);
+}
+
+#[test]
 #[ignore]
 fn scan_iso() {
     let points = ball(Vec3::ZERO, R, SPACING, 0.1);

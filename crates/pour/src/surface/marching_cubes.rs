@@ -128,9 +128,10 @@ pub fn polygonise_block(key: u64, values: &[f32], cell_m: f32, edge_map: &mut [u
 /// Joins the blocks' pieces (ascending key order, empty blocks allowed) into one vertex
 /// list and one triangle list with global indices.
 pub fn stitch(blocks: Vec<BlockMesh>) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    // A block may have triangles but no vertices of its own (all on edges it does not own).
     let blocks: Vec<BlockMesh> = blocks
         .into_iter()
-        .filter(|b| !b.vertices.is_empty())
+        .filter(|b| !(b.vertices.is_empty() && b.triangles.is_empty()))
         .collect();
     let keys: Vec<u64> = blocks.iter().map(|b| b.key).collect();
     let mut offsets = Vec::with_capacity(blocks.len());
