@@ -86,8 +86,8 @@ impl BinnedParticles {
             .par_iter()
             .enumerate()
             .map(|(i, &p)| {
-                let q = (p * inv_c).floor();
-                let q = [q.x as i32, q.y as i32, q.z as i32];
+                let q = p * inv_c;
+                let q = [floor_i32(q.x), floor_i32(q.y), floor_i32(q.z)];
                 let b = q.map(|v| v.div_euclid(BLOCK_CELLS));
                 let s = q.map(|v| v.rem_euclid(BLOCK_CELLS) / sub_len);
                 let sub = ((s[2] * subcells + s[1]) * subcells + s[0]) as u64;
@@ -282,8 +282,8 @@ impl BinnedParticles {
                                     continue;
                                 }
                                 let w = (h2 - r2).sqrt();
-                                let ilo = (((p.x - w) * inv_c).ceil() as i32).max(base[0]);
-                                let ihi = (((p.x + w) * inv_c).floor() as i32).min(top[0]);
+                                let ilo = ceil_i32((p.x - w) * inv_c).max(base[0]);
+                                let ihi = floor_i32((p.x + w) * inv_c).min(top[0]);
                                 let row =
                                     ((k - base[2]) as usize * np + (j - base[1]) as usize) * np;
                                 for i in ilo..=ihi {
@@ -301,18 +301,33 @@ impl BinnedParticles {
     }
 }
 
+/// `⌊x⌋` for `|x|` well inside the `i32` range, without a library call (the baseline
+/// x86-64 target has no rounding instruction).
+#[inline(always)]
+fn floor_i32(x: f32) -> i32 {
+    let i = x as i32;
+    if (i as f32) > x { i - 1 } else { i }
+}
+
+/// `⌈x⌉` for `|x|` well inside the `i32` range.
+#[inline(always)]
+fn ceil_i32(x: f32) -> i32 {
+    let i = x as i32;
+    if (i as f32) < x { i + 1 } else { i }
+}
+
 /// Lowest grid index per axis within `h` of `p`.
 #[inline]
 fn point_range_lo(p: Vec3, h: f32, inv_c: f32) -> [i32; 3] {
-    let v = ((p - Vec3::splat(h)) * inv_c).ceil();
-    [v.x as i32, v.y as i32, v.z as i32]
+    let v = (p - Vec3::splat(h)) * inv_c;
+    [ceil_i32(v.x), ceil_i32(v.y), ceil_i32(v.z)]
 }
 
 /// Highest grid index per axis within `h` of `p`.
 #[inline]
 fn point_range_hi(p: Vec3, h: f32, inv_c: f32) -> [i32; 3] {
-    let v = ((p + Vec3::splat(h)) * inv_c).floor();
-    [v.x as i32, v.y as i32, v.z as i32]
+    let v = (p + Vec3::splat(h)) * inv_c;
+    [floor_i32(v.x), floor_i32(v.y), floor_i32(v.z)]
 }
 
 fn div_ceil(a: i32, b: i32) -> i32 {
