@@ -2,6 +2,7 @@
 //! library. [`run`] is what the binary calls, so tests call the same code users run.
 
 mod bench_cmd;
+mod mesh_cmd;
 mod run_cmd;
 
 use anyhow::Result;
@@ -10,6 +11,7 @@ use std::ffi::OsString;
 use std::process::ExitCode;
 
 pub use bench_cmd::BenchArgs;
+pub use mesh_cmd::MeshArgs;
 pub use run_cmd::RunArgs;
 
 /// Simulate liquid poured into vessels (SPH), reconstruct its surface, render it.
@@ -31,6 +33,8 @@ pub enum Command {
     Run(RunArgs),
     /// List the built-in scenes.
     Scenes,
+    /// Reconstruct surface meshes from a particle file or a folder of frames.
+    Mesh(MeshArgs),
     /// Measure the speed of one SPH step and of the neighbour search.
     Bench(BenchArgs),
 }
@@ -57,6 +61,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
             Ok(())
         }
         Command::Bench(args) => bench_cmd::run(&args),
+        Command::Mesh(args) => mesh_cmd::run(&args),
     }
 }
 

@@ -18,7 +18,7 @@ pub struct RunArgs {
     /// A built-in scene name (see `pour scenes`) or a path to a scene file.
     #[arg(default_value = "glass")]
     pub scene: String,
-    /// Output folder (default: out/<scene name>).
+    /// Output folder (default: `out/<scene name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Total particle count, shared among the scene's sources.

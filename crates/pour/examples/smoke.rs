@@ -1,35 +1,36 @@
 //! Runs a built-in scene and prints how it settles.
 fn main() {
     let name = std::env::args().nth(1).unwrap_or("cube".into());
+    let secs: usize = std::env::args()
+        .nth(2)
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(5);
     let scene = pour::scene::Scene::built_in(&name, &Default::default()).unwrap();
     let mut sim = pour::simulation::Simulation::new(scene);
     let t0 = std::time::Instant::now();
-    for f in 1..=20 {
-        sim.advance_to(f as f64 * 0.25).unwrap();
+    for f in 1..=secs * 2 {
+        sim.advance_to(f as f64 * 0.5).unwrap();
         let p = sim.particles();
         let v = sim.scene().vessel;
         let (mx, mean) = pour::simulation::density_error(p, 1000.0);
         let out = p.position.iter().filter(|x| !v.holds(**x)).count();
-        let zmin = p.position.iter().map(|x| x.z).fold(f32::INFINITY, f32::min);
-        let zmax = p
-            .position
+        let (imax, vmax) = p
+            .velocity
             .iter()
-            .map(|x| x.z)
-            .fold(f32::NEG_INFINITY, f32::max);
+            .enumerate()
+            .map(|(i, v)| (i, v.length()))
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
         println!(
-            "t={:.2} n={} steps={} KE={:.4} err max {:.3} mean {:.3} outside {} zmin {:.3} zmax {:.3} guard {} dt {:.5}..{:.5} wall {:.2}s",
+            "t={:.1} n={} KE={:.4} err max {:.2} mean {:.2} out {} guard {} vmax {:.3} at {:?} wall {:.1}s",
             sim.time_s(),
             p.len(),
-            sim.stats().steps,
             p.kinetic_energy(),
             mx,
             mean,
             out,
-            zmin,
-            zmax,
             sim.stats().guard_corrections,
-            sim.stats().min_time_step_s,
-            sim.stats().max_time_step_s,
+            vmax,
+            p.position.get(imax),
             t0.elapsed().as_secs_f64()
         );
     }

@@ -9,7 +9,7 @@ pub enum Error {
     /// A scene or input value is wrong: which file, which field, what was expected.
     #[error("{file}: field `{field}`: {message}")]
     InvalidInput {
-        /// The file (or "<built-in NAME>", "<command line>").
+        /// The file (or `<built-in NAME>`, `<command line>`).
         file: String,
         /// The field's dotted path, e.g. `vessel.radius_m`.
         field: String,

@@ -227,6 +227,9 @@ impl Simulation {
             }
         } as f64;
         let remaining = t_end - self.time_s;
+        if !remaining.is_finite() || remaining > 1.0e6 * dt {
+            return (dt, false);
+        }
         let steps = (remaining / dt).ceil().max(1.0);
         (remaining / steps, steps <= 1.0)
     }

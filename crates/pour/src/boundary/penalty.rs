@@ -1,16 +1,16 @@
 //! The paper's collision response (§3.3, eq. 8) with fixed particles lining the walls.
 //!
-//! For a liquid particle at x with velocity v, the nearest fixed particle b within the
-//! contact distance R = r_fixed + r_liquid gives the penetration depth
-//! d = R − N_b·(x − x_b), measured along b's wall normal N_b (so a flat wall acts as a
-//! plane, not as a row of bumps), and, for d > 0, the response
+//! For a liquid particle at x with velocity v, each fixed particle b within the contact
+//! distance R = r_fixed + r_liquid gives a penetration depth d_b = R − N_b·(x − x_b),
+//! measured along b's wall normal N_b (so a flat wall acts as a plane, not as a row of
+//! bumps). Their weighted mean d and normal N give, for d > 0, the response
 //!
 //!   a += (stiff · d − damp · (N_b · v)) · N_b,   stiff = 30000, damp = 128.
 //!
 //! Eq. (8) prints it as a velocity update; in metres per second per step it would throw
 //! particles out at hundreds of m/s, so it is an acceleration, as in the penalty
-//! boundaries of Hoetzlein's "Fluids" code (SPEC §3). Only the nearest fixed particle
-//! acts: summing all of them would multiply the stiffness by their number.
+//! boundaries of Hoetzlein's "Fluids" code (SPEC §3). The depths are averaged, not
+//! summed: a sum would multiply the stiffness by the number of fixed particles in reach.
 //!
 //! The floor and the sides of the simulation domain respond the same way, as planes.
 
@@ -86,20 +86,43 @@ impl PenaltyBoundary {
     }
 
     /// The wall acceleration on a liquid particle at `x` moving at `v`.
+    ///
+    /// The penetration depth and the normal are blended over the fixed particles in
+    /// contact, with weights w = (1 − q²/R²)²: with the nearest one alone, the depth
+    /// would jump where the nearest changes on a curved wall, and a force field with
+    /// jumps does work on liquid that slides along it.
+    /// Only fixed particles facing the same way as the nearest one take part: a thin
+    /// wall's inner and outer linings can coincide, and must not cancel.
     #[inline]
     pub fn acceleration(&self, x: Vec3, v: Vec3) -> Vec3 {
-        let mut nearest = (Real::INFINITY, usize::MAX, Vec3::ZERO);
         let r2 = self.contact_radius * self.contact_radius;
+        let mut nearest = (r2, usize::MAX);
         self.grid.for_each_candidate(x, |b, x_b| {
             let q2 = (x - x_b).length_squared();
-            if q2 < r2 && q2 < nearest.0 {
-                nearest = (q2, b, x_b);
+            if q2 < nearest.0 {
+                nearest = (q2, b);
             }
         });
-        let mut a = Vec3::ZERO;
+        let (mut w_sum, mut depth, mut normal) = (0.0, 0.0, Vec3::ZERO);
         if nearest.1 != usize::MAX {
-            let n = self.fixed_normal[nearest.1];
-            a += self.response(self.contact_radius - n.dot(x - nearest.2), n, v);
+            let side = self.fixed_normal[nearest.1];
+            let inv_r2 = 1.0 / r2;
+            self.grid.for_each_candidate(x, |b, x_b| {
+                let q2 = (x - x_b).length_squared();
+                let n = self.fixed_normal[b];
+                if q2 < r2 && n.dot(side) > 0.5 {
+                    let w = 1.0 - q2 * inv_r2;
+                    let w = w * w;
+                    w_sum += w;
+                    depth += w * (self.contact_radius - n.dot(x - x_b));
+                    normal += w * n;
+                }
+            });
+        }
+        let mut a = Vec3::ZERO;
+        if w_sum > 0.0 {
+            let n = normal.normalize_or_zero();
+            a += self.response(depth / w_sum, n, v);
         }
         let (lo, hi, r) = (
             self.domain.bounds.min,
