@@ -1,14 +1,296 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
+//! # pour-render
+//!
+//! A headless software renderer for `pour`: it draws one frame of a simulation — the
+//! vessel as clear glass, the liquid's surface mesh, the floor and a studio sky — into an
+//! 8-bit RGB [`Image`], and turns frames into animations and figures.
+//!
+//! The pipeline, one module each:
+//! [`camera`] (framing and rays) → [`vessel_geometry`] (exact ray–wall intersections)
+//! and a bounding volume hierarchy over the mesh or the particles → [`shading`] (the
+//! light transport of one ray) → this module (anti-aliased frames, in parallel over
+//! rows) → [`image`] (PNG) and [`animation`] (GIF, contact sheet, MP4). [`particles`]
+//! colours the particle view, [`font`] writes its numbers, and [`rest`] builds liquid at
+//! rest for tests and sample pictures.
+//!
+//! Frames are deterministic: every pixel is computed on its own from fixed sample
+//! positions, so the bytes do not depend on the number of threads.
+//!
+//! ```no_run
+//! use pour::vessel::{Vessel, VesselShape};
+//! use pour_render::{LiquidLook, RenderSettings, render_surface, rest::liquid_at_rest};
+//! let vessel = Vessel {
+//!     shape: VesselShape::Glass { radius_m: 0.25, height_m: 0.6 },
+//!     position_m: glam::Vec3::ZERO,
+//!     wall_thickness_m: 0.03,
+//! };
+//! let mesh = liquid_at_rest(&vessel, 0.4 * vessel.capacity());
+//! let image = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &RenderSettings::default());
+//! image.write_png("glass.png")?;
+//! # Ok::<(), pour_render::Error>(())
+//! ```
+
+pub mod animation;
+mod bvh;
+pub mod camera;
+pub mod error;
+pub mod font;
+pub mod image;
+pub mod particles;
+pub mod rest;
+pub mod shading;
+pub mod vessel_geometry;
+
+pub use animation::{
+    ContactSheet, GifWriter, Mp4Outcome, contact_sheet_frames, encode_mp4, ffmpeg_available,
+};
+pub use camera::Camera;
+pub use error::{Error, Result};
+pub use image::Image;
+pub use shading::LiquidLook;
+
+use bvh::{MeshAccel, SphereAccel};
+use glam::Vec3;
+use pour::math::Aabb;
+use pour::scene::CameraConfig;
+use pour::surface::TriangleMesh;
+use pour::vessel::Vessel;
+use rayon::prelude::*;
+use shading::{Environment, Scene, linear_to_srgb, tonemap};
+use vessel_geometry::WallGeometry;
+
+/// What a frame shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum View {
+    /// The liquid's surface mesh in the glass vessel ([`render_surface`]).
+    #[default]
+    Surface,
+    /// The particles as spheres coloured by a value, with a legend ([`render_particles`]).
+    Particles,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+impl std::str::FromStr for View {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<View> {
+        match s {
+            "surface" => Ok(View::Surface),
+            "particles" => Ok(View::Particles),
+            other => Err(Error::InvalidArgument {
+                what: format!("view `{other}`"),
+                message: "expected `surface` or `particles`".into(),
+            }),
+        }
+    }
+}
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
+/// How many samples each pixel gets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Antialiasing {
+    /// One sample at each pixel's centre.
+    Off,
+    /// One sample at each centre, then four more on a rotated grid where a pixel
+    /// differs from a neighbour or sees a different surface: edges get 5 samples,
+    /// flat areas 1.
+    #[default]
+    Adaptive,
+    /// Four rotated-grid samples in every pixel.
+    Full,
+}
+
+/// Everything about a picture except what is in it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderSettings {
+    /// The camera; fields left out are chosen to frame the vessel and `frame_box_m`.
+    pub camera: CameraConfig,
+    /// Samples per pixel.
+    pub antialiasing: Antialiasing,
+    /// A box the default camera keeps in the picture besides the vessel (m), e.g.
+    /// where the liquid is poured from. Keep it the same for all frames of a run so that
+    /// the camera does not move.
+    pub frame_box_m: Option<Aabb>,
+}
+
+impl RenderSettings {
+    /// The camera these settings give for `vessel`.
+    pub fn camera_for(&self, vessel: &Vessel) -> Camera {
+        let mut subject = vessel.bounds();
+        if let Some(b) = self
+            .frame_box_m
+            .filter(|b| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
+        {
+            subject = subject.union(b);
+        }
+        Camera::from_config(&self.camera, subject)
+    }
+}
+
+/// Rotated-grid supersampling offsets within a pixel (from its top-left corner).
+const RGSS: [(f32, f32); 4] = [
+    (0.625, 0.125),
+    (0.125, 0.375),
+    (0.375, 0.875),
+    (0.875, 0.625),
+];
+/// Largest difference (display units, 0–1) between neighbours that needs no more samples.
+const EDGE_THRESHOLD: f32 = 0.035;
+
+/// Renders the surface view: `vessel` as clear glass on a floor, with the liquid
+/// surface `mesh` (if any, and not empty) shaded as `look`.
+pub fn render_surface(
+    vessel: &Vessel,
+    look: &LiquidLook,
+    mesh: Option<&TriangleMesh>,
+    settings: &RenderSettings,
+) -> Image {
+    let camera = settings.camera_for(vessel);
+    let liquid = mesh
+        .filter(|m| !m.is_empty())
+        .map(|m| (MeshAccel::new(m), *look));
+    let scene = Scene {
+        vessel,
+        wall: Some(WallGeometry::new(vessel)),
+        liquid,
+        spheres: None,
+        env: Environment::new(camera.forward, vessel.outer_bottom_z()),
+    };
+    render_scene(&scene, &camera, settings.antialiasing)
+}
+
+/// How the particle view colours and sizes particles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleStyle<'a> {
+    /// The value of each particle (e.g. speed in m/s or density in kg/m³), same
+    /// length as the positions; missing or non-finite values are drawn grey.
+    pub values: &'a [f32],
+    /// The legend's title, e.g. `speed (m/s)`.
+    pub label: &'a str,
+    /// The values at the two ends of the colour map; the values' range if `None`.
+    pub range: Option<(f32, f32)>,
+    /// Sphere radius (m); about half the particle spacing if `None`.
+    pub radius_m: Option<f32>,
+}
+
+/// Renders the particle view: the particles at `positions` as shaded spheres coloured
+/// by `style.values`, inside the glass vessel, with a colour bar.
+pub fn render_particles(
+    vessel: &Vessel,
+    positions: &[Vec3],
+    style: &ParticleStyle<'_>,
+    settings: &RenderSettings,
+) -> Image {
+    let camera = settings.camera_for(vessel);
+    let range = style
+        .range
+        .filter(|(a, b)| a.is_finite() && b.is_finite() && b > a)
+        .unwrap_or_else(|| particles::value_range(style.values));
+    let colours: Vec<Vec3> = (0..positions.len())
+        .map(|i| {
+            let v = style.values.get(i).copied().unwrap_or(f32::NAN);
+            let s = (v - range.0) / (range.1 - range.0);
+            Vec3::from(particles::colour_map(s).map(shading::srgb_to_linear))
+        })
+        .collect();
+    let radius = style
+        .radius_m
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .unwrap_or_else(|| default_particle_radius(positions, vessel));
+    let scene = Scene {
+        vessel,
+        wall: Some(WallGeometry::new(vessel)),
+        liquid: None,
+        spheres: Some(SphereAccel::new(positions, &colours, radius)),
+        env: Environment::new(camera.forward, vessel.outer_bottom_z()),
+    };
+    let mut image = render_scene(&scene, &camera, settings.antialiasing);
+    particles::draw_legend(&mut image, style.label, range);
+    image
+}
+
+/// Half the spacing particles would have if they filled their bounding box, bounded
+/// to a sensible fraction of the vessel.
+fn default_particle_radius(positions: &[Vec3], vessel: &Vessel) -> f32 {
+    let finite: Vec<Vec3> = positions
+        .iter()
+        .copied()
+        .filter(|p| p.is_finite())
+        .collect();
+    let size = vessel.shape.inner_half_extent().max(1e-3);
+    if finite.is_empty() {
+        return 0.02 * size;
+    }
+    let b = Aabb::from_points(&finite)
+        .size()
+        .max(Vec3::splat(0.01 * size));
+    let spacing = (b.x * b.y * b.z / finite.len() as f32).cbrt();
+    (0.5 * spacing).clamp(0.004 * size, 0.1 * size)
+}
+
+/// One sample: display colour (tonemapped, linear) and the code of surfaces met.
+fn sample(scene: &Scene<'_>, camera: &Camera, x: f32, y: f32, k: usize) -> (Vec3, u32) {
+    let d = camera.ray_direction(x, y);
+    let (c, code) = scene.radiance(camera.eye_m, d, k);
+    (tonemap(c), code)
+}
+
+fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
+    let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+    let rows: Vec<Vec<(Vec3, u32)>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            (0..w)
+                .map(|x| match aa {
+                    Antialiasing::Full => {
+                        let mut acc = Vec3::ZERO;
+                        for (k, (dx, dy)) in RGSS.iter().enumerate() {
+                            acc += sample(scene, camera, x as f32 + dx, y as f32 + dy, k + 1).0;
+                        }
+                        (acc * 0.25, 0)
+                    }
+                    _ => sample(scene, camera, x as f32 + 0.5, y as f32 + 0.5, 0),
+                })
+                .collect()
+        })
+        .collect();
+    let differs = |a: &(Vec3, u32), b: &(Vec3, u32)| {
+        a.1 != b.1 || (a.0 - b.0).abs().max_element() > EDGE_THRESHOLD
+    };
+    let refined: Vec<Vec<Vec3>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            (0..w)
+                .map(|x| {
+                    let here = &rows[y][x];
+                    if aa != Antialiasing::Adaptive {
+                        return here.0;
+                    }
+                    let edge = (x > 0 && differs(here, &rows[y][x - 1]))
+                        || (x + 1 < w && differs(here, &rows[y][x + 1]))
+                        || (y > 0 && differs(here, &rows[y - 1][x]))
+                        || (y + 1 < h && differs(here, &rows[y + 1][x]));
+                    if !edge {
+                        return here.0;
+                    }
+                    let mut acc = here.0;
+                    for (k, (dx, dy)) in RGSS.iter().enumerate() {
+                        acc += sample(scene, camera, x as f32 + dx, y as f32 + dy, k + 1).0;
+                    }
+                    acc / 5.0
+                })
+                .collect()
+        })
+        .collect();
+    let mut rgb = Vec::with_capacity(w * h * 3);
+    for row in &refined {
+        for c in row {
+            rgb.extend_from_slice(&[
+                linear_to_srgb(c.x),
+                linear_to_srgb(c.y),
+                linear_to_srgb(c.z),
+            ]);
+        }
+    }
+    Image {
+        width: w as u32,
+        height: h as u32,
+        rgb,
     }
 }

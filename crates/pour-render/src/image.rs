@@ -1,0 +1,216 @@
+//! 8-bit RGB images: pixels, resampling, text, and atomic PNG files.
+
+use crate::error::{Error, Result};
+use crate::font;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// An 8-bit sRGB image, rows top to bottom, 3 bytes per pixel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    /// Width (pixels).
+    pub width: u32,
+    /// Height (pixels).
+    pub height: u32,
+    /// `width · height · 3` bytes, row-major, red-green-blue.
+    pub rgb: Vec<u8>,
+}
+
+impl Image {
+    /// An image filled with one colour.
+    pub fn new(width: u32, height: u32, fill: [u8; 3]) -> Image {
+        let n = width as usize * height as usize;
+        let mut rgb = Vec::with_capacity(n * 3);
+        for _ in 0..n {
+            rgb.extend_from_slice(&fill);
+        }
+        Image { width, height, rgb }
+    }
+
+    /// The pixel at column `x`, row `y`; black outside the image.
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        if x >= self.width || y >= self.height {
+            return [0; 3];
+        }
+        let i = (y as usize * self.width as usize + x as usize) * 3;
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    /// Sets the pixel at column `x`, row `y`; ignored outside the image.
+    pub fn set_pixel(&mut self, x: i64, y: i64, colour: [u8; 3]) {
+        if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
+            return;
+        }
+        let i = (y as usize * self.width as usize + x as usize) * 3;
+        self.rgb[i..i + 3].copy_from_slice(&colour);
+    }
+
+    /// Fills the rectangle with corner `(x, y)` and the given size, clipped to the image.
+    pub fn fill_rect(&mut self, x: i64, y: i64, width: i64, height: i64, colour: [u8; 3]) {
+        for yy in y.max(0)..(y + height).min(self.height as i64) {
+            for xx in x.max(0)..(x + width).min(self.width as i64) {
+                self.set_pixel(xx, yy, colour);
+            }
+        }
+    }
+
+    /// Copies `other` into this image with its top-left corner at `(x, y)`, clipped.
+    pub fn blit(&mut self, other: &Image, x: i64, y: i64) {
+        for yy in 0..other.height {
+            for xx in 0..other.width {
+                self.set_pixel(x + xx as i64, y + yy as i64, other.pixel(xx, yy));
+            }
+        }
+    }
+
+    /// Draws `text` in the built-in bitmap font with its top-left corner at `(x, y)`,
+    /// each font pixel a `scale × scale` block. Returns the width drawn (pixels).
+    pub fn draw_text(&mut self, text: &str, x: i64, y: i64, scale: u32, colour: [u8; 3]) -> i64 {
+        let s = scale.max(1) as i64;
+        let mut cx = x;
+        for ch in text.chars() {
+            let glyph = font::glyph(ch);
+            for (row, bits) in glyph.iter().enumerate() {
+                for col in 0..font::GLYPH_WIDTH {
+                    if bits & (1 << (font::GLYPH_WIDTH - 1 - col)) != 0 {
+                        self.fill_rect(cx + col as i64 * s, y + row as i64 * s, s, s, colour);
+                    }
+                }
+            }
+            cx += font::ADVANCE as i64 * s;
+        }
+        cx - x
+    }
+
+    /// This image resampled to `width × height` by area averaging (a box filter over
+    /// the source pixels each target pixel covers), so that shrinking does not alias.
+    pub fn resized(&self, width: u32, height: u32) -> Image {
+        if width == self.width && height == self.height {
+            return self.clone();
+        }
+        let mut out = Image::new(width, height, [0; 3]);
+        if self.width == 0 || self.height == 0 || width == 0 || height == 0 {
+            return out;
+        }
+        let sx = self.width as f64 / width as f64;
+        let sy = self.height as f64 / height as f64;
+        for y in 0..height {
+            let (y0, y1) = (y as f64 * sy, (y + 1) as f64 * sy);
+            for x in 0..width {
+                let (x0, x1) = (x as f64 * sx, (x + 1) as f64 * sx);
+                let mut acc = [0.0f64; 3];
+                let mut weight = 0.0;
+                let mut yy = y0.floor() as u32;
+                while (yy as f64) < y1 && yy < self.height {
+                    let wy = (y1.min(yy as f64 + 1.0) - y0.max(yy as f64)).max(0.0);
+                    let mut xx = x0.floor() as u32;
+                    while (xx as f64) < x1 && xx < self.width {
+                        let wx = (x1.min(xx as f64 + 1.0) - x0.max(xx as f64)).max(0.0);
+                        let p = self.pixel(xx, yy);
+                        for c in 0..3 {
+                            acc[c] += wx * wy * p[c] as f64;
+                        }
+                        weight += wx * wy;
+                        xx += 1;
+                    }
+                    yy += 1;
+                }
+                let w = weight.max(1e-12);
+                let colour = acc.map(|a| (a / w).round().clamp(0.0, 255.0) as u8);
+                out.set_pixel(x as i64, y as i64, colour);
+            }
+        }
+        out
+    }
+
+    /// The image encoded as PNG bytes.
+    pub fn png_bytes(&self) -> Result<Vec<u8>> {
+        let mut bytes = Vec::new();
+        self.encode_png(&mut bytes, Path::new("<memory>"))?;
+        Ok(bytes)
+    }
+
+    fn encode_png(&self, w: impl Write, path: &Path) -> Result<()> {
+        let err = |e: png::EncodingError| Error::Png {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let mut encoder = png::Encoder::new(w, self.width, self.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(err)?;
+        writer.write_image_data(&self.rgb).map_err(err)?;
+        writer.finish().map_err(err)
+    }
+
+    /// Writes the image as a PNG file atomically: into a temporary file beside `path`,
+    /// then renamed over it, so that a reader never sees half a picture.
+    pub fn write_png(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let bytes = self.png_bytes().map_err(|e| match e {
+            Error::Png { message, .. } => Error::Png {
+                path: path.to_path_buf(),
+                message,
+            },
+            other => other,
+        })?;
+        write_atomically(path, &bytes)
+    }
+}
+
+/// The temporary name beside `path` that [`write_atomically`] writes first.
+fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = temporary_path(path);
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resize_averages_areas() {
+        let mut img = Image::new(4, 2, [0; 3]);
+        img.fill_rect(0, 0, 2, 2, [200, 100, 0]);
+        let small = img.resized(2, 1);
+        assert_eq!(small.pixel(0, 0), [200, 100, 0]);
+        assert_eq!(small.pixel(1, 0), [0, 0, 0]);
+        let half = img.resized(1, 1);
+        assert_eq!(half.pixel(0, 0), [100, 50, 0]);
+    }
+
+    #[test]
+    fn png_round_trip_writes_atomically() {
+        let dir = std::env::temp_dir().join(format!("pour-render-png-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("a.png");
+        let img = Image::new(3, 2, [1, 2, 3]);
+        img.write_png(&path).unwrap();
+        assert!(!temporary_path(&path).exists());
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(bytes, img.png_bytes().unwrap());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn write_into_missing_folder_names_the_file() {
+        let err = Image::new(1, 1, [0; 3])
+            .write_png("/nonexistent-folder-xyz/a.png")
+            .unwrap_err();
+        assert!(err.to_string().contains("nonexistent-folder-xyz"));
+    }
+}

@@ -1,0 +1,519 @@
+//! Light transport: the liquid's look, the studio environment, and the tracer that
+//! follows one camera ray through glass walls, liquid, particles and the floor.
+//!
+//! Models: Fresnel reflectance by Schlick (1994); absorption in the liquid and in the
+//! glass by Beer–Lambert, with a constant in-scattered colour so that deep liquid keeps
+//! its body colour instead of turning black; Snell refraction at the liquid surface;
+//! specular highlights by Blinn–Phong (Blinn 1977). Glass walls are thin, so rays pass
+//! them unbent (their refraction would shift the picture by about the wall thickness).
+
+use crate::bvh::{MeshAccel, SphereAccel};
+use crate::vessel_geometry::{Span, WallGeometry};
+use glam::Vec3;
+use pour::vessel::Vessel;
+
+/// How a liquid looks: its absorption, its body colour and its refractive index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LiquidLook {
+    /// Fraction of red, green and blue light (linear) that passes through
+    /// `reference_depth_m` of liquid (Beer–Lambert: `T(d) = T_ref^(d / d_ref)`).
+    pub transmittance_rgb: [f32; 3],
+    /// The depth at which `transmittance_rgb` holds (m).
+    pub reference_depth_m: f32,
+    /// Linear colour of the light the liquid scatters towards the eye where it is
+    /// deep (its body colour under the studio light).
+    pub body_rgb: [f32; 3],
+    /// Refractive index (water 1.33).
+    pub refractive_index: f32,
+}
+
+/// sRGB byte to linear intensity.
+pub fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear intensity to an sRGB byte.
+pub fn linear_to_srgb(c: f32) -> u8 {
+    let c = if c.is_finite() {
+        c.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+impl LiquidLook {
+    /// Red wine: deep, nearly opaque through the bulk of a glass, ruby where thin.
+    pub fn red_wine() -> LiquidLook {
+        LiquidLook {
+            transmittance_rgb: [0.5, 0.012, 0.03],
+            reference_depth_m: 0.05,
+            body_rgb: [0.11, 0.003, 0.008],
+            refractive_index: 1.34,
+        }
+    }
+
+    /// Water: pale and clear, faintly blue-green through large depths.
+    pub fn water() -> LiquidLook {
+        LiquidLook {
+            transmittance_rgb: [0.80, 0.93, 0.96],
+            reference_depth_m: 0.5,
+            body_rgb: [0.03, 0.05, 0.06],
+            refractive_index: 1.33,
+        }
+    }
+
+    /// A liquid of sRGB colour `rgb`: that colour is what light keeps after 0.1 m of
+    /// it, and a darker shade of it is its body colour.
+    pub fn from_rgb(rgb: [u8; 3]) -> LiquidLook {
+        let lin = rgb.map(srgb_to_linear);
+        LiquidLook {
+            transmittance_rgb: lin,
+            reference_depth_m: 0.1,
+            body_rgb: lin.map(|c| 0.2 * c),
+            refractive_index: 1.33,
+        }
+    }
+
+    /// Absorption coefficient per channel (1/m).
+    pub fn absorption_per_m(&self) -> Vec3 {
+        let d = if self.reference_depth_m.is_finite() && self.reference_depth_m > 0.0 {
+            self.reference_depth_m
+        } else {
+            0.1
+        };
+        Vec3::from(self.transmittance_rgb.map(|t| {
+            let t = if t.is_finite() {
+                t.clamp(1e-4, 1.0)
+            } else {
+                0.5
+            };
+            -t.ln() / d
+        }))
+    }
+
+    fn ior(&self) -> f32 {
+        if self.refractive_index.is_finite() {
+            self.refractive_index.clamp(1.0, 3.0)
+        } else {
+            1.33
+        }
+    }
+
+    fn body(&self) -> Vec3 {
+        Vec3::from(self.body_rgb.map(|c| {
+            if c.is_finite() {
+                c.clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        }))
+    }
+}
+
+/// Schlick's (1994) approximation of Fresnel reflectance at incidence cosine `cos`
+/// between media of refractive index ratio `ior`.
+pub fn schlick(cos: f32, ior: f32) -> f32 {
+    let r0 = ((ior - 1.0) / (ior + 1.0)).powi(2);
+    let m = (1.0 - cos.clamp(0.0, 1.0)).powi(5);
+    r0 + (1.0 - r0) * m
+}
+
+/// Mirror direction of `d` about unit `n`.
+fn reflect(d: Vec3, n: Vec3) -> Vec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// Snell refraction of unit `d` through unit `n` (facing against `d`) with index ratio
+/// `eta = n_from / n_to`; `None` on total internal reflection.
+fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = -d.dot(n);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    (k >= 0.0).then(|| (eta * d + (eta * cos_i - k.sqrt()) * n).normalize())
+}
+
+fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Glass: refractive index and absorption (1/m) — slightly green, as soda-lime glass
+/// is, which darkens the walls where the eye looks along them (the silhouette).
+const GLASS_IOR: f32 = 1.5;
+const GLASS_ABSORPTION_PER_M: Vec3 = Vec3::new(2.2, 1.5, 1.8);
+/// Offset of a ray's new origin past the surface it left (m).
+const EPS_M: f32 = 1e-4;
+/// Most surfaces one camera ray passes (glass, liquid) before it is cut off.
+const MAX_EVENTS: usize = 14;
+
+/// The studio: a sky gradient with a large soft box (the key light) and a vertical
+/// strip light, both of which the glass and the liquid reflect.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Environment {
+    /// Unit direction towards the key light.
+    pub light_dir: Vec3,
+    /// Unit horizontal directions towards the strip lights and the back soft box.
+    strip_dir: Vec3,
+    fill_dir: Vec3,
+    back_dir: Vec3,
+    box_dir: Vec3,
+    floor_z: f32,
+}
+
+impl Environment {
+    /// The studio lit from the camera's upper left, slightly from behind the subject,
+    /// with the strip light on the camera's right.
+    pub(crate) fn new(camera_forward: Vec3, floor_z: f32) -> Environment {
+        let f = Vec3::new(camera_forward.x, camera_forward.y, 0.0).normalize_or(Vec3::Y);
+        let left = Vec3::Z.cross(f);
+        let light_dir = (0.35 * f + 0.75 * left + 1.25 * Vec3::Z).normalize();
+        let strip_dir = (-0.9 * f - 0.9 * left).normalize();
+        let fill_dir = (-0.7 * f + 1.0 * left).normalize();
+        let box_dir = (f - 0.2 * left).normalize();
+        Environment {
+            light_dir,
+            strip_dir,
+            fill_dir,
+            back_dir: f,
+            box_dir,
+            floor_z,
+        }
+    }
+
+    /// Radiance (linear) seen along unit direction `d` with nothing in the way.
+    pub(crate) fn sky(&self, d: Vec3) -> Vec3 {
+        let horizon = Vec3::new(0.62, 0.63, 0.66);
+        let zenith = Vec3::new(0.12, 0.16, 0.25);
+        let mut c = if d.z < 0.0 {
+            // Below the horizon a reflected ray sees the floor, far and unshadowed.
+            let ground = Vec3::new(0.30, 0.29, 0.28);
+            ground.lerp(horizon, smoothstep(-0.25, 0.0, d.z))
+        } else {
+            horizon.lerp(zenith, d.z.powf(0.4))
+        };
+        c += Vec3::splat(24.0) * smoothstep(0.975, 0.99, d.dot(self.light_dir));
+        // Tall strip lights beside the camera, which walls reflect as vertical streaks,
+        // and a wide soft box behind the subject, which the rim and the liquid's free
+        // surface reflect.
+        let h = Vec3::new(d.x, d.y, 0.0).normalize_or_zero();
+        for (dir, strength, half_width) in
+            [(self.strip_dir, 10.0, 0.07), (self.fill_dir, 4.0, 0.05)]
+        {
+            let across = h.dot(Vec3::Z.cross(dir)).abs();
+            if h.dot(dir) > 0.0 {
+                c += Vec3::splat(strength)
+                    * (1.0 - smoothstep(half_width, half_width + 0.04, across))
+                    * smoothstep(-0.6, -0.45, d.z)
+                    * (1.0 - smoothstep(0.5, 0.65, d.z));
+            }
+        }
+        let band = smoothstep(0.16, 0.24, d.z) * (1.0 - smoothstep(0.45, 0.55, d.z));
+        c += Vec3::splat(0.5) * smoothstep(0.88, 0.95, h.dot(self.back_dir)) * band;
+        c += Vec3::splat(3.0) * smoothstep(0.990, 0.996, h.dot(self.box_dir)) * band;
+        c
+    }
+
+    /// Blinn–Phong highlight of the key light on a surface of normal `n` seen along `d`.
+    fn highlight(&self, n: Vec3, d: Vec3, exponent: f32, strength: f32) -> Vec3 {
+        let h = (self.light_dir - d).normalize_or_zero();
+        Vec3::splat(strength * n.dot(h).max(0.0).powf(exponent))
+    }
+}
+
+/// What a frame holds: the vessel, optionally a liquid and optionally particles.
+pub(crate) struct Scene<'a> {
+    pub vessel: &'a Vessel,
+    pub wall: Option<WallGeometry>,
+    pub liquid: Option<(MeshAccel<'a>, LiquidLook)>,
+    pub spheres: Option<SphereAccel>,
+    pub env: Environment,
+}
+
+/// The kind of surface a ray met, for anti-aliasing edge detection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Event {
+    Sky = 1,
+    Floor = 2,
+    Glass = 3,
+    Liquid = 4,
+    Sphere = 5,
+}
+
+/// Offsets of the light direction for the shadow ray of each sample: the key light is
+/// a disc, so samples see slightly different shadows, which softens their edges.
+const LIGHT_JITTER: [(f32, f32); 5] = [
+    (0.0, 0.0),
+    (0.04, 0.015),
+    (-0.015, 0.04),
+    (-0.04, -0.015),
+    (0.015, -0.04),
+];
+
+impl Scene<'_> {
+    /// The radiance (linear) along the ray from `o` in unit direction `d`, and a code
+    /// of the first surfaces it met. `sample` selects the shadow ray's light offset.
+    pub(crate) fn radiance(&self, mut o: Vec3, mut d: Vec3, sample: usize) -> (Vec3, u32) {
+        let mut acc = Vec3::ZERO;
+        let mut throughput = Vec3::ONE;
+        let mut in_liquid = false;
+        let mut code = 0u32;
+        for event_index in 0..MAX_EVENTS {
+            let floor_t = if d.z < -1e-6 {
+                (self.env.floor_z - o.z) / d.z
+            } else {
+                f32::INFINITY
+            };
+            let floor_t = if floor_t > EPS_M {
+                floor_t
+            } else {
+                f32::INFINITY
+            };
+            let span = self.wall.as_ref().and_then(|w| w.spans(o, d, EPS_M)[0]);
+            let wall_t = span.map_or(f32::INFINITY, |s| s.t0.max(0.0));
+            let mut nearest = floor_t.min(wall_t);
+            let mesh_hit = self
+                .liquid
+                .as_ref()
+                .and_then(|(m, _)| m.intersect(o, d, EPS_M, nearest));
+            if let Some(h) = mesh_hit {
+                nearest = h.t;
+            }
+            let sphere_hit = self
+                .spheres
+                .as_ref()
+                .and_then(|s| s.intersect(o, d, EPS_M, nearest));
+            let event = if sphere_hit.is_some() {
+                Event::Sphere
+            } else if mesh_hit.is_some() {
+                Event::Liquid
+            } else if wall_t < floor_t {
+                Event::Glass
+            } else if floor_t.is_finite() {
+                Event::Floor
+            } else {
+                Event::Sky
+            };
+            if event_index < 3 {
+                code = code * 8 + event as u32;
+            }
+            let distance = match event {
+                Event::Sphere => sphere_hit.map_or(0.0, |h| h.t),
+                Event::Liquid => mesh_hit.map_or(0.0, |h| h.t),
+                Event::Glass => wall_t,
+                Event::Floor => floor_t,
+                Event::Sky => 2.0,
+            };
+            if in_liquid && let Some((_, look)) = &self.liquid {
+                let t = (-look.absorption_per_m() * distance.min(2.0)).exp();
+                acc += throughput * (Vec3::ONE - t) * look.body();
+                throughput *= t;
+            }
+            match event {
+                Event::Sky => {
+                    acc += throughput * self.env.sky(d);
+                    break;
+                }
+                Event::Floor => {
+                    let p = o + d * floor_t;
+                    acc += throughput * self.floor(p, d, floor_t, sample);
+                    break;
+                }
+                Event::Sphere => {
+                    let h = sphere_hit.expect("sphere event has a hit");
+                    let n = h.normal;
+                    let diffuse = 0.35 + 0.75 * n.dot(self.env.light_dir).max(0.0);
+                    acc += throughput * (h.colour * diffuse + self.env.highlight(n, d, 60.0, 0.35));
+                    break;
+                }
+                Event::Glass => {
+                    let s = span.expect("glass event has a span");
+                    let (through, next) =
+                        self.pass_glass(s, o, d, !in_liquid, &mut acc, throughput);
+                    throughput *= through;
+                    o = next;
+                }
+                Event::Liquid => {
+                    let Some((_, look)) = &self.liquid else { break };
+                    let h = mesh_hit.expect("liquid event has a hit");
+                    let p = o + d * h.t;
+                    let ior = look.ior();
+                    let mut n = if h.entering { h.normal } else { -h.normal };
+                    if n.dot(d) > 0.0 {
+                        n = -n;
+                    }
+                    let f = schlick(-d.dot(n), ior);
+                    let eta = if h.entering { 1.0 / ior } else { ior };
+                    if h.entering {
+                        let r = reflect(d, n);
+                        acc += throughput
+                            * f
+                            * (self.env.sky(r) + self.env.highlight(n, d, 180.0, 4.0));
+                    }
+                    match refract(d, n, eta) {
+                        Some(t) => {
+                            throughput *= 1.0 - f;
+                            d = t;
+                            in_liquid = h.entering;
+                        }
+                        None => d = reflect(d, n),
+                    }
+                    o = p + d * EPS_M;
+                }
+            }
+            if throughput.max_element() < 2e-3 {
+                break;
+            }
+        }
+        (acc, code)
+    }
+
+    /// One pass through a glass wall: adds the reflection at the entry (if the ray
+    /// comes from air) to `acc`, and returns the fraction transmitted and where the ray
+    /// continues.
+    fn pass_glass(
+        &self,
+        s: Span,
+        o: Vec3,
+        d: Vec3,
+        from_air: bool,
+        acc: &mut Vec3,
+        throughput: Vec3,
+    ) -> (Vec3, Vec3) {
+        let t0 = s.t0.max(0.0);
+        let cos0 = (-d.dot(s.n0)).abs();
+        let cos1 = d.dot(s.n1).abs();
+        let ior_in = if from_air {
+            GLASS_IOR
+        } else {
+            GLASS_IOR / 1.33
+        };
+        let f0 = if s.t0 > 0.0 {
+            schlick(cos0, ior_in)
+        } else {
+            0.0
+        };
+        let f1 = schlick(cos1, GLASS_IOR);
+        if s.t0 > 0.0 && from_air {
+            let n = if s.n0.dot(d) < 0.0 { s.n0 } else { -s.n0 };
+            let r = reflect(d, n);
+            *acc += throughput
+                * (f0 * self.env.sky(r) + self.env.highlight(n, d, 400.0, 2.5 * f0 / 0.04));
+        }
+        let length = (s.t1 - t0).max(0.0);
+        let through = (1.0 - f0) * (1.0 - f1) * (-GLASS_ABSORPTION_PER_M * length).exp();
+        (through, o + d * (s.t1 + EPS_M))
+    }
+
+    /// The floor at `p` seen along `d` from `distance` away: lit by the key light
+    /// through whatever stands in its way, darkened where it touches the vessel, and
+    /// fading into the horizon far away.
+    fn floor(&self, p: Vec3, d: Vec3, distance: f32, sample: usize) -> Vec3 {
+        let tile = 0.2;
+        let checker =
+            ((p.x / tile).floor() as i64 + (p.y / tile).floor() as i64).rem_euclid(2) as f32;
+        let albedo = Vec3::new(0.40, 0.39, 0.37) * (0.95 + 0.05 * checker);
+        let l = self.env.light_dir;
+        let (jx, jy) = LIGHT_JITTER[sample % LIGHT_JITTER.len()];
+        let u = l.cross(Vec3::Z).normalize_or(Vec3::X);
+        let v = u.cross(l);
+        let ls = (l + jx * u + jy * v).normalize();
+        let shadow = self.shadow(p, ls);
+        // Contact darkening: ambient light is blocked close to the vessel's outside.
+        let gap = self.vessel.wall_sdf(p + Vec3::Z * 0.002).max(0.0);
+        let ao = (1.0 - 0.6 * (-gap / 0.025).exp()) * (1.0 - 0.25 * (-gap / 0.12).exp());
+        let lit = albedo * (0.42 * ao + 0.95 * l.z.max(0.0) * shadow);
+        let fog = 1.0 - (-distance / 9.0).exp();
+        lit.lerp(
+            self.env.sky(Vec3::new(d.x, d.y, 0.0).normalize_or(Vec3::X)),
+            fog,
+        )
+    }
+
+    /// The fraction (per channel) of key light that reaches `p` along `l`: glass
+    /// passes most of it, liquid absorbs by its depth along the way (Beer–Lambert).
+    fn shadow(&self, p: Vec3, l: Vec3) -> Vec3 {
+        let mut t = Vec3::ONE;
+        if let Some(w) = &self.wall {
+            for s in w.spans(p, l, EPS_M).into_iter().flatten() {
+                let length = s.t1 - s.t0.max(0.0);
+                t *= 0.84 * (-GLASS_ABSORPTION_PER_M * length).exp();
+            }
+        }
+        if let Some((mesh, look)) = &self.liquid {
+            let mut o = p;
+            let mut depth = 0.0;
+            for _ in 0..8 {
+                let Some(h) = mesh.intersect(o, l, EPS_M, 10.0) else {
+                    break;
+                };
+                if !h.entering {
+                    depth += h.t;
+                }
+                o += l * (h.t + EPS_M);
+            }
+            t *= (-look.absorption_per_m() * depth.min(2.0)).exp()
+                * if depth > 0.0 { 0.9 } else { 1.0 };
+        }
+        if let Some(s) = &self.spheres
+            && s.intersect(p, l, EPS_M, 10.0).is_some()
+        {
+            t *= 0.25;
+        }
+        t
+    }
+}
+
+/// Tone mapping: Narkowicz's (2015) fit of the ACES filmic curve, so that highlights
+/// roll off instead of clipping; returns display-linear values in `[0, 1]`.
+pub(crate) fn tonemap(c: Vec3) -> Vec3 {
+    let x = c.max(Vec3::ZERO) * 0.8;
+    let x = if x.is_finite() { x } else { Vec3::ZERO };
+    ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(Vec3::ZERO, Vec3::ONE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schlick_limits() {
+        assert!((schlick(1.0, 1.5) - 0.04).abs() < 1e-6);
+        assert!((schlick(0.0, 1.5) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn refraction_obeys_snell() {
+        let n = Vec3::Z;
+        let d = Vec3::new(0.6, 0.0, -0.8);
+        let t = refract(d, n, 1.0 / 1.33).unwrap();
+        assert!((t.x - 0.6 / 1.33).abs() < 1e-5);
+        assert!(refract(Vec3::new(0.9, 0.0, -0.435_889_9), n, 1.5).is_none());
+    }
+
+    #[test]
+    fn srgb_round_trip_and_presets() {
+        for b in [0u8, 1, 50, 128, 200, 255] {
+            assert_eq!(linear_to_srgb(srgb_to_linear(b)), b);
+        }
+        let wine = LiquidLook::red_wine().absorption_per_m();
+        assert!(wine.x < wine.y && wine.x < wine.z, "wine lets red through");
+        let water = LiquidLook::water().absorption_per_m();
+        assert!(water.max_element() < 1.0);
+        let nan = LiquidLook {
+            transmittance_rgb: [f32::NAN; 3],
+            reference_depth_m: 0.0,
+            ..LiquidLook::water()
+        };
+        assert!(nan.absorption_per_m().is_finite());
+    }
+}
