@@ -39,6 +39,24 @@ pub fn srgb_to_linear(c: u8) -> f32 {
 
 /// Linear intensity to an sRGB byte.
 pub fn linear_to_srgb(c: f32) -> u8 {
+    static TABLE: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        (0..SRGB_TABLE_SIZE)
+            .map(|i| linear_to_srgb_exact(i as f32 / (SRGB_TABLE_SIZE - 1) as f32))
+            .collect()
+    });
+    let c = if c.is_finite() {
+        c.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    table[(c * (SRGB_TABLE_SIZE - 1) as f32 + 0.5) as usize]
+}
+
+/// Entries of the linear-to-sRGB table: fine enough that every byte is reached.
+const SRGB_TABLE_SIZE: usize = 1 << 14;
+
+fn linear_to_srgb_exact(c: f32) -> u8 {
     let c = if c.is_finite() {
         c.clamp(0.0, 1.0)
     } else {
@@ -151,6 +169,8 @@ fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
 /// is, which darkens the walls where the eye looks along them (the silhouette).
 const GLASS_IOR: f32 = 1.5;
 const GLASS_ABSORPTION_PER_M: Vec3 = Vec3::new(2.2, 1.5, 1.8);
+/// The sky's colour at the horizon, into which the floor fades far away.
+const HORIZON: Vec3 = Vec3::new(0.62, 0.63, 0.66);
 /// Offset of a ray's new origin past the surface it left (m).
 const EPS_M: f32 = 1e-4;
 /// Most surfaces one camera ray passes (glass, liquid) before it is cut off.
@@ -192,7 +212,7 @@ impl Environment {
 
     /// Radiance (linear) seen along unit direction `d` with nothing in the way.
     pub(crate) fn sky(&self, d: Vec3) -> Vec3 {
-        let horizon = Vec3::new(0.62, 0.63, 0.66);
+        let horizon = HORIZON;
         let zenith = Vec3::new(0.12, 0.16, 0.25);
         let mut c = if d.z < 0.0 {
             // Below the horizon a reflected ray sees the floor, far and unshadowed.
@@ -325,7 +345,7 @@ impl Scene<'_> {
                 }
                 Event::Floor => {
                     let p = o + d * floor_t;
-                    acc += throughput * self.floor(p, d, floor_t, sample);
+                    acc += throughput * self.floor(p, floor_t, sample);
                     break;
                 }
                 Event::Sphere => {
@@ -414,10 +434,10 @@ impl Scene<'_> {
         (through, o + d * (s.t1 + EPS_M))
     }
 
-    /// The floor at `p` seen along `d` from `distance` away: lit by the key light
+    /// The floor at `p` seen from `distance` away: lit by the key light
     /// through whatever stands in its way, darkened where it touches the vessel, and
     /// fading into the horizon far away.
-    fn floor(&self, p: Vec3, d: Vec3, distance: f32, sample: usize) -> Vec3 {
+    fn floor(&self, p: Vec3, distance: f32, sample: usize) -> Vec3 {
         let tile = 0.2;
         let checker =
             ((p.x / tile).floor() as i64 + (p.y / tile).floor() as i64).rem_euclid(2) as f32;
@@ -433,10 +453,7 @@ impl Scene<'_> {
         let ao = (1.0 - 0.6 * (-gap / 0.025).exp()) * (1.0 - 0.25 * (-gap / 0.12).exp());
         let lit = albedo * (0.42 * ao + 0.95 * l.z.max(0.0) * shadow);
         let fog = 1.0 - (-distance / 9.0).exp();
-        lit.lerp(
-            self.env.sky(Vec3::new(d.x, d.y, 0.0).normalize_or(Vec3::X)),
-            fog,
-        )
+        lit.lerp(HORIZON, fog)
     }
 
     /// The fraction (per channel) of key light that reaches `p` along `l`: glass

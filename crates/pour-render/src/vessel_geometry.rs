@@ -189,12 +189,19 @@ pub struct WallGeometry {
     shape: VesselShape,
     thickness_m: f32,
     rim_local_z: f32,
+    /// The wall's bounding box (local frame), a cheap first test for every ray.
+    bounds_min: Vec3,
+    bounds_max: Vec3,
 }
 
 impl WallGeometry {
     /// The wall of `vessel`.
     pub fn new(vessel: &Vessel) -> WallGeometry {
+        let e = vessel.outer_half_extent() + 1e-4;
+        let t = vessel.wall_thickness_m.max(0.0);
         WallGeometry {
+            bounds_min: Vec3::new(-e, -e, -t - 1e-4),
+            bounds_max: Vec3::new(e, e, vessel.shape.inner_depth() + 1e-4),
             origin: Vec3::new(
                 vessel.position_m.x,
                 vessel.position_m.y,
@@ -228,6 +235,12 @@ impl WallGeometry {
     /// first, with the wall's outward normals; only those ending after `t_min`.
     pub fn spans(&self, origin: Vec3, dir: Vec3, t_min: f32) -> [Option<Span>; 2] {
         let o = origin - self.origin;
+        let inv = dir.recip();
+        let (a, b) = ((self.bounds_min - o) * inv, (self.bounds_max - o) * inv);
+        let (near, far) = (a.min(b).max_element(), a.max(b).min_element());
+        if near > far || far <= t_min {
+            return [None, None];
+        }
         let outer =
             self.solid(o, dir, self.thickness_m)
                 .clip_plane(o, dir, Vec3::Z, self.rim_local_z);
