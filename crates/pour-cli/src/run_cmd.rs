@@ -5,6 +5,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use pour::io::ply::write_particle_frame;
 use pour::neighbors::NeighborMethod;
+use pour::preset::Preset;
 use pour::scene::{Overrides, Scene};
 use pour::simulation::Simulation;
 use pour::summary::RunSummary;
@@ -33,9 +34,19 @@ pub struct RunArgs {
     /// Neighbour search: `exact` or the paper's `paper-block`.
     #[arg(long, value_parser = parse_neighbors)]
     pub neighbors: Option<NeighborMethod>,
+    /// Liquid preset, replacing the scene's: `paper`.
+    #[arg(long, value_parser = parse_preset)]
+    pub preset: Option<Preset>,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+}
+
+fn parse_preset(s: &str) -> Result<Preset, String> {
+    match s {
+        "paper" => Ok(Preset::Paper),
+        _ => Err(format!("`{s}`: expected `paper`")),
+    }
 }
 
 fn parse_neighbors(s: &str) -> Result<NeighborMethod, String> {
@@ -69,6 +80,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         duration_s: args.duration,
         fps: args.fps,
         neighbors: args.neighbors,
+        preset: args.preset,
     };
     let scene = load_scene(&args.scene, &overrides)?;
     let out = args

@@ -165,6 +165,8 @@ pub struct Overrides {
     pub fps: Option<f64>,
     /// Neighbour search.
     pub neighbors: Option<NeighborMethod>,
+    /// Liquid preset, replacing the scene's.
+    pub preset: Option<Preset>,
 }
 
 /// The built-in scenes: name, TOML text.

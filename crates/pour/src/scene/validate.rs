@@ -178,7 +178,7 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         neighbors,
         time_step_s,
         liquid: Liquid {
-            preset: raw.liquid.preset.unwrap_or_default(),
+            preset: overrides.preset.or(raw.liquid.preset).unwrap_or_default(),
             colour_name: colour.0,
             colour_rgb: colour.1,
             params,
