@@ -2,7 +2,9 @@
 //! library. [`run`] is what the binary calls, so tests call the same code users run.
 
 mod bench_cmd;
+mod frames;
 mod mesh_cmd;
+mod render_cmd;
 mod run_cmd;
 
 use anyhow::Result;
@@ -12,6 +14,7 @@ use std::process::ExitCode;
 
 pub use bench_cmd::BenchArgs;
 pub use mesh_cmd::MeshArgs;
+pub use render_cmd::RenderArgs;
 pub use run_cmd::RunArgs;
 
 /// Simulate liquid poured into vessels (SPH), reconstruct its surface, render it.
@@ -35,6 +38,8 @@ pub enum Command {
     Scenes,
     /// Reconstruct surface meshes from a particle file or a folder of frames.
     Mesh(MeshArgs),
+    /// Re-render the frames of a run's output folder.
+    Render(RenderArgs),
     /// Measure the speed of one SPH step and of the neighbour search.
     Bench(BenchArgs),
 }
@@ -62,6 +67,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
         }
         Command::Bench(args) => bench_cmd::run(&args),
         Command::Mesh(args) => mesh_cmd::run(&args),
+        Command::Render(args) => render_cmd::run(&args),
     }
 }
 

@@ -1,14 +1,15 @@
 //! `pour run`: simulate a scene and write its frames and summary.
 
-use anyhow::{Context, Result};
+use crate::frames::{FrameData, FrameSink, OutputChoice};
+use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pour::io::ply::write_particle_frame;
 use pour::neighbors::NeighborMethod;
 use pour::preset::Preset;
 use pour::scene::{Overrides, Scene};
 use pour::simulation::Simulation;
 use pour::summary::RunSummary;
+use pour_render::View;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -37,6 +38,15 @@ pub struct RunArgs {
     /// Liquid preset, replacing the scene's: `paper`.
     #[arg(long, value_parser = parse_preset)]
     pub preset: Option<Preset>,
+    /// Do not reconstruct surfaces (`surface/`).
+    #[arg(long)]
+    pub no_surface: bool,
+    /// Do not render pictures (`render/`, `pour.gif`, `contact_sheet.png`, `pour.mp4`).
+    #[arg(long)]
+    pub no_render: bool,
+    /// What the pictures show: `surface` or `particles`.
+    #[arg(long, default_value = "surface")]
+    pub view: View,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
@@ -87,15 +97,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scene.name));
-    let particles_dir = out.join("particles");
-    std::fs::create_dir_all(&particles_dir).with_context(|| {
-        format!(
-            "cannot create the output folder {}",
-            particles_dir.display()
-        )
-    })?;
-    remove_stale_frames(&particles_dir)?;
-
+    let choice = OutputChoice {
+        particles: true,
+        surface: !args.no_surface,
+        render: !args.no_render,
+        view: args.view,
+    };
+    let mut sink = FrameSink::new(&out, &scene, choice, scene.camera)?;
     let frames = scene.frame_count();
     let log = Log::new(frames as u64 + 1, args.quiet);
     log.line(&format!(
@@ -111,19 +119,29 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let fps = scene.fps;
     let mut sim = Simulation::new(scene);
     let started = Instant::now();
+    let mut sim_wall = 0.0;
     for frame in 0..=frames {
         let t = frame as f64 / fps;
+        let sim_started = Instant::now();
         sim.advance_to(t)?;
+        sim_wall += sim_started.elapsed().as_secs_f64();
         if frame == 0 {
             sim.refresh_density()?;
         }
-        let path = particles_dir.join(format!("frame_{frame:05}.ply"));
-        write_particle_frame(&path, sim.particles())?;
+        let p = sim.particles();
+        let data = FrameData {
+            position: &p.position,
+            velocity: &p.velocity,
+        };
+        sink.frame(frame, &data, Some(p))?;
         log.frame(frame, frames, sim.time_s(), sim.particles().len());
     }
     let wall = started.elapsed().as_secs_f64();
     log.finish();
-    let summary = RunSummary::of(&mut sim, frames + 1, wall);
+    for note in sink.finish()? {
+        log.line(&format!("pour: {note}"));
+    }
+    let summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
     let json = serde_json::to_string_pretty(&summary)?;
     let summary_path = out.join("summary.json");
     pour::io::write_atomic(&summary_path, |w| {
@@ -132,31 +150,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
         w.write_all(b"\n")
     })?;
     log.line(&format!(
-        "pour: done: {} steps in {:.1} s; {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
+        "pour: done in {wall:.1} s ({:.1} s simulating, {} steps); {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
+        sim_wall,
         summary.run.steps,
-        wall,
         summary.particle_count - summary.particles_outside_vessel,
         summary.particle_count,
         100.0 * summary.max_density_error,
         summary_path.display()
     ));
-    Ok(())
-}
-
-/// Removes `frame_NNNNN.*` files of an earlier run, so a shorter run leaves no old frames.
-pub fn remove_stale_frames(dir: &Path) -> Result<()> {
-    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let path = entry?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let stem = name.split('.').next().unwrap_or("");
-        if stem.len() == 11
-            && stem.starts_with("frame_")
-            && stem[6..].bytes().all(|b| b.is_ascii_digit())
-        {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("cannot remove {}", path.display()))?;
-        }
-    }
     Ok(())
 }
 

@@ -213,6 +213,13 @@ impl Scene {
         self.sources.iter().map(Source::count).sum()
     }
 
+    /// Signed distance to the solids of the scene (m), negative inside: the vessel's wall
+    /// and the floor. A lower bound of the true distance (1-Lipschitz), as surface
+    /// reconstruction and sphere tracing need.
+    pub fn solid_distance(&self, p: Vec3) -> f32 {
+        self.vessel.wall_sdf(p).min(p.z - self.domain.bounds.min.z)
+    }
+
     /// Number of output frames after the initial one.
     pub fn frame_count(&self) -> usize {
         (self.duration_s * self.fps).round() as usize

@@ -3,8 +3,52 @@
 
 use pour::scene::{Overrides, Scene};
 use pour::simulation::Simulation;
+use pour::surface::{SurfaceParams, reconstruct_surface};
+
+/// How far the enclosed volume of the resting liquid's mesh may be from Σ m/ρ_i. The
+/// paper liquid rests only three or four particles deep, and the poly6 density of its
+/// surface particles is low, so Σ m/ρ_i overstates its volume: measured ratios 0.84-0.87.
+const SURFACE_VOLUME_TOLERANCE: f64 = 0.2;
 
 const REST_S: f64 = 8.0;
+
+/// The surface of the liquid at rest: closed, and enclosing the particles' volume.
+fn check_surface(name: &str, scene: &Scene, p: &pour::particles::Particles) {
+    let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
+    let solid = |x: pour::math::Vec3| scene.solid_distance(x);
+    let mesh = reconstruct_surface(&p.position, &params, Some(&solid)).unwrap();
+    assert!(
+        mesh.is_closed_manifold(),
+        "{name}: mesh not closed: {:?}",
+        mesh.edge_defects()
+    );
+    let particle_volume: f64 = p
+        .density
+        .iter()
+        .map(|&rho| p.mass_kg as f64 / rho as f64)
+        .sum();
+    let ratio = mesh.volume() / particle_volume;
+    eprintln!(
+        "{name}: mesh volume {:.5} m³, particles N·m/ρ {particle_volume:.5} m³, ratio {ratio:.3}, {} triangles, {} components",
+        mesh.volume(),
+        mesh.triangles.len(),
+        mesh.connected_components()
+    );
+    assert!(
+        (ratio - 1.0).abs() < SURFACE_VOLUME_TOLERANCE,
+        "{name}: mesh volume / particle volume = {ratio:.3}"
+    );
+    // Nothing of the surface is inside the wall or below the floor.
+    let worst = mesh
+        .vertices
+        .iter()
+        .map(|&v| scene.solid_distance(v))
+        .fold(f32::INFINITY, f32::min);
+    assert!(
+        worst > -0.25 * params.cell_size_m,
+        "{name}: a surface vertex is {worst} m inside a wall"
+    );
+}
 
 fn run_to_rest(name: &str) {
     let overrides = Overrides {
@@ -14,7 +58,7 @@ fn run_to_rest(name: &str) {
     let scene = Scene::built_in(name, &overrides).unwrap();
     let vessel = scene.vessel;
     let n = scene.particle_count();
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene.clone());
     let mut peak_ke: f64 = 0.0;
     // Containment is checked at every frame, not only at the end.
     for frame in 1..=(REST_S as usize * 25) {
@@ -62,6 +106,7 @@ fn run_to_rest(name: &str) {
         ke < 0.02 * peak_ke && v_rms < 0.15,
         "{name}: not at rest after {REST_S} s: KE {ke:.3} J of peak {peak_ke:.3} J, v_rms = {v_rms:.3} m/s"
     );
+    check_surface(name, &scene, p);
     // The paper's liquid compresses a lot (K = 1.5), but it stays a liquid.
     let max_rho = p.density.iter().copied().fold(0.0f32, f32::max);
     assert!(

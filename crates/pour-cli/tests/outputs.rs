@@ -1,0 +1,147 @@
+//! `pour run` writes surfaces, pictures, the animation and the contact sheet; `pour
+//! render` re-renders a run; `--no-surface` and `--no-render` leave them out.
+
+use std::path::Path;
+use std::process::Command;
+
+fn pour(args: &[&str]) -> std::process::Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "pour {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// A small cube scene with a small camera, so that rendering is quick.
+fn scene_file(dir: &Path) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/cube.toml"
+    ))
+    .unwrap()
+    .replace("duration_s = 5.0", "duration_s = 0.5")
+    .replace("fps = 25", "fps = 14")
+        + "\n[camera]\nwidth_px = 160\nheight_px = 120\n";
+    let path = dir.join("small.toml");
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    (info.width, info.height)
+}
+
+fn gif_frames(path: &Path) -> usize {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::fs::File::open(path).unwrap())
+        .unwrap();
+    let mut n = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn run_writes_every_output_and_render_redoes_the_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path());
+    let out = dir.path().join("o");
+    let o = pour(&[
+        "run",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+        "--particles",
+        "500",
+    ]);
+    let log = String::from_utf8_lossy(&o.stderr);
+    let frames = 8; // 0.5 s at 14 fps: frames 0..=7
+    for f in 0..frames {
+        for file in [
+            format!("particles/frame_{f:05}.ply"),
+            format!("surface/frame_{f:05}.obj"),
+            format!("surface/frame_{f:05}.ply"),
+        ] {
+            assert!(out.join(&file).exists(), "missing {file}");
+        }
+        assert_eq!(
+            png_size(&out.join(format!("render/frame_{f:05}.png"))),
+            (160, 120)
+        );
+    }
+    assert!(!out.join(format!("render/frame_{frames:05}.png")).exists());
+    assert_eq!(gif_frames(&out.join("pour.gif")), frames);
+    let (w, h) = png_size(&out.join("contact_sheet.png"));
+    assert!(
+        w >= 6 * 320 && h >= 240 && w > 4 * h,
+        "contact sheet {w}x{h}"
+    );
+    // ffmpeg is optional and the log says which way it went.
+    assert!(log.contains("pour.mp4"), "{log}");
+    // A mesh file opens as OBJ: vertices, normals and faces.
+    let obj = std::fs::read_to_string(out.join("surface/frame_00007.obj")).unwrap();
+    assert!(obj.lines().any(|l| l.starts_with("v ")) && obj.lines().any(|l| l.starts_with("f ")));
+
+    // Re-render with the particle view at another size; the particle files stay.
+    let before = std::fs::read(out.join("particles/frame_00003.ply")).unwrap();
+    pour(&[
+        "render",
+        out.to_str().unwrap(),
+        "--view",
+        "particles",
+        "--width",
+        "200",
+        "--height",
+        "100",
+    ]);
+    assert_eq!(png_size(&out.join("render/frame_00003.png")), (200, 100));
+    assert_eq!(gif_frames(&out.join("pour.gif")), frames);
+    assert_eq!(
+        std::fs::read(out.join("particles/frame_00003.ply")).unwrap(),
+        before
+    );
+}
+
+#[test]
+fn no_surface_and_no_render_leave_them_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path());
+    let out = dir.path().join("o");
+    pour(&[
+        "run",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+        "--particles",
+        "200",
+        "--no-surface",
+        "--no-render",
+        "--quiet",
+    ]);
+    assert!(out.join("particles/frame_00000.ply").exists());
+    for gone in ["surface", "render", "pour.gif", "contact_sheet.png"] {
+        assert!(!out.join(gone).exists(), "{gone} written");
+    }
+}
+
+#[test]
+fn render_refuses_a_folder_that_is_not_a_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(["render", dir.path().to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("summary.json"));
+}
