@@ -3,49 +3,16 @@
 //! Both formats carry positions, per-vertex normals and triangles (counter-clockwise
 //! from outside), and open as they are in Blender, ParaView, trimesh and meshio.
 
+use super::write_atomic;
 use crate::error::{Error, Result};
 use crate::surface::TriangleMesh;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
-
-/// Writes a file atomically: `fill` writes into a temporary file beside `path`, which is
-/// then renamed over `path`, so readers never see a half-written file. On failure the
-/// temporary file is removed and `path` is left as it was.
-pub fn write_atomically(
-    path: &Path,
-    fill: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<()> {
-    let tmp = temporary_path(path);
-    let result = (|| {
-        let file = File::create(&tmp)?;
-        let mut out = BufWriter::with_capacity(1 << 20, file);
-        fill(&mut out)?;
-        let file = out.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
-}
-
-/// `dir/.name.tmp-PID`: hidden, in the same directory (so the rename stays on one file
-/// system), distinct per process.
-fn temporary_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "mesh".to_owned());
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
+use std::io::Write;
+use std::path::Path;
 
 /// Writes `mesh` as Wavefront OBJ: `v x y z`, `vn nx ny nz`, and `f a//a b//b c//c`
 /// lines (1-based indices).
 pub fn write_obj(path: &Path, mesh: &TriangleMesh) -> Result<()> {
-    write_atomically(path, |out| {
+    write_atomic(path, |out| {
         writeln!(out, "# pour surface mesh")?;
         writeln!(
             out,
@@ -75,7 +42,7 @@ pub fn write_obj(path: &Path, mesh: &TriangleMesh) -> Result<()> {
 /// Writes `mesh` as binary little-endian PLY: vertex `x y z nx ny nz` (float) and face
 /// `vertex_indices` (list uchar int). Missing normals are written as zero.
 pub fn write_ply(path: &Path, mesh: &TriangleMesh) -> Result<()> {
-    write_atomically(path, |out| {
+    write_atomic(path, |out| {
         write!(
             out,
             "ply\nformat binary_little_endian 1.0\ncomment pour surface mesh\n\
