@@ -276,7 +276,14 @@ impl Simulation {
                 p.position[i], p.velocity_half[i], p.density[i]
             )));
         }
-        let (max_err, _) = density_error(p, self.solver.params.rest_density_kg_m3);
+        // The max only: a mean would need a deterministic (allocating) sum every step.
+        let rho0 = self.solver.params.rest_density_kg_m3;
+        let max_err = p
+            .density
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&rho| ((rho - rho0).abs() / rho0) as f64)
+            .reduce(|| 0.0, f64::max);
         self.stats.max_density_error_seen = self.stats.max_density_error_seen.max(max_err);
         Ok(())
     }

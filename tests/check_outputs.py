@@ -1,0 +1,45 @@
+"""Checks that a `pour run` output folder opens as it is in Python's common readers.
+
+Usage: python3 tests/check_outputs.py OUT_DIR
+Reads the particle frames with plyfile and meshio, the surface meshes with trimesh and
+meshio, and checks counts against summary.json and that the last mesh is watertight.
+"""
+import json
+import pathlib
+import sys
+
+import meshio
+import numpy as np
+import plyfile
+import trimesh
+
+out = pathlib.Path(sys.argv[1])
+summary = json.loads((out / "summary.json").read_text())
+frames = sorted((out / "particles").glob("frame_*.ply"))
+assert len(frames) == summary["frames"], (len(frames), summary["frames"])
+
+last = frames[-1]
+ply = plyfile.PlyData.read(str(last))
+v = ply["vertex"]
+names = [p.name for p in v.properties]
+assert names == ["x", "y", "z", "vx", "vy", "vz", "density", "pressure"], names
+assert len(v) == summary["particle_count"]
+points = meshio.read(str(last)).points
+assert points.shape == (summary["particle_count"], 3)
+assert np.isfinite(points).all()
+
+meshes = sorted((out / "surface").glob("frame_*.obj"))
+assert len(meshes) == summary["frames"]
+for path in [meshes[-1], meshes[-1].with_suffix(".ply")]:
+    mesh = trimesh.load(str(path), force="mesh", process=False)
+    assert len(mesh.faces) > 0, path
+    # Welded meshes: trimesh's own merge must not change the vertex count.
+    merged = mesh.copy()
+    merged.merge_vertices()
+    assert len(merged.vertices) == len(mesh.vertices), path
+    assert mesh.is_watertight, f"{path} is not watertight"
+    assert mesh.is_winding_consistent, f"{path} has inconsistent winding"
+    assert mesh.volume > 0, f"{path} is inside out"
+    m = meshio.read(str(path))
+    assert m.cells_dict["triangle"].shape == (len(mesh.faces), 3)
+print(f"python readers: ok ({len(frames)} frames, last mesh {len(mesh.faces)} triangles, volume {mesh.volume:.4f} m^3)")
