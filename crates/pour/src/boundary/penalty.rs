@@ -97,12 +97,17 @@ impl PenaltyBoundary {
     pub fn acceleration(&self, x: Vec3, v: Vec3) -> Vec3 {
         let r2 = self.contact_radius * self.contact_radius;
         let mut nearest = (r2, usize::MAX);
-        self.grid.for_each_candidate(x, |b, x_b| {
-            let q2 = (x - x_b).length_squared();
-            if q2 < nearest.0 {
-                nearest = (q2, b);
-            }
-        });
+        // Every fixed particle is in or on the wall, so none is in reach of a particle
+        // farther than the contact radius from it: most particles skip the search.
+        let near_wall = self.vessel.wall_sdf(x) < self.contact_radius;
+        if near_wall {
+            self.grid.for_each_candidate(x, |b, x_b| {
+                let q2 = (x - x_b).length_squared();
+                if q2 < nearest.0 {
+                    nearest = (q2, b);
+                }
+            });
+        }
         let (mut w_sum, mut depth, mut normal) = (0.0, 0.0, Vec3::ZERO);
         if nearest.1 != usize::MAX {
             let side = self.fixed_normal[nearest.1];
