@@ -5,9 +5,13 @@
 //!
 //! ```text
 //! cargo run --release -p pour-bench -- surface
+//! cargo run --release -p pour-bench -- neighbors
+//! cargo run --release -p pour-bench -- paper-step
 //! ```
 
 mod cases;
+mod neighbors;
+mod paper_step;
 mod stats;
 mod surface;
 
@@ -25,10 +29,16 @@ struct Cli {
 enum Bench {
     /// Surface reconstruction: pour against splashsurf_lib on the same particles.
     Surface(surface::SurfaceArgs),
+    /// Neighbour search: pour's exact grid against splashsurf_lib on the same positions.
+    Neighbors(neighbors::NeighborArgs),
+    /// One step of pour's `paper` preset, as particle-steps per second, and its memory.
+    PaperStep(paper_step::PaperStepArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().bench {
         Bench::Surface(args) => surface::run(&args),
+        Bench::Neighbors(args) => neighbors::run(&args),
+        Bench::PaperStep(args) => paper_step::run(&args),
     }
 }

@@ -9,10 +9,15 @@
 //! - [`NeighborMethod::BruteForce`]: all pairs, O(N²), the oracle of the tests.
 //!
 //! Neighbour sets include the particle itself (the SPH density sum does).
+//!
+//! [`NeighborList`] caches the exact neighbour sets of all particles for the passes of
+//! one step.
 
 mod grid;
+mod list;
 
 pub use grid::{MAX_CELLS, UniformGrid, parallel_bounds};
+pub use list::{LIST_BLOCK, NeighborList};
 
 use crate::math::{Real, Vec3};
 use rayon::prelude::*;

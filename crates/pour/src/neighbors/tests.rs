@@ -110,3 +110,72 @@ fn paper_block_misses_and_extras_are_counted() {
     let none = compare_with_exact(&exact_search, &positions);
     assert_eq!((none.missed_pairs, none.extra_pairs), (0, 0));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn neighbor_list_equals_brute_force(
+        pts in prop::collection::vec((-1.0f32..1.0, -1.0f32..1.0, -0.5f32..0.5), 0..2600),
+        h in 0.05f32..0.4,
+    ) {
+        let positions: Vec<Vec3> = pts.into_iter().map(|(x, y, z)| Vec3::new(x, y, z)).collect();
+        let mut grid = NeighborSearch::new(NeighborMethod::Exact, h);
+        let mut brute = NeighborSearch::new(NeighborMethod::BruteForce, h);
+        prop_assert!(grid.update(&positions));
+        prop_assert!(brute.update(&positions));
+        let mut list = NeighborList::new();
+        list.build(&grid, &positions);
+        prop_assert_eq!(list.len(), positions.len());
+        let expected = neighbor_sets(&brute, &positions);
+        let mut pairs = 0;
+        for (i, &x) in positions.iter().enumerate() {
+            // Same order as the query, same set as brute force.
+            let mut visited = Vec::new();
+            grid.for_each_neighbor(x, &positions, |j, _, _| visited.push(j as u32));
+            prop_assert_eq!(list.neighbors(i), &visited[..]);
+            let mut set: Vec<usize> = list.neighbors(i).iter().map(|&j| j as usize).collect();
+            set.sort_unstable();
+            prop_assert_eq!(&set, &expected[i]);
+            pairs += set.len();
+        }
+        prop_assert_eq!(list.pair_count(), pairs);
+    }
+}
+
+#[test]
+fn neighbor_list_is_reused_and_independent_of_threads() {
+    let positions: Vec<Vec3> = (0..5000)
+        .map(|i| {
+            let f = i as f32;
+            Vec3::new(
+                (f * 0.618).fract(),
+                (f * 0.414).fract(),
+                (f * 0.732).fract(),
+            )
+        })
+        .collect();
+    let mut grid = NeighborSearch::new(NeighborMethod::Exact, 0.08);
+    assert!(grid.update(&positions));
+    let build = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut list = NeighborList::new();
+        pool.install(|| list.build(&grid, &positions));
+        (0..positions.len())
+            .map(|i| list.neighbors(i).to_vec())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(build(1), build(3));
+    // A second build over fewer particles forgets the first.
+    let mut list = NeighborList::new();
+    list.build(&grid, &positions);
+    let few = &positions[..100];
+    assert!(grid.update(few));
+    list.build(&grid, few);
+    assert_eq!(list.len(), 100);
+    let pairs: usize = (0..100).map(|i| list.neighbors(i).len()).sum();
+    assert_eq!(list.pair_count(), pairs);
+    assert!(list.neighbors(0).contains(&0));
+}

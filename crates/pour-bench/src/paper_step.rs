@@ -1,0 +1,119 @@
+//! One step of pour's `paper` preset (neighbour search, density, forces, integration) on
+//! a block of liquid settling in a cube vessel, as particle-steps per second, with the
+//! thread counts alternated on the same simulation, and the memory it takes.
+
+use crate::stats::{median, peak_rss_bytes, pool, timed};
+use pour::preset::PaperParams;
+use pour::scene::Scene;
+use pour::simulation::Simulation;
+
+/// Options of `pour-bench paper-step`.
+#[derive(clap::Args)]
+pub struct PaperStepArgs {
+    /// Particle counts to run.
+    #[arg(long, value_delimiter = ',', default_values_t = [10_000, 100_000, 1_000_000])]
+    pub sizes: Vec<usize>,
+    /// Thread counts, each in its own rayon pool, alternated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+    pub threads: Vec<usize>,
+    /// Timed repetitions per thread count (after warm-up steps).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+}
+
+/// A block of `n` particles at rest in a cube vessel just wide enough, `paper` preset
+/// (the liquid of a dam break at rest).
+fn block_scene(n: usize) -> anyhow::Result<Scene> {
+    let s = PaperParams::default().rest_spacing_m();
+    let side = (n as f32).cbrt().ceil() * s;
+    let text = format!(
+        "name = \"bench\"\nduration_s = 1.0\n[vessel]\nshape = \"cube\"\nwidth_m = {width}\n\
+         height_m = {height}\n[[source]]\nkind = \"block\"\ncenter_m = [0.0, 0.0, {z}]\n\
+         count = {n}\n",
+        width = side + 4.0 * s,
+        height = side + 4.0 * s,
+        z = 0.03 + 0.5 * side + s,
+    );
+    Ok(Scene::from_toml(&text, "<bench>", &Default::default())?)
+}
+
+/// Bytes of the per-particle arrays of the simulation (capacity).
+fn particle_bytes(sim: &Simulation) -> usize {
+    let p = sim.particles();
+    let v3 = std::mem::size_of::<glam::Vec3>();
+    v3 * (p.position.capacity()
+        + p.velocity.capacity()
+        + p.velocity_half.capacity()
+        + p.acceleration.capacity()
+        + p.normal.capacity())
+        + 4 * (p.density.capacity() + p.pressure.capacity())
+}
+
+/// Runs the benchmark and prints a table and one JSON line per size and thread count.
+pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
+    println!(
+        "paper step, block at rest in a cube vessel, {} repetitions per thread count",
+        args.reps
+    );
+    let pools: Vec<rayon::ThreadPool> = args
+        .threads
+        .iter()
+        .map(|&t| pool(t))
+        .collect::<anyhow::Result<_>>()?;
+    println!();
+    println!(
+        "| particles | threads | step median (ms) | particle-steps/s | ns per particle-step | particle arrays (MiB) | peak RSS (MiB) |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    let mut json = Vec::new();
+    for &n in &args.sizes {
+        let mut sim = Simulation::new(block_scene(n)?);
+        let particles = sim.particles().len();
+        // Let the block start to settle so the neighbourhoods are not a perfect lattice.
+        for _ in 0..3 {
+            pools[pools.len() - 1].install(|| sim.step(f64::INFINITY))?;
+        }
+        let steps_per_sample = (200_000 / particles.max(1)).clamp(1, 20);
+        let mut times = vec![Vec::new(); pools.len()];
+        for _ in 0..args.reps {
+            for (k, p) in pools.iter().enumerate() {
+                let (r, t) = timed(|| {
+                    p.install(|| -> pour::Result<()> {
+                        for _ in 0..steps_per_sample {
+                            sim.step(f64::INFINITY)?;
+                        }
+                        Ok(())
+                    })
+                });
+                r?;
+                times[k].push(t / steps_per_sample as f64);
+            }
+        }
+        let rss = peak_rss_bytes().unwrap_or(0) as f64 / (1 << 20) as f64;
+        let arrays = particle_bytes(&sim) as f64 / (1 << 20) as f64;
+        for (k, &threads) in args.threads.iter().enumerate() {
+            let step = median(&times[k]);
+            let rate = particles as f64 / step;
+            println!(
+                "| {particles} | {threads} | {:.2} | {rate:.0} | {:.0} | {arrays:.1} | {rss:.0} |",
+                1e3 * step,
+                1e9 / rate
+            );
+            json.push(serde_json::json!({
+                "bench": "paper-step",
+                "particles": particles,
+                "threads": threads,
+                "step_median_s": step,
+                "particle_steps_per_s": rate,
+                "particle_arrays_bytes": particle_bytes(&sim),
+                "peak_rss_bytes": peak_rss_bytes(),
+                "step_times_s": times[k],
+            }));
+        }
+    }
+    println!();
+    for line in json {
+        println!("{line}");
+    }
+    Ok(())
+}
