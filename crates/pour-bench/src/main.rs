@@ -14,6 +14,7 @@ mod neighbors;
 mod paper_step;
 mod stats;
 mod surface;
+mod variants;
 
 use clap::{Parser, Subcommand};
 
@@ -33,6 +34,8 @@ enum Bench {
     Neighbors(neighbors::NeighborArgs),
     /// One step of pour's `paper` preset, as particle-steps per second, and its memory.
     PaperStep(paper_step::PaperStepArgs),
+    /// Prototypes of the exact neighbour query, timed against each other.
+    Variants(variants::VariantArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -40,5 +43,6 @@ fn main() -> anyhow::Result<()> {
         Bench::Surface(args) => surface::run(&args),
         Bench::Neighbors(args) => neighbors::run(&args),
         Bench::PaperStep(args) => paper_step::run(&args),
+        Bench::Variants(args) => variants::run(&args),
     }
 }

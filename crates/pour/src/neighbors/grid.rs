@@ -1,11 +1,13 @@
-//! The exact uniform grid: cells of edge ≥ the search radius, particles counting-sorted by
-//! cell into flat arrays, and a query that visits the 27 cells around a point.
+//! The uniform grid: particles counting-sorted by cell (in parallel, see `sort.rs`) into
+//! flat arrays, and queries that visit the 27 cells around a point or the rows of cells
+//! within a radius of it.
 //!
 //! Cells are numbered x-fastest, so the three cells of one x-row are contiguous in the
 //! sorted arrays: a query visits 9 contiguous ranges. Positions are copied in sorted order
 //! so that the inner loop streams memory. The arrays are kept across rebuilds and only
 //! grow, so a running simulation does not allocate here.
 
+use super::sort::{SortScratch, Sorted, counting_sort};
 use crate::math::{Aabb, Real, Vec3};
 use rayon::prelude::*;
 
@@ -28,8 +30,8 @@ pub struct UniformGrid {
     sorted_index: Vec<u32>,
     /// The point of each sorted slot.
     sorted_position: Vec<Vec3>,
-    /// Insertion cursor per cell, kept to avoid allocating on rebuild.
-    cursor: Vec<u32>,
+    /// Scratch of the sort, kept to avoid allocating on rebuild.
+    scratch: SortScratch,
 }
 
 impl UniformGrid {
@@ -87,27 +89,17 @@ impl UniformGrid {
             .for_each(|(c, &p)| *c = linear_cell(cell_coords(p, origin, inv, dims), dims));
 
         // Counting sort, stable: slots of a cell are in the caller's order.
-        self.cell_start.clear();
-        self.cell_start.resize(n_cells + 1, 0);
-        for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..n_cells {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        self.cursor.clear();
-        self.cursor.extend_from_slice(&self.cell_start[..n_cells]);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut self.cursor[c as usize];
-            self.sorted_index[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        let sorted_index = &self.sorted_index;
-        self.sorted_position
-            .par_iter_mut()
-            .zip(sorted_index.par_iter())
-            .with_min_len(4096)
-            .for_each(|(x, &i)| *x = points[i as usize]);
+        counting_sort(
+            &self.cell_of,
+            points,
+            n_cells,
+            &mut self.scratch,
+            Sorted {
+                cell_start: &mut self.cell_start,
+                index: &mut self.sorted_index,
+                position: &mut self.sorted_position,
+            },
+        );
         true
     }
 
@@ -141,8 +133,12 @@ impl UniformGrid {
                 let row = (y + ny * z) * nx;
                 let start = self.cell_start[(row + x0) as usize] as usize;
                 let end = self.cell_start[(row + x1 + 1) as usize] as usize;
-                for s in start..end {
-                    f(self.sorted_index[s] as usize, self.sorted_position[s]);
+                let (index, position) = (
+                    &self.sorted_index[start..end],
+                    &self.sorted_position[start..end],
+                );
+                for (&j, &x_j) in index.iter().zip(position) {
+                    f(j as usize, x_j);
                 }
             }
         }
@@ -161,23 +157,81 @@ impl UniformGrid {
             return;
         }
         let cell = linear_cell([cx, cy, cz], self.dims) as usize;
-        for s in self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize {
-            f(self.sorted_index[s] as usize, self.sorted_position[s]);
+        let (start, end) = (
+            self.cell_start[cell] as usize,
+            self.cell_start[cell + 1] as usize,
+        );
+        let (index, position) = (
+            &self.sorted_index[start..end],
+            &self.sorted_position[start..end],
+        );
+        for (&j, &x_j) in index.iter().zip(position) {
+            f(j as usize, x_j);
         }
     }
 
     /// Calls `f(j, x_j − p, |x_j − p|²)` for every point `j` with `|x_j − p| < radius`,
-    /// `radius ≤ cell_size`.
+    /// in the order of [`Self::for_each_row_within`].
     #[inline]
     pub fn for_each_within(&self, p: Vec3, radius: Real, mut f: impl FnMut(usize, Vec3, Real)) {
         let r2 = radius * radius;
-        self.for_each_candidate(p, |j, xj| {
-            let d = xj - p;
-            let q2 = d.length_squared();
-            if q2 < r2 {
-                f(j, d, q2);
+        self.for_each_row_within(p, radius, |index, position| {
+            for (&j, &x_j) in index.iter().zip(position) {
+                let d = x_j - p;
+                let q2 = d.length_squared();
+                if q2 < r2 {
+                    f(j as usize, d, q2);
+                }
             }
         });
+    }
+
+    /// Calls `f(indices, points)` for each x-row of cells (z outer, y inner, rows in
+    /// memory order) that may hold points within `radius` of `p`: the row's cells that
+    /// overlap `[p.x − radius, p.x + radius]`, and only rows whose y-z cross-section comes
+    /// closer to `p` than `radius`. The two slices are parallel: the callers' indices and
+    /// the points of a contiguous run of sorted slots. Every point within `radius` is in
+    /// one of them; callers test the distance.
+    #[inline]
+    pub fn for_each_row_within(&self, p: Vec3, radius: Real, mut f: impl FnMut(&[u32], &[Vec3])) {
+        if self.dims[0] == 0 {
+            return;
+        }
+        let [nx, ny, nz] = self.dims;
+        let local = (p - self.origin) * self.inv_cell;
+        // A hair wider than the radius, so that rounding in the cell coordinates never
+        // drops a row or a cell that holds a point just inside it.
+        let reach = radius * self.inv_cell * (1.0 + 1e-5);
+        let lo = (local - Vec3::splat(reach)).floor();
+        let hi = (local + Vec3::splat(reach)).floor();
+        // Float to int saturates, and the clamps below keep the ranges inside the grid.
+        let (x0, x1) = ((lo.x as i32).max(0), (hi.x as i32).min(nx - 1));
+        let (y0, y1) = ((lo.y as i32).max(0), (hi.y as i32).min(ny - 1));
+        let (z0, z1) = ((lo.z as i32).max(0), (hi.z as i32).min(nz - 1));
+        if x0 > x1 {
+            return;
+        }
+        let reach2 = reach * reach;
+        // Squared distance (in cells) from `t` to the cell interval [c, c + 1].
+        let gap2 = |t: Real, c: i32| {
+            let d = (c as Real - t).max(t - (c + 1) as Real).max(0.0);
+            d * d
+        };
+        for z in z0..=z1 {
+            let dz2 = gap2(local.z, z);
+            for y in y0..=y1 {
+                if dz2 + gap2(local.y, y) >= reach2 {
+                    continue;
+                }
+                let row = ((y + ny * z) * nx) as usize;
+                let start = self.cell_start[row + x0 as usize] as usize;
+                let end = self.cell_start[row + x1 as usize + 1] as usize;
+                f(
+                    &self.sorted_index[start..end],
+                    &self.sorted_position[start..end],
+                );
+            }
+        }
     }
 }
 

@@ -1,7 +1,8 @@
 //! Neighbour search, three ways behind one interface ([`NeighborSearch`]):
 //!
-//! - [`NeighborMethod::Exact`] (the default): a uniform grid of cell edge h, the 27 cells
-//!   around a particle and the kernel's cut-off. Equals brute force.
+//! - [`NeighborMethod::Exact`] (the default): a uniform grid of cell edge h/2
+//!   ([`EXACT_CELLS_PER_RADIUS`]), the rows of cells within h of a particle and the
+//!   kernel's cut-off. Equals brute force.
 //! - [`NeighborMethod::PaperBlock`]: the paper's block method (§3.1): space is cut into
 //!   axis-aligned voxels of edge 2h and the particles of one voxel are each other's
 //!   neighbours, with no distance test. It misses neighbours across voxel faces and
@@ -15,6 +16,7 @@
 
 mod grid;
 mod list;
+mod sort;
 
 pub use grid::{MAX_CELLS, UniformGrid, parallel_bounds};
 pub use list::{LIST_BLOCK, NeighborList};
@@ -22,6 +24,12 @@ pub use list::{LIST_BLOCK, NeighborList};
 use crate::math::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Cells per support radius of the exact grid: with cells of edge h/2 a query reads
+/// 5 × 5 rows of 4–5 cells, and skips the rows whose cross-section is out of reach, so it
+/// tests about half the candidates that 3 × 3 rows of cells of edge h hold; this pays
+/// more than the extra rows cost (measured with `pour-bench variants`).
+pub const EXACT_CELLS_PER_RADIUS: Real = 2.0;
 
 /// Which neighbour search to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -60,7 +68,7 @@ impl NeighborSearch {
     pub fn new(method: NeighborMethod, support_radius: Real) -> Self {
         let cell = match method {
             NeighborMethod::PaperBlock => 2.0 * support_radius,
-            _ => support_radius,
+            _ => support_radius / EXACT_CELLS_PER_RADIUS,
         };
         Self {
             method,
@@ -84,7 +92,19 @@ impl NeighborSearch {
     pub fn update(&mut self, positions: &[Vec3]) -> bool {
         match self.method {
             NeighborMethod::BruteForce => positions.iter().all(|p| p.is_finite()),
-            _ => self.grid.rebuild(positions),
+            NeighborMethod::PaperBlock => self.grid.rebuild(positions),
+            NeighborMethod::Exact => {
+                if self.grid.rebuild(positions) {
+                    return true;
+                }
+                // Too many fine cells: fall back, for good, to cells of edge h (which
+                // still needs the cell count checked). Non-finite points fail both.
+                if self.grid.cell_size() < self.support_radius {
+                    self.grid = UniformGrid::new(self.support_radius);
+                    return self.grid.rebuild(positions);
+                }
+                false
+            }
         }
     }
 
@@ -99,13 +119,18 @@ impl NeighborSearch {
     ) {
         let h2 = self.support_radius * self.support_radius;
         match self.method {
-            NeighborMethod::Exact => self.grid.for_each_candidate(x_i, |j, x_j| {
-                let r = x_i - x_j;
-                let q2 = r.length_squared();
-                if q2 < h2 {
-                    f(j, r, q2);
-                }
-            }),
+            NeighborMethod::Exact => {
+                self.grid
+                    .for_each_row_within(x_i, self.support_radius, |index, position| {
+                        for (&j, &x_j) in index.iter().zip(position) {
+                            let r = x_i - x_j;
+                            let q2 = r.length_squared();
+                            if q2 < h2 {
+                                f(j as usize, r, q2);
+                            }
+                        }
+                    })
+            }
             NeighborMethod::PaperBlock => self.grid.for_each_in_cell(x_i, |j, x_j| {
                 let r = x_i - x_j;
                 f(j, r, r.length_squared());

@@ -179,3 +179,76 @@ fn neighbor_list_is_reused_and_independent_of_threads() {
     assert_eq!(list.pair_count(), pairs);
     assert!(list.neighbors(0).contains(&0));
 }
+
+#[test]
+fn parallel_sort_is_independent_of_threads_and_exact() {
+    // Enough points for several sort tasks, in a scrambled order.
+    let n = 60_000;
+    let positions: Vec<Vec3> = (0..n)
+        .map(|i| {
+            let f = ((i * 7919) % n) as f32;
+            Vec3::new(
+                (f * 0.618).fract(),
+                (f * 0.414).fract(),
+                0.5 * (f * 0.732).fract(),
+            )
+        })
+        .collect();
+    let h = 0.03;
+    let visits = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut search = NeighborSearch::new(NeighborMethod::Exact, h);
+        assert!(pool.install(|| search.update(&positions)));
+        let mut list = NeighborList::new();
+        pool.install(|| list.build(&search, &positions));
+        (0..n)
+            .map(|i| list.neighbors(i).to_vec())
+            .collect::<Vec<_>>()
+    };
+    let one = visits(1);
+    assert_eq!(one, visits(2));
+    assert_eq!(one, visits(4));
+    // Against all pairs, for a sample of the particles.
+    for i in (0..n).step_by(997) {
+        let mut expected: Vec<u32> = (0..n)
+            .filter(|&j| (positions[i] - positions[j]).length_squared() < h * h)
+            .map(|j| j as u32)
+            .collect();
+        let mut got = one[i].clone();
+        got.sort_unstable();
+        expected.sort_unstable();
+        assert_eq!(got, expected, "particle {i}");
+    }
+}
+
+#[test]
+fn grid_queries_agree_on_coarse_cells() {
+    // `for_each_candidate` (27 cells) and `for_each_within` (rows within reach) find the
+    // same points within one cell edge.
+    let positions: Vec<Vec3> = (0..3000)
+        .map(|i| {
+            let f = i as f32;
+            Vec3::new(
+                (f * 0.618).fract(),
+                (f * 0.414).fract(),
+                (f * 0.732).fract(),
+            )
+        })
+        .collect();
+    let mut grid = UniformGrid::new(0.07);
+    assert!(grid.rebuild(&positions));
+    for &p in positions.iter().step_by(7) {
+        let mut a = Vec::new();
+        grid.for_each_candidate(p, |j, x| {
+            if (x - p).length_squared() < 0.07 * 0.07 {
+                a.push(j)
+            }
+        });
+        let mut b = Vec::new();
+        grid.for_each_within(p, 0.07, |j, _, _| b.push(j));
+        assert_eq!(a, b);
+    }
+}
