@@ -3,11 +3,16 @@
 //! the cell edge (h or h/2) and the inner loop over a row of candidates (a branch per
 //! candidate, or the hits gathered branch-free first). They use only the public
 //! [`UniformGrid::for_each_row_within`], so the engine's own query is one of them.
+//!
+//! Also timed, for the solvers: two passes that each query the grid (as the `paper` step
+//! does) against one [`NeighborList`] build and two passes over it; and the engine's
+//! query on the same particles in a random order (a simulation's order after mixing,
+//! without reordering).
 
 use crate::cases::dam_break_column;
 use crate::stats::{median, pool, timed};
 use glam::Vec3;
-use pour::neighbors::{NeighborMethod, NeighborSearch, UniformGrid};
+use pour::neighbors::{NeighborList, NeighborMethod, NeighborSearch, UniformGrid};
 use rayon::prelude::*;
 
 /// Options of `pour-bench variants`.
@@ -76,6 +81,39 @@ fn pass_engine(search: &NeighborSearch, positions: &[Vec3]) -> (u64, f64) {
     })
 }
 
+/// A pass over cached lists, reading the neighbours' positions.
+fn pass_list(list: &NeighborList, positions: &[Vec3]) -> (u64, f64) {
+    positions
+        .par_iter()
+        .enumerate()
+        .with_min_len(512)
+        .map(|(i, &x_i)| {
+            let (mut c, mut s) = (0u64, 0.0f32);
+            for &j in list.neighbors(i) {
+                c += 1;
+                s += (x_i - positions[j as usize]).length_squared();
+            }
+            (c, s as f64)
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+/// The particles in a random order (a fixed permutation).
+fn shuffled(positions: &[Vec3]) -> Vec<Vec3> {
+    let mut order: Vec<(u64, usize)> = (0..positions.len())
+        .map(|i| {
+            (
+                (i as u64)
+                    .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    .rotate_left(17),
+                i,
+            )
+        })
+        .collect();
+    order.sort_unstable();
+    order.into_iter().map(|(_, i)| positions[i]).collect()
+}
+
 fn fold(positions: &[Vec3], query: impl Fn(Vec3, &mut u64, &mut f32) + Sync) -> (u64, f64) {
     positions
         .par_iter()
@@ -98,6 +136,10 @@ pub fn run(args: &VariantArgs) -> anyhow::Result<()> {
         "cell h/2, branch",
         "cell h/2, gathered",
         "cell h/3, branch",
+        "2 passes, each querying",
+        "list build + 2 passes over it",
+        "engine, random particle order",
+        "engine, random order permuted to the grid's",
     ];
     println!("| particles | threads | variant | min (ms) | median (ms) | pairs |");
     println!("|---:|---:|---|---:|---:|---:|");
@@ -110,11 +152,22 @@ pub fn run(args: &VariantArgs) -> anyhow::Result<()> {
             UniformGrid::new(h / 3.0),
         ];
         search.update(&positions);
+        let mut list = NeighborList::new();
+        let random = shuffled(&positions);
+        let mut random_search = NeighborSearch::new(NeighborMethod::Exact, h);
+        random_search.update(&random);
+        let reordered: Vec<Vec3> = random_search
+            .spatial_order()
+            .iter()
+            .map(|&i| random[i as usize])
+            .collect();
+        let mut reordered_search = NeighborSearch::new(NeighborMethod::Exact, h);
+        reordered_search.update(&reordered);
         for g in &mut grids {
             g.rebuild(&positions);
         }
         let mut times = vec![Vec::new(); names.len()];
-        let mut pairs = [0u64; 6];
+        let mut pairs = [0u64; 10];
         pool(args.threads)?.install(|| {
             for _ in 0..=args.reps {
                 let runs: [&dyn Fn() -> (u64, f64); 6] = [
@@ -131,6 +184,27 @@ pub fn run(args: &VariantArgs) -> anyhow::Result<()> {
                     pairs[k] = p;
                     times[k].push(t);
                 }
+                let ((p, s), t) = timed(|| {
+                    let a = pass_engine(&search, &positions);
+                    let b = pass_engine(&search, &positions);
+                    (a.0, a.1 + b.1)
+                });
+                std::hint::black_box(s);
+                (pairs[6], times[6]) = (p, [&times[6][..], &[t]].concat());
+                let ((p, s), t) = timed(|| {
+                    list.build(&search, &positions);
+                    let a = pass_list(&list, &positions);
+                    let b = pass_list(&list, &positions);
+                    (a.0, a.1 + b.1)
+                });
+                std::hint::black_box(s);
+                (pairs[7], times[7]) = (p, [&times[7][..], &[t]].concat());
+                let ((p, s), t) = timed(|| pass_engine(&random_search, &random));
+                std::hint::black_box(s);
+                (pairs[8], times[8]) = (p, [&times[8][..], &[t]].concat());
+                let ((p, s), t) = timed(|| pass_engine(&reordered_search, &reordered));
+                std::hint::black_box(s);
+                (pairs[9], times[9]) = (p, [&times[9][..], &[t]].concat());
             }
         });
         for (k, name) in names.iter().enumerate() {

@@ -49,6 +49,14 @@ impl UniformGrid {
         self.cell_size
     }
 
+    /// The caller's index of each sorted slot: the points in cell order (cells x-fastest,
+    /// then y, then z; within a cell in the caller's order). Empty before the first
+    /// rebuild. Permuting the per-particle arrays into this order (`new[s] =
+    /// old[order[s]]`) puts neighbours near each other in memory.
+    pub fn sorted_indices(&self) -> &[u32] {
+        &self.sorted_index
+    }
+
     /// Number of cells of the current grid.
     pub fn cell_count(&self) -> usize {
         self.cell_start.len().saturating_sub(1)

@@ -108,6 +108,19 @@ impl NeighborSearch {
         }
     }
 
+    /// A spatially coherent order of the particles of the last [`Self::update`]: the
+    /// grid's cell order ([`UniformGrid::sorted_indices`]); empty for brute force. A
+    /// simulation that permutes all its per-particle arrays into this order every few
+    /// steps keeps each particle's neighbours near it in memory, which the queries need
+    /// once the particles no longer fit in the caches (see docs/performance.md). The
+    /// order depends only on the positions, not on the number of threads.
+    pub fn spatial_order(&self) -> &[u32] {
+        match self.method {
+            NeighborMethod::BruteForce => &[],
+            _ => self.grid.sorted_indices(),
+        }
+    }
+
     /// Calls `f(j, x_i − x_j, |x_i − x_j|²)` for each neighbour `j` of the particle at
     /// `x_i` (itself included). `positions` must be those of the last [`Self::update`].
     #[inline]

@@ -252,3 +252,49 @@ fn grid_queries_agree_on_coarse_cells() {
         assert_eq!(a, b);
     }
 }
+
+#[test]
+fn spatial_order_is_a_permutation_in_cell_order() {
+    let positions: Vec<Vec3> = (0..2000)
+        .map(|i| {
+            let f = i as f32;
+            Vec3::new(
+                (f * 0.618).fract(),
+                (f * 0.414).fract(),
+                (f * 0.732).fract(),
+            )
+        })
+        .collect();
+    let mut search = NeighborSearch::new(NeighborMethod::Exact, 0.1);
+    assert!(search.update(&positions));
+    let order = search.spatial_order();
+    let mut seen = order.to_vec();
+    seen.sort_unstable();
+    assert_eq!(seen, (0..2000).collect::<Vec<u32>>());
+    // Consecutive slots are in non-decreasing (z, y, x) cell order.
+    let cell = |p: Vec3| {
+        let c = (p / 0.05).floor();
+        (c.z as i32, c.y as i32, c.x as i32)
+    };
+    assert!(
+        order
+            .windows(2)
+            .all(|w| cell(positions[w[0] as usize]) <= cell(positions[w[1] as usize]))
+    );
+    // Reordered particles have the same neighbour sets, renumbered.
+    let reordered: Vec<Vec3> = order.iter().map(|&i| positions[i as usize]).collect();
+    let mut again = NeighborSearch::new(NeighborMethod::Exact, 0.1);
+    assert!(again.update(&reordered));
+    let before = neighbor_sets(&search, &positions);
+    let after = neighbor_sets(&again, &reordered);
+    for (s, &i) in order.iter().enumerate() {
+        let mut renamed: Vec<usize> = after[s].iter().map(|&k| order[k] as usize).collect();
+        renamed.sort_unstable();
+        assert_eq!(renamed, before[i as usize]);
+    }
+    assert!(
+        NeighborSearch::new(NeighborMethod::BruteForce, 0.1)
+            .spatial_order()
+            .is_empty()
+    );
+}
