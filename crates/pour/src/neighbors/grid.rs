@@ -125,8 +125,7 @@ impl UniformGrid {
         if self.dims[0] == 0 {
             return;
         }
-        let c = ((p - self.origin) * self.inv_cell).floor();
-        let (cx, cy, cz) = (c.x as i32, c.y as i32, c.z as i32);
+        let [cx, cy, cz] = floor_i32((p - self.origin) * self.inv_cell);
         let [nx, ny, nz] = self.dims;
         if cx < -1 || cy < -1 || cz < -1 || cx > nx || cy > ny || cz > nz {
             return;
@@ -158,9 +157,8 @@ impl UniformGrid {
         if self.dims[0] == 0 {
             return;
         }
-        let c = ((p - self.origin) * self.inv_cell).floor();
+        let [cx, cy, cz] = floor_i32((p - self.origin) * self.inv_cell);
         let [nx, ny, nz] = self.dims;
-        let (cx, cy, cz) = (c.x as i32, c.y as i32, c.z as i32);
         if cx < 0 || cy < 0 || cz < 0 || cx >= nx || cy >= ny || cz >= nz {
             return;
         }
@@ -210,12 +208,11 @@ impl UniformGrid {
         // A hair wider than the radius, so that rounding in the cell coordinates never
         // drops a row or a cell that holds a point just inside it.
         let reach = radius * self.inv_cell * (1.0 + 1e-5);
-        let lo = (local - Vec3::splat(reach)).floor();
-        let hi = (local + Vec3::splat(reach)).floor();
-        // Float to int saturates, and the clamps below keep the ranges inside the grid.
-        let (x0, x1) = ((lo.x as i32).max(0), (hi.x as i32).min(nx - 1));
-        let (y0, y1) = ((lo.y as i32).max(0), (hi.y as i32).min(ny - 1));
-        let (z0, z1) = ((lo.z as i32).max(0), (hi.z as i32).min(nz - 1));
+        let lo = floor_i32(local - Vec3::splat(reach));
+        let hi = floor_i32(local + Vec3::splat(reach));
+        let (x0, x1) = (lo[0].max(0), hi[0].min(nx - 1));
+        let (y0, y1) = (lo[1].max(0), hi[1].min(ny - 1));
+        let (z0, z1) = (lo[2].max(0), hi[2].min(nz - 1));
         if x0 > x1 {
             return;
         }
@@ -246,12 +243,23 @@ impl UniformGrid {
 /// Integer cell coordinates of `p`, clamped into the grid.
 #[inline]
 fn cell_coords(p: Vec3, origin: Vec3, inv: Real, dims: [i32; 3]) -> [i32; 3] {
-    let c = ((p - origin) * inv).floor();
+    let [x, y, z] = floor_i32((p - origin) * inv);
     [
-        (c.x as i32).clamp(0, dims[0] - 1),
-        (c.y as i32).clamp(0, dims[1] - 1),
-        (c.z as i32).clamp(0, dims[2] - 1),
+        x.clamp(0, dims[0] - 1),
+        y.clamp(0, dims[1] - 1),
+        z.clamp(0, dims[2] - 1),
     ]
+}
+
+/// `v.floor()` as integers, saturating (NaN gives 0). Without SSE4.1 (the default
+/// x86-64 target) `f32::floor` is a library call; this is a few instructions inline.
+#[inline]
+fn floor_i32(v: Vec3) -> [i32; 3] {
+    let f = |x: Real| {
+        let t = x as i32;
+        t.saturating_sub((x < t as Real) as i32)
+    };
+    [f(v.x), f(v.y), f(v.z)]
 }
 
 #[inline]

@@ -298,3 +298,27 @@ fn spatial_order_is_a_permutation_in_cell_order() {
             .is_empty()
     );
 }
+
+#[test]
+fn queries_far_outside_the_grid_find_nothing() {
+    let positions = [Vec3::ZERO, Vec3::splat(0.05), Vec3::new(0.3, 0.1, 0.2)];
+    let mut search = NeighborSearch::new(NeighborMethod::Exact, 0.1);
+    assert!(search.update(&positions));
+    for p in [
+        Vec3::splat(-0.5),
+        Vec3::new(-0.15, 0.0, 0.0),
+        Vec3::splat(1.0e12),
+        Vec3::splat(-1.0e12),
+        Vec3::splat(f32::NAN),
+    ] {
+        let mut n = 0;
+        search.for_each_neighbor(p, &positions, |_, _, _| n += 1);
+        assert_eq!(n, 0, "{p:?}");
+    }
+    // Just outside, within reach, the nearest point is found.
+    let mut found = Vec::new();
+    search.for_each_neighbor(Vec3::new(-0.09, 0.0, 0.0), &positions, |j, _, _| {
+        found.push(j)
+    });
+    assert_eq!(found, vec![0]);
+}
