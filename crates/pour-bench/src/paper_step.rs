@@ -1,6 +1,9 @@
 //! One step of pour's `paper` preset (neighbour search, density, forces, integration) on
 //! a block of liquid settling in a cube vessel, as particle-steps per second, with the
-//! thread counts alternated on the same simulation, and the memory it takes.
+//! thread counts alternated, and the memory it takes. Each repetition starts again from
+//! the scene, so that every size is timed in the same physical state (the `paper` block
+//! falls and compresses, and the neighbours per particle, hence the cost of a step, grow
+//! several-fold as it does).
 
 use crate::stats::{median, peak_rss_bytes, pool, timed};
 use pour::preset::PaperParams;
@@ -37,6 +40,9 @@ fn block_scene(n: usize) -> anyhow::Result<Scene> {
     Ok(Scene::from_toml(&text, "<bench>", &Default::default())?)
 }
 
+/// Steps taken, untimed, before each timed repetition.
+const WARM_UP_STEPS: usize = 3;
+
 /// Bytes of the per-particle arrays of the simulation (capacity).
 fn particle_bytes(sim: &Simulation) -> usize {
     let p = sim.particles();
@@ -62,20 +68,22 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<_>>()?;
     println!();
     println!(
-        "| particles | threads | step median (ms) | particle-steps/s | ns per particle-step | particle arrays (MiB) | peak RSS (MiB) |"
+        "| particles | threads | step median (ms) | particle-steps/s | ns per particle-step | particle arrays (MiB) | peak RSS (MiB) | mean neighbours |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut json = Vec::new();
     for &n in &args.sizes {
-        let mut sim = Simulation::new(block_scene(n)?);
-        let particles = sim.particles().len();
-        // Let the block start to settle so the neighbourhoods are not a perfect lattice.
-        for _ in 0..3 {
-            pools[pools.len() - 1].install(|| sim.step(f64::INFINITY))?;
-        }
-        let steps_per_sample = (200_000 / particles.max(1)).clamp(1, 20);
+        let scene = block_scene(n)?;
+        let steps_per_sample = (20_000 / n.max(1)).clamp(1, 5);
         let mut times = vec![Vec::new(); pools.len()];
+        let mut sim = Simulation::new(scene.clone());
         for _ in 0..args.reps {
+            // Every repetition starts from the same state, a few steps after the start
+            // (the block falls and compresses, which changes the cost of a step).
+            sim = Simulation::new(scene.clone());
+            for _ in 0..WARM_UP_STEPS {
+                pools[pools.len() - 1].install(|| sim.step(f64::INFINITY))?;
+            }
             for (k, p) in pools.iter().enumerate() {
                 let (r, t) = timed(|| {
                     p.install(|| -> pour::Result<()> {
@@ -89,13 +97,15 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
                 times[k].push(t / steps_per_sample as f64);
             }
         }
+        let particles = sim.particles().len();
+        let neighbors = sim.neighbor_stats().mean_exact_neighbors;
         let rss = peak_rss_bytes().unwrap_or(0) as f64 / (1 << 20) as f64;
         let arrays = particle_bytes(&sim) as f64 / (1 << 20) as f64;
         for (k, &threads) in args.threads.iter().enumerate() {
             let step = median(&times[k]);
             let rate = particles as f64 / step;
             println!(
-                "| {particles} | {threads} | {:.2} | {rate:.0} | {:.0} | {arrays:.1} | {rss:.0} |",
+                "| {particles} | {threads} | {:.2} | {rate:.0} | {:.0} | {arrays:.1} | {rss:.0} | {neighbors:.1} |",
                 1e3 * step,
                 1e9 / rate
             );
@@ -107,6 +117,7 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
                 "particle_steps_per_s": rate,
                 "particle_arrays_bytes": particle_bytes(&sim),
                 "peak_rss_bytes": peak_rss_bytes(),
+                "mean_neighbors_at_end": neighbors,
                 "step_times_s": times[k],
             }));
         }
