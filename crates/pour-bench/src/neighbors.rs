@@ -58,6 +58,8 @@ struct Row {
     times: [Vec<f64>; 5],
     /// Neighbour pairs (i ≠ j) each variant found; 0 where it finds none.
     pairs: [u64; 5],
+    /// Bytes held by pour's neighbour lists.
+    list_bytes: usize,
 }
 
 /// Runs the comparison and prints a table and one JSON line per size and thread count.
@@ -86,6 +88,7 @@ pub fn run(args: &NeighborArgs) -> anyhow::Result<()> {
                 threads,
                 times: Default::default(),
                 pairs: [0; 5],
+                list_bytes: 0,
             };
             let n_self = positions.len() as u64;
             pool(threads)?.install(|| {
@@ -132,6 +135,7 @@ pub fn run(args: &NeighborArgs) -> anyhow::Result<()> {
                     }
                 }
             });
+            row.list_bytes = list.heap_bytes();
             rows.push(row);
         }
     }
@@ -161,9 +165,9 @@ fn full_pass(search: &NeighborSearch, positions: &[glam::Vec3]) -> u64 {
 fn print_table(rows: &[Row]) {
     println!();
     println!(
-        "| particles | threads | pour build (ms) | pour pass (ms) | pour list (ms) | splashsurf par (ms) | splashsurf flat (ms) | pass / splashsurf | list / splashsurf | pairs |"
+        "| particles | threads | pour build (ms) | pour pass (ms) | pour list (ms) | splashsurf par (ms) | splashsurf flat (ms) | pass / splashsurf | list / splashsurf | pairs | pour list (MiB) |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut json = Vec::new();
     for r in rows {
         let med: Vec<f64> = r.times.iter().map(|t| median(t)).collect();
@@ -184,7 +188,7 @@ fn print_table(rows: &[Row]) {
             && r.pairs[1] == r.pairs[3]
             && (r.pairs[4] == 0 || r.pairs[4] == r.pairs[1]);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {}{} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {}{} | {:.1} |",
             r.particles,
             r.threads,
             ms(med[0]),
@@ -196,6 +200,7 @@ fn print_table(rows: &[Row]) {
             med[2] / peer,
             r.pairs[1],
             if agree { "" } else { " (counts differ)" },
+            r.list_bytes as f64 / (1 << 20) as f64,
         );
         let mut line = serde_json::json!({
             "bench": "neighbors",
@@ -204,6 +209,7 @@ fn print_table(rows: &[Row]) {
             "ratio_pass_over_splashsurf": med[1] / peer,
             "ratio_list_over_splashsurf": med[2] / peer,
             "pairs": r.pairs,
+            "pour_list_bytes": r.list_bytes,
         });
         for (k, name) in VARIANTS.iter().enumerate() {
             let key = name.replace(' ', "_");

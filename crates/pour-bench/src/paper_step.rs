@@ -76,11 +76,13 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
         let scene = block_scene(n)?;
         let steps_per_sample = (20_000 / n.max(1)).clamp(1, 5);
         let mut times = vec![Vec::new(); pools.len()];
-        let mut sim = Simulation::new(scene.clone());
+        let mut slot = None;
         for _ in 0..args.reps {
             // Every repetition starts from the same state, a few steps after the start
-            // (the block falls and compresses, which changes the cost of a step).
-            sim = Simulation::new(scene.clone());
+            // (the block falls and compresses, which changes the cost of a step). The
+            // last one is dropped first, so that the peak RSS is that of one simulation.
+            slot = None;
+            let sim = slot.insert(Simulation::new(scene.clone()));
             for _ in 0..WARM_UP_STEPS {
                 pools[pools.len() - 1].install(|| sim.step(f64::INFINITY))?;
             }
@@ -97,10 +99,13 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
                 times[k].push(t / steps_per_sample as f64);
             }
         }
+        let Some(sim) = slot.as_mut() else {
+            anyhow::bail!("no repetitions");
+        };
         let particles = sim.particles().len();
         let neighbors = sim.neighbor_stats().mean_exact_neighbors;
         let rss = peak_rss_bytes().unwrap_or(0) as f64 / (1 << 20) as f64;
-        let arrays = particle_bytes(&sim) as f64 / (1 << 20) as f64;
+        let arrays = particle_bytes(sim) as f64 / (1 << 20) as f64;
         for (k, &threads) in args.threads.iter().enumerate() {
             let step = median(&times[k]);
             let rate = particles as f64 / step;
@@ -115,7 +120,7 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
                 "threads": threads,
                 "step_median_s": step,
                 "particle_steps_per_s": rate,
-                "particle_arrays_bytes": particle_bytes(&sim),
+                "particle_arrays_bytes": particle_bytes(sim),
                 "peak_rss_bytes": peak_rss_bytes(),
                 "mean_neighbors_at_end": neighbors,
                 "step_times_s": times[k],

@@ -322,3 +322,33 @@ fn queries_far_outside_the_grid_find_nothing() {
     });
     assert_eq!(found, vec![0]);
 }
+
+#[test]
+fn paper_steps_are_bit_identical_across_thread_counts() {
+    // Enough particles for the grid's sort to split into several tasks.
+    let text = "name = \"t\"\nduration_s = 1.0\n[vessel]\nshape = \"cube\"\nwidth_m = 0.9\n\
+                height_m = 0.9\n[[source]]\nkind = \"block\"\ncenter_m = [0.0, 0.0, 0.4]\n\
+                count = 20000\n";
+    let scene = crate::scene::Scene::from_toml(text, "<test>", &Default::default()).unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = crate::simulation::Simulation::new(scene.clone());
+            for _ in 0..3 {
+                sim.step(f64::INFINITY).unwrap();
+            }
+            sim.particles()
+                .position
+                .iter()
+                .chain(&sim.particles().velocity)
+                .flat_map(|v| v.to_array().map(f32::to_bits))
+                .collect::<Vec<u32>>()
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}
