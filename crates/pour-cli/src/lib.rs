@@ -3,7 +3,9 @@
 
 mod bench_cmd;
 mod mesh_cmd;
+mod plot;
 mod run_cmd;
+mod validate_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -13,6 +15,7 @@ use std::process::ExitCode;
 pub use bench_cmd::BenchArgs;
 pub use mesh_cmd::MeshArgs;
 pub use run_cmd::RunArgs;
+pub use validate_cmd::ValidateArgs;
 
 /// Simulate liquid poured into vessels (SPH), reconstruct its surface, render it.
 #[derive(Debug, Parser)]
@@ -37,6 +40,8 @@ pub enum Command {
     Mesh(MeshArgs),
     /// Measure the speed of one SPH step and of the neighbour search.
     Bench(BenchArgs),
+    /// Run a validation case (dam-break, hydrostatic, fill) and write its figures and plot.
+    Validate(ValidateArgs),
 }
 
 /// Runs the command line `args` (program name first).
@@ -62,6 +67,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
         }
         Command::Bench(args) => bench_cmd::run(&args),
         Command::Mesh(args) => mesh_cmd::run(&args),
+        Command::Validate(args) => validate_cmd::run(&args),
     }
 }
 

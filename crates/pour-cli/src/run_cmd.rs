@@ -34,7 +34,7 @@ pub struct RunArgs {
     /// Neighbour search: `exact` or the paper's `paper-block`.
     #[arg(long, value_parser = parse_neighbors)]
     pub neighbors: Option<NeighborMethod>,
-    /// Liquid preset, replacing the scene's: `paper`.
+    /// Liquid preset, replacing the scene's: `paper`, `water` or `wine`.
     #[arg(long, value_parser = parse_preset)]
     pub preset: Option<Preset>,
     /// Print nothing but errors.
@@ -43,10 +43,7 @@ pub struct RunArgs {
 }
 
 fn parse_preset(s: &str) -> Result<Preset, String> {
-    match s {
-        "paper" => Ok(Preset::Paper),
-        _ => Err(format!("`{s}`: expected `paper`")),
-    }
+    Preset::from_name(s).ok_or_else(|| format!("`{s}`: expected `paper`, `water` or `wine`"))
 }
 
 fn parse_neighbors(s: &str) -> Result<NeighborMethod, String> {

@@ -1,5 +1,6 @@
-//! Smoothing kernels of Müller, Charypar & Gross 2003, "Particle-based fluid simulation
-//! for interactive applications" (SCA 2003), §3 and §4.
+//! Smoothing kernels: those of Müller, Charypar & Gross 2003, "Particle-based fluid
+//! simulation for interactive applications" (SCA 2003), §3 and §4, for the `paper` preset,
+//! and the cubic spline ([`CubicSpline`], Monaghan 1992) for the DFSPH presets.
 //!
 //! All kernels have compact support `h` (the support radius) and vanish for `q > h`.
 //! They are plain values with their normalisation constants precomputed, so evaluating
@@ -94,6 +95,113 @@ impl Muller2003Kernels {
         let h = self.h;
         15.0 / (2.0 * PI * h * h * h)
             * (-q * q * q / (2.0 * h * h * h) + q * q / (h * h) + h / (2.0 * q) - 1.0)
+    }
+}
+
+/// The cubic B-spline kernel (Monaghan 1992, "Smoothed particle hydrodynamics", Annu.
+/// Rev. Astron. Astrophys. 30; in the support-radius form of SPlisHSPlasH), with
+/// support radius h and q = |r|/h:
+///
+/// W(q) = 8/(π h³) · { 6q³ − 6q² + 1 for q ≤ ½;  2(1 − q)³ for ½ < q ≤ 1;  0 beyond }.
+///
+/// ∇W(r) = 48/(π h³) · { q(3q − 2);  −(1 − q)² } · r/(|r| h).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CubicSpline {
+    /// Support radius h (m).
+    pub h: Real,
+    inv_h: Real,
+    k: Real,
+    l: Real,
+    w_zero: Real,
+}
+
+impl CubicSpline {
+    /// The kernel of support radius `h` (m), `h > 0`.
+    pub fn new(h: Real) -> Self {
+        let h3 = h * h * h;
+        let k = 8.0 / (PI * h3);
+        Self {
+            h,
+            inv_h: 1.0 / h,
+            k,
+            l: 48.0 / (PI * h3),
+            w_zero: k,
+        }
+    }
+
+    /// W(|r|) from the distance `r` (m).
+    #[inline]
+    pub fn value(&self, r: Real) -> Real {
+        let q = r * self.inv_h;
+        if q <= 0.5 {
+            self.k * (6.0 * q * q * (q - 1.0) + 1.0)
+        } else if q <= 1.0 {
+            let f = 1.0 - q;
+            self.k * 2.0 * f * f * f
+        } else {
+            0.0
+        }
+    }
+
+    /// W(0) (1/m³).
+    #[inline]
+    pub fn value_at_zero(&self) -> Real {
+        self.w_zero
+    }
+
+    /// ∇W(r) for the vector `r` = x_i − x_j of length `len` (m). Zero at `r = 0` and
+    /// outside the support.
+    #[inline]
+    pub fn gradient(&self, r: Vec3, len: Real) -> Vec3 {
+        let q = len * self.inv_h;
+        if len <= 1.0e-9 || q > 1.0 {
+            return Vec3::ZERO;
+        }
+        let grad_q = r / (len * self.h);
+        if q <= 0.5 {
+            grad_q * (self.l * q * (3.0 * q - 2.0))
+        } else {
+            let f = 1.0 - q;
+            grad_q * (-self.l * f * f)
+        }
+    }
+}
+
+/// The cohesion spline C(r) of Akinci, Akinci & Teschner 2013, "Versatile surface
+/// tension and adhesion for SPH fluids" (ACM TOG 32(6)), eq. (2), support radius h:
+///
+/// C(r) = 32/(π h⁹) · { (h − r)³ r³ for 2r > h;  2(h − r)³ r³ − h⁶/64 for 0 < 2r ≤ h;  0 }.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Akinci2013Cohesion {
+    /// Support radius h (m).
+    pub h: Real,
+    k: Real,
+    h6_64: Real,
+}
+
+impl Akinci2013Cohesion {
+    /// The spline of support radius `h` (m).
+    pub fn new(h: Real) -> Self {
+        let h3 = h * h * h;
+        Self {
+            h,
+            k: 32.0 / (PI * h3 * h3 * h3),
+            h6_64: h3 * h3 / 64.0,
+        }
+    }
+
+    /// C(r) (1/m³) at distance `r` (m).
+    #[inline]
+    pub fn value(&self, r: Real) -> Real {
+        if r <= 0.0 || r > self.h {
+            return 0.0;
+        }
+        let a = (self.h - r) * (self.h - r) * (self.h - r) * r * r * r;
+        if 2.0 * r > self.h {
+            self.k * a
+        } else {
+            self.k * (2.0 * a - self.h6_64)
+        }
     }
 }
 
@@ -200,5 +308,69 @@ mod tests {
         assert_eq!(k.poly6(0.05 * 0.05 * 1.01), 0.0);
         assert_eq!(k.spiky_gradient(Vec3::X * 0.06, 0.06), Vec3::ZERO);
         assert_eq!(k.poly6_laplacian(0.0026), 0.0);
+    }
+
+    #[test]
+    fn cubic_spline_integrates_to_one() {
+        for h in [0.01f32, 0.04, 1.0] {
+            let k = CubicSpline::new(h);
+            let total = radial_integral(h as f64, |q| k.value(q as f32) as f64);
+            assert!((total - 1.0).abs() < 1e-4, "h = {h}: ∫W = {total}");
+        }
+    }
+
+    #[test]
+    fn cubic_spline_gradient_matches_finite_difference() {
+        let h = 0.04f32;
+        let k = CubicSpline::new(h);
+        let dir = Vec3::new(0.3, -0.5, 0.8).normalize();
+        for frac in [0.1f32, 0.3, 0.45, 0.55, 0.7, 0.9] {
+            let q = frac * h;
+            let eps = 1e-4 * h;
+            let dw = (k.value(q + eps) as f64 - k.value(q - eps) as f64) / (2.0 * eps as f64);
+            let g = k.gradient(dir * q, q);
+            let expected = dir * dw as f32;
+            let err = (g - expected).length() / expected.length();
+            assert!(err < 1e-2, "q/h = {frac}: {g:?} vs {expected:?}");
+            assert!(g.dot(dir) < 0.0);
+        }
+        assert_eq!(k.gradient(Vec3::ZERO, 0.0), Vec3::ZERO);
+        assert_eq!(k.value(1.01 * h), 0.0);
+        assert_eq!(k.gradient(Vec3::X * 1.01 * h, 1.01 * h), Vec3::ZERO);
+        assert_eq!(k.value(0.0), k.value_at_zero());
+    }
+
+    #[test]
+    fn cubic_spline_on_a_lattice_sums_to_one_and_its_gradient_to_zero() {
+        // A cubic lattice of spacing s with h = 2 s: Σ V W ≈ 1 and Σ V ∇W = 0 exactly by
+        // symmetry, around a lattice point and around an off-lattice point.
+        let s = 0.02f32;
+        let k = CubicSpline::new(2.0 * s);
+        let v = s * s * s;
+        for centre in [Vec3::ZERO, Vec3::new(0.3, 0.1, 0.45) * s] {
+            let (mut sum, mut grad) = (0.0f64, Vec3::ZERO);
+            for i in -3..=3 {
+                for j in -3..=3 {
+                    for l in -3..=3 {
+                        let r = centre - Vec3::new(i as f32, j as f32, l as f32) * s;
+                        sum += (v * k.value(r.length())) as f64;
+                        grad += k.gradient(r, r.length()) * v;
+                    }
+                }
+            }
+            assert!((sum - 1.0).abs() < 0.02, "Σ V W = {sum}");
+            if centre == Vec3::ZERO {
+                assert!(grad.length() < 1e-4, "Σ V ∇W = {grad:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn akinci_cohesion_is_repulsive_near_and_attractive_far() {
+        let h = 0.04f32;
+        let c = Akinci2013Cohesion::new(h);
+        assert!(c.value(0.1 * h) < 0.0);
+        assert!(c.value(0.7 * h) > 0.0);
+        assert_eq!(c.value(1.1 * h), 0.0);
     }
 }

@@ -8,6 +8,8 @@
 //! [`math`] → [`kernel`] → [`neighbors`] → [`particles`], [`vessel`] and [`boundary`] →
 //! [`solver`] → [`emitter`] → [`simulation`], driven by a [`scene`]. [`surface`] takes
 //! plain positions and gives meshes; [`io`] reads and writes particle and mesh files.
+//! [`validation`] runs the validation cases (dam break, hydrostatic tank, fill) and
+//! returns their figures.
 
 pub mod boundary;
 pub mod emitter;
@@ -23,6 +25,7 @@ pub mod simulation;
 pub mod solver;
 pub mod summary;
 pub mod surface;
+pub mod validation;
 pub mod vessel;
 
 pub use error::{Error, Result};

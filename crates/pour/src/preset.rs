@@ -99,6 +99,175 @@ impl PaperParams {
     }
 }
 
+/// The parameters of the DFSPH presets (`water`, `wine`): an incompressible liquid with
+/// physical material constants, after Bender & Koschier 2015/2017, with Akinci et al.
+/// 2012 boundaries and Akinci et al. 2013 surface tension.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DfsphParams {
+    /// Particle spacing s (m): the edge of the cube a particle stands for. The mass is
+    /// ρ0·s³ and the support radius of the cubic spline 2·s. Default 0.02 m, so the
+    /// 2000-particle built-in scenes look much as with the `paper` preset (16 litres).
+    pub particle_spacing_m: Real,
+    /// Rest density ρ0 (kg/m³).
+    pub rest_density_kg_m3: Real,
+    /// Kinematic viscosity ν (m²/s), by the explicit Laplacian of Morris et al. 1997.
+    pub kinematic_viscosity_m2_s: Real,
+    /// XSPH velocity smoothing ε (Monaghan 1989; dimensionless, 0 for none): a numerical
+    /// damping of particle noise, not a material property. Default 0.05: at particle
+    /// sizes of millimetres to centimetres water's physical viscosity damps nothing in
+    /// seconds (L²/ν is hours), and without it a tank at rest keeps the slosh of its first
+    /// rearrangement (v_rms ≈ 6 cm/s after 1 s in a 10 cm tank; 0.05 brings it below
+    /// 1 cm/s).
+    pub xsph_coefficient: Real,
+    /// Surface tension σ (N/m), by the cohesion and curvature forces of Akinci 2013.
+    pub surface_tension_n_m: Real,
+    /// Gravity (m/s²), along −z.
+    pub gravity_m_s2: Real,
+    /// Largest allowed average density error of the constant-density solve, as a
+    /// fraction of ρ0 (Bender & Koschier 2017 §4.3: 0.01 %–0.1 %). Default 0.001 (0.1 %).
+    pub max_density_error: Real,
+    /// Largest allowed average divergence error of the divergence-free solve, as a
+    /// fraction of ρ0 per second. Default 0.001 (0.1 % per second).
+    pub max_divergence_error_per_s: Real,
+    /// Fewest iterations of each solve. Default 2.
+    pub min_iterations: u32,
+    /// Most iterations of the constant-density solve (the divergence-free solve has at
+    /// most half as many, at least 1). Default 100.
+    pub max_iterations: u32,
+    /// Courant number λ of Δt ≤ λ · s / |v|max (Bender & Koschier 2017 §4.4: 0.4).
+    pub courant_number: Real,
+    /// Largest time step (s). Default 5 ms.
+    pub max_time_step_s: Real,
+    /// Smallest time step (s): the CFL step is not taken below it. Default 10 µs.
+    pub min_time_step_s: Real,
+}
+
+impl DfsphParams {
+    /// Water at 20 °C: ρ0 = 998.2 kg/m³, ν = 1.004·10⁻⁶ m²/s, σ = 0.0728 N/m (CRC
+    /// Handbook of Chemistry and Physics, 97th ed., 6-3 and 6-184).
+    pub fn water() -> Self {
+        Self {
+            particle_spacing_m: 0.02,
+            rest_density_kg_m3: 998.2,
+            kinematic_viscosity_m2_s: 1.004e-6,
+            xsph_coefficient: 0.05,
+            surface_tension_n_m: 0.0728,
+            gravity_m_s2: 9.81,
+            max_density_error: 0.001,
+            max_divergence_error_per_s: 0.001,
+            min_iterations: 2,
+            max_iterations: 100,
+            courant_number: 0.4,
+            max_time_step_s: 0.005,
+            min_time_step_s: 1.0e-5,
+        }
+    }
+
+    /// A dry red wine (about 12.5 % ethanol by volume) at 20 °C, approximate values:
+    /// ρ0 ≈ 990 kg/m³ (wine densities are 0.990–0.996 g/cm³), ν ≈ 1.5·10⁻⁶ m²/s
+    /// (water–ethanol mixtures of this strength have μ ≈ 1.5 mPa·s), σ ≈ 0.05 N/m
+    /// (water–ethanol at 10–15 % ethanol: 0.047–0.052 N/m; Vazquez et al. 1995,
+    /// J. Chem. Eng. Data 40, 611). Approximate: wines differ.
+    pub fn wine() -> Self {
+        Self {
+            rest_density_kg_m3: 990.0,
+            kinematic_viscosity_m2_s: 1.5e-6,
+            surface_tension_n_m: 0.05,
+            ..Self::water()
+        }
+    }
+
+    /// Particle mass ρ0·s³ (kg).
+    pub fn particle_mass_kg(&self) -> Real {
+        self.rest_density_kg_m3 * self.particle_spacing_m.powi(3)
+    }
+
+    /// Support radius h = 2·s of the cubic spline (m).
+    pub fn support_radius_m(&self) -> Real {
+        2.0 * self.particle_spacing_m
+    }
+}
+
+impl Default for DfsphParams {
+    fn default() -> Self {
+        Self::water()
+    }
+}
+
+/// A liquid model with its parameters: which solver runs and with what.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LiquidModel {
+    /// The `paper` preset's weakly compressible SPH (Müller 2003, penalty walls).
+    Paper(PaperParams),
+    /// DFSPH (Bender & Koschier 2015/2017) with Akinci 2012 boundaries.
+    Dfsph(DfsphParams),
+}
+
+impl LiquidModel {
+    /// Rest spacing of the particles (m).
+    pub fn rest_spacing_m(&self) -> Real {
+        match self {
+            LiquidModel::Paper(p) => p.rest_spacing_m(),
+            LiquidModel::Dfsph(p) => p.particle_spacing_m,
+        }
+    }
+
+    /// Radius of a liquid particle: half the rest spacing (m).
+    pub fn particle_radius_m(&self) -> Real {
+        0.5 * self.rest_spacing_m()
+    }
+
+    /// Particle mass (kg).
+    pub fn particle_mass_kg(&self) -> Real {
+        match self {
+            LiquidModel::Paper(p) => p.particle_mass_kg,
+            LiquidModel::Dfsph(p) => p.particle_mass_kg(),
+        }
+    }
+
+    /// Rest density ρ0 (kg/m³).
+    pub fn rest_density_kg_m3(&self) -> Real {
+        match self {
+            LiquidModel::Paper(p) => p.rest_density_kg_m3,
+            LiquidModel::Dfsph(p) => p.rest_density_kg_m3,
+        }
+    }
+
+    /// Support radius of the kernels (m).
+    pub fn support_radius_m(&self) -> Real {
+        match self {
+            LiquidModel::Paper(p) => p.support_radius_m,
+            LiquidModel::Dfsph(p) => p.support_radius_m(),
+        }
+    }
+
+    /// Gravity (m/s², along −z).
+    pub fn gravity_m_s2(&self) -> Real {
+        match self {
+            LiquidModel::Paper(p) => p.gravity_m_s2,
+            LiquidModel::Dfsph(p) => p.gravity_m_s2,
+        }
+    }
+
+    /// The `paper` parameters, if this is the paper model.
+    pub fn paper(&self) -> Option<&PaperParams> {
+        match self {
+            LiquidModel::Paper(p) => Some(p),
+            LiquidModel::Dfsph(_) => None,
+        }
+    }
+
+    /// The DFSPH parameters, if this is a DFSPH model.
+    pub fn dfsph(&self) -> Option<&DfsphParams> {
+        match self {
+            LiquidModel::Dfsph(p) => Some(p),
+            LiquidModel::Paper(_) => None,
+        }
+    }
+}
+
 /// The named liquid presets.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -106,13 +275,36 @@ pub enum Preset {
     /// Song et al. 2012 / Müller 2003: WCSPH with P = K(ρ − ρ0), K = 1.5.
     #[default]
     Paper,
+    /// Water at 20 °C, incompressible (DFSPH): [`DfsphParams::water`].
+    Water,
+    /// Red wine, incompressible (DFSPH), approximate constants: [`DfsphParams::wine`].
+    Wine,
 }
 
 impl Preset {
+    /// Every preset, in the order of the README's table.
+    pub const ALL: [Preset; 3] = [Preset::Paper, Preset::Water, Preset::Wine];
+
     /// The preset's name.
     pub fn name(self) -> &'static str {
         match self {
             Preset::Paper => "paper",
+            Preset::Water => "water",
+            Preset::Wine => "wine",
+        }
+    }
+
+    /// The preset by name.
+    pub fn from_name(name: &str) -> Option<Preset> {
+        Preset::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The preset's parameters, no override applied.
+    pub fn defaults(self) -> LiquidModel {
+        match self {
+            Preset::Paper => LiquidModel::Paper(PaperParams::default()),
+            Preset::Water => LiquidModel::Dfsph(DfsphParams::water()),
+            Preset::Wine => LiquidModel::Dfsph(DfsphParams::wine()),
         }
     }
 }

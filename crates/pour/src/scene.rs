@@ -6,6 +6,7 @@
 //! returns a [`Scene`] in which every default is filled in and every value checked, so a
 //! scene that loads can run.
 
+mod liquid;
 mod raw;
 mod validate;
 
@@ -13,7 +14,7 @@ use crate::boundary::Domain;
 use crate::emitter::StreamSpec;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborMethod;
-use crate::preset::{PaperParams, Preset};
+use crate::preset::{LiquidModel, Preset};
 use crate::vessel::Vessel;
 use serde::{Deserialize, Serialize};
 
@@ -45,8 +46,10 @@ pub struct Liquid {
     pub colour_name: String,
     /// Colour as linear RGB in 0..1.
     pub colour_rgb: [f32; 3],
-    /// Every parameter of the model, overrides applied.
-    pub params: PaperParams,
+    /// The model and every one of its parameters, overrides applied: the `paper`
+    /// preset's [`crate::preset::PaperParams`] or the DFSPH presets'
+    /// [`crate::preset::DfsphParams`].
+    pub params: LiquidModel,
 }
 
 /// How the walls are lined with fixed particles.

@@ -5,20 +5,26 @@
 //! leapfrog update of velocity and position (⑤, eq. 9); the geometric guard behind the
 //! wall response (⑥). The time step is adaptive (Courant and force conditions under the
 //! preset's bound) or fixed, and steps are shortened so that frames fall on exact times.
+//!
+//! The DFSPH presets step differently ([`crate::solver::dfsph_bender2015`]): densities
+//! and factors, divergence-free solve, non-pressure forces, CFL step, constant-density
+//! solve, positions, the same guard; their walls are Akinci 2012 boundary particles.
 
-use crate::boundary::PenaltyBoundary;
+use crate::boundary::{AkinciBoundary, PenaltyBoundary};
 use crate::emitter::{StreamEmitter, block_positions};
 use crate::math::{Real, Vec3, deterministic_sum};
 use crate::neighbors::{NeighborSearch, NeighborStats, compare_with_exact};
 use crate::particles::Particles;
+use crate::preset::LiquidModel;
 use crate::scene::{Scene, Source};
-use crate::solver::Muller2003;
+use crate::solver::{Dfsph, Muller2003};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Figures gathered while running.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct RunStats {
     /// Steps taken.
     pub steps: u64,
@@ -31,6 +37,55 @@ pub struct RunStats {
     pub guard_corrections: u64,
     /// Largest relative density error max|ρ − ρ0|/ρ0 seen at any step.
     pub max_density_error_seen: f64,
+    /// The pressure solver's iteration counts (DFSPH presets; zero for `paper`).
+    pub solver: SolverStats,
+}
+
+/// Iteration counts of an iterative pressure solver, over all steps of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SolverStats {
+    /// Constant-density iterations, summed over steps.
+    pub density_iterations_total: u64,
+    /// Most constant-density iterations in one step.
+    pub density_iterations_max: u32,
+    /// Constant-density iterations of the last step.
+    pub density_iterations_last: u32,
+    /// Divergence-free iterations, summed over steps.
+    pub divergence_iterations_total: u64,
+    /// Most divergence-free iterations in one step.
+    pub divergence_iterations_max: u32,
+    /// Divergence-free iterations of the last step.
+    pub divergence_iterations_last: u32,
+    /// Steps whose constant-density solve stopped at the iteration limit.
+    pub density_solves_at_limit: u64,
+    /// Mean predicted density error (ρ* − ρ0)⁺/ρ0 after the last constant-density solve.
+    pub last_density_error: f64,
+    /// Largest such error after any step.
+    pub max_density_error_after_solve: f64,
+    /// Mean divergence error after the last divergence-free solve (1/s).
+    pub last_divergence_error_per_s: f64,
+}
+
+impl SolverStats {
+    /// Mean constant-density iterations per step over `steps` steps.
+    pub fn density_iterations_mean(&self, steps: u64) -> f64 {
+        self.density_iterations_total as f64 / steps.max(1) as f64
+    }
+
+    /// Mean divergence-free iterations per step over `steps` steps.
+    pub fn divergence_iterations_mean(&self, steps: u64) -> f64 {
+        self.divergence_iterations_total as f64 / steps.max(1) as f64
+    }
+}
+
+/// The solver of a run and the walls it uses beside the guard.
+#[derive(Debug)]
+enum Solver {
+    /// The `paper` preset.
+    Paper(Muller2003),
+    /// A DFSPH preset with its boundary particles.
+    Dfsph(Box<Dfsph>, AkinciBoundary),
 }
 
 /// Relative density error of the particles: (max, mean) of |ρ − ρ0|/ρ0.
@@ -45,12 +100,23 @@ pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
     (max, mean)
 }
 
+/// A step of about `dt` (s), shortened so that `remaining` (s) is met in whole equal
+/// steps; and whether it is the last one.
+fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
+    if !remaining.is_finite() || remaining > 1.0e6 * dt {
+        return (dt, false);
+    }
+    let steps = (remaining / dt).ceil().max(1.0);
+    (remaining / steps, steps <= 1.0)
+}
+
 /// A running simulation of one scene.
 #[derive(Debug)]
 pub struct Simulation {
     scene: Scene,
     particles: Particles,
-    solver: Muller2003,
+    solver: Solver,
+    rest_density: Real,
     search: NeighborSearch,
     boundary: PenaltyBoundary,
     emitters: Vec<StreamEmitter>,
@@ -62,11 +128,11 @@ pub struct Simulation {
 impl Simulation {
     /// Sets up `scene`: blocks placed, emitters ready, walls lined, time zero.
     pub fn new(scene: Scene) -> Self {
-        let params = scene.liquid.params;
-        let rho0 = params.rest_density_kg_m3;
-        let mut particles = Particles::new(params.particle_mass_kg);
+        let model = scene.liquid.params;
+        let rho0 = model.rest_density_kg_m3();
+        let mut particles = Particles::new(model.particle_mass_kg());
         particles.reserve(scene.particle_count());
-        let spacing = params.rest_spacing_m();
+        let spacing = model.rest_spacing_m();
         let mut emitters = Vec::new();
         for source in &scene.sources {
             match *source {
@@ -86,19 +152,38 @@ impl Simulation {
                 }
             }
         }
+        // The DFSPH presets keep the penalty walls only for their geometric guard.
+        let (stiffness, damping) = match &model {
+            LiquidModel::Paper(p) => (p.boundary_stiffness, p.boundary_damping),
+            LiquidModel::Dfsph(_) => (0.0, 0.0),
+        };
         let boundary = PenaltyBoundary::new(
             scene.vessel,
             scene.domain,
             scene.fixed_particles.spacing_m,
             scene.fixed_particles.radius_m,
-            params.particle_radius_m(),
-            params.boundary_stiffness,
-            params.boundary_damping,
+            model.particle_radius_m(),
+            stiffness,
+            damping,
         );
-        let mut search = NeighborSearch::new(scene.neighbors, params.support_radius_m);
+        let mut search = NeighborSearch::new(scene.neighbors, model.support_radius_m());
         search.update(&particles.position);
+        let solver = match model {
+            LiquidModel::Paper(params) => Solver::Paper(Muller2003::new(params)),
+            LiquidModel::Dfsph(params) => {
+                let dfsph = Dfsph::new(params);
+                let walls = AkinciBoundary::for_vessel(
+                    &scene.vessel,
+                    &scene.domain,
+                    params.particle_spacing_m,
+                    dfsph.kernel(),
+                );
+                Solver::Dfsph(Box::new(dfsph), walls)
+            }
+        };
         Self {
-            solver: Muller2003::new(params),
+            solver,
+            rest_density: rho0,
             previous_position: Vec::with_capacity(scene.particle_count()),
             scene,
             particles,
@@ -133,9 +218,17 @@ impl Simulation {
         self.stats
     }
 
-    /// The walls.
+    /// The walls (for the DFSPH presets: the guard's geometry, the penalty is off).
     pub fn boundary(&self) -> &PenaltyBoundary {
         &self.boundary
+    }
+
+    /// The Akinci 2012 boundary particles of a DFSPH preset; `None` for `paper`.
+    pub fn boundary_particles(&self) -> Option<&AkinciBoundary> {
+        match &self.solver {
+            Solver::Dfsph(_, walls) => Some(walls),
+            Solver::Paper(_) => None,
+        }
     }
 
     /// Emission slots the stream emitters skipped because liquid was there.
@@ -160,8 +253,14 @@ impl Simulation {
         if !self.search.update(&self.particles.position) {
             return Err(self.diverged("positions are not finite or spread beyond the grid"));
         }
-        self.solver
-            .compute_density_pressure(&mut self.particles, &self.search);
+        match &mut self.solver {
+            Solver::Paper(solver) => {
+                solver.compute_density_pressure(&mut self.particles, &self.search)
+            }
+            Solver::Dfsph(solver, walls) => {
+                solver.compute_density_and_factor(&mut self.particles, &self.search, walls)
+            }
+        }
         Ok(())
     }
 
@@ -183,20 +282,50 @@ impl Simulation {
 
     /// One step, not past `t_end`.
     pub fn step(&mut self, t_end: f64) -> Result<()> {
-        let rho0 = self.solver.params.rest_density_kg_m3;
+        let rho0 = self.rest_density;
         for e in &mut self.emitters {
             e.emit(self.time_s, &mut self.particles, &self.search, rho0);
         }
         if !self.search.update(&self.particles.position) {
             return Err(self.diverged("positions are not finite or spread beyond the grid"));
         }
-        self.solver
-            .compute_density_pressure(&mut self.particles, &self.search);
-        self.solver
-            .compute_accelerations(&mut self.particles, &self.search, &self.boundary);
-
-        let (dt, last) = self.time_step(t_end);
-        self.integrate(dt as Real);
+        let (dt, last) = match &mut self.solver {
+            Solver::Paper(solver) => {
+                solver.compute_density_pressure(&mut self.particles, &self.search);
+                solver.compute_accelerations(&mut self.particles, &self.search, &self.boundary);
+                let (dt, last) = self.time_step(t_end);
+                self.integrate(dt as Real);
+                (dt, last)
+            }
+            Solver::Dfsph(solver, walls) => {
+                let p = &mut self.particles;
+                solver.compute_density_and_factor(p, &self.search, walls);
+                let (div_iter, div_err) = solver.divergence_solve(p);
+                let stable = match self.scene.time_step_s {
+                    Some(dt) => dt,
+                    None => solver.cfl_time_step(p),
+                } as f64;
+                let (dt, last) = land_on(stable, t_end - self.time_s);
+                let boundary = &self.boundary;
+                let (iter, err, corrections) =
+                    solver.advance(p, &self.search, dt as Real, |x_prev, x, v| {
+                        boundary.confine(x_prev, x, v)
+                    });
+                let s = &mut self.stats.solver;
+                s.density_iterations_total += iter as u64;
+                s.density_iterations_max = s.density_iterations_max.max(iter);
+                s.density_iterations_last = iter;
+                s.density_solves_at_limit += (iter >= solver.params.max_iterations) as u64;
+                s.divergence_iterations_total += div_iter as u64;
+                s.divergence_iterations_max = s.divergence_iterations_max.max(div_iter);
+                s.divergence_iterations_last = div_iter;
+                s.last_density_error = err;
+                s.max_density_error_after_solve = s.max_density_error_after_solve.max(err);
+                s.last_divergence_error_per_s = div_err;
+                self.stats.guard_corrections += corrections;
+                (dt, last)
+            }
+        };
         // The last step of an interval lands on its end exactly, so frames are at exact
         // times and no sliver step follows.
         self.time_s = if last { t_end } else { self.time_s + dt };
@@ -223,15 +352,13 @@ impl Simulation {
                     .par_iter()
                     .map(|a| a.length())
                     .reduce(|| 0.0, Real::max);
-                self.solver.stable_time_step(max_speed, max_accel)
+                match &self.solver {
+                    Solver::Paper(solver) => solver.stable_time_step(max_speed, max_accel),
+                    Solver::Dfsph(solver, _) => solver.cfl_time_step(p),
+                }
             }
         } as f64;
-        let remaining = t_end - self.time_s;
-        if !remaining.is_finite() || remaining > 1.0e6 * dt {
-            return (dt, false);
-        }
-        let steps = (remaining / dt).ceil().max(1.0);
-        (remaining / steps, steps <= 1.0)
+        land_on(dt, t_end - self.time_s)
     }
 
     /// Leapfrog (paper eq. 9, SPEC §1): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) +
@@ -276,7 +403,7 @@ impl Simulation {
                 p.position[i], p.velocity_half[i], p.density[i]
             )));
         }
-        let (max_err, _) = density_error(p, self.solver.params.rest_density_kg_m3);
+        let (max_err, _) = density_error(p, self.rest_density);
         self.stats.max_density_error_seen = self.stats.max_density_error_seen.max(max_err);
         Ok(())
     }

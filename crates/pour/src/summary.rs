@@ -16,6 +16,13 @@ pub struct RunSummary {
     pub particle_count: usize,
     /// Fixed particles lining the vessel.
     pub fixed_particle_count: usize,
+    /// Akinci 2012 boundary particles on the walls and the floor (DFSPH presets; 0 for
+    /// `paper`).
+    pub boundary_particle_count: usize,
+    /// Mean constant-density iterations per step (DFSPH presets; 0 for `paper`).
+    pub density_iterations_mean: f64,
+    /// Mean divergence-free iterations per step (DFSPH presets; 0 for `paper`).
+    pub divergence_iterations_mean: f64,
     /// Frames written (the initial one included).
     pub frames: usize,
     /// Figures gathered while running (steps, time steps, guard corrections).
@@ -52,7 +59,7 @@ impl RunSummary {
         let neighbor_search = sim.neighbor_stats();
         let scene = sim.scene().clone();
         let p = sim.particles();
-        let rho0 = scene.liquid.params.rest_density_kg_m3;
+        let rho0 = scene.liquid.params.rest_density_kg_m3();
         let (max_err, mean_err) = density_error(p, rho0);
         let vessel = scene.vessel;
         let outside = p.position.iter().filter(|&&x| !vessel.holds(x)).count();
@@ -62,6 +69,15 @@ impl RunSummary {
             program: format!("pour {}", env!("CARGO_PKG_VERSION")),
             particle_count: p.len(),
             fixed_particle_count: sim.boundary().fixed_count(),
+            boundary_particle_count: sim.boundary_particles().map_or(0, |b| b.len()),
+            density_iterations_mean: sim
+                .stats()
+                .solver
+                .density_iterations_mean(sim.stats().steps),
+            divergence_iterations_mean: sim
+                .stats()
+                .solver
+                .divergence_iterations_mean(sim.stats().steps),
             frames,
             run: sim.stats(),
             simulated_time_s: sim.time_s(),

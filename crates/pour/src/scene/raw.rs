@@ -2,7 +2,7 @@
 
 use super::CameraConfig;
 use crate::neighbors::NeighborMethod;
-use crate::preset::{PaperParams, Preset};
+use crate::preset::Preset;
 use serde::Deserialize;
 
 /// A scene file before defaults and checks.
@@ -45,8 +45,9 @@ pub struct RawLiquid {
     pub preset: Option<Preset>,
     /// `red-wine`, `water` or `[r, g, b]` (linear, 0..1); default `water`.
     pub colour: Option<RawColour>,
-    /// `[liquid.params]`: overrides of the preset's parameters.
-    pub params: Option<PaperParams>,
+    /// `[liquid.params]`: overrides of the preset's parameters, checked against the
+    /// chosen preset's fields.
+    pub params: Option<toml::Table>,
 }
 
 /// A colour by name or by value.

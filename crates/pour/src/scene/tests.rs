@@ -1,4 +1,5 @@
 use super::*;
+use crate::preset::PaperParams;
 
 fn load(text: &str) -> crate::Result<Scene> {
     Scene::from_toml(text, "test.toml", &Overrides::default())
@@ -29,7 +30,7 @@ fn defaults_are_filled_in() {
     assert_eq!(s.duration_s, 5.0);
     assert_eq!(s.fps, 25.0);
     assert_eq!(s.particle_count(), 2000);
-    assert_eq!(s.liquid.params, PaperParams::default());
+    assert_eq!(s.liquid.params, LiquidModel::Paper(PaperParams::default()));
     assert_eq!(
         s.vessel.shape,
         crate::vessel::VesselShape::Cube {

@@ -6,24 +6,24 @@ use super::{FixedParticles, Liquid, Overrides, Scene, Source};
 use crate::boundary::Domain;
 use crate::emitter::StreamEmitter;
 use crate::math::{Aabb, Real, Vec3};
-use crate::preset::PaperParams;
+use crate::preset::{LiquidModel, PaperParams};
 use crate::vessel::{Vessel, VesselShape};
 use crate::{Error, Result};
 
 /// More particles than this are refused (memory and sense).
 pub const MAX_PARTICLES: usize = 50_000_000;
 
-struct Checker<'a> {
-    file: &'a str,
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
 }
 
 impl Checker<'_> {
-    fn err(&self, field: &str, message: impl Into<String>) -> Error {
+    pub(super) fn err(&self, field: &str, message: impl Into<String>) -> Error {
         Error::invalid(self.file, field, message)
     }
 
     /// A finite value in `[lo, hi]`.
-    fn range<T: Into<f64> + Copy>(
+    pub(super) fn range<T: Into<f64> + Copy>(
         &self,
         field: &str,
         v: T,
@@ -42,7 +42,13 @@ impl Checker<'_> {
     }
 
     /// A finite value `> 0` and `≤ hi`.
-    fn positive<T: Into<f64> + Copy>(&self, field: &str, v: T, hi: f64, unit: &str) -> Result<T> {
+    pub(super) fn positive<T: Into<f64> + Copy>(
+        &self,
+        field: &str,
+        v: T,
+        hi: f64,
+        unit: &str,
+    ) -> Result<T> {
         let x: f64 = v.into();
         if !x.is_finite() || x <= 0.0 || x > hi {
             return Err(self.err(
@@ -68,8 +74,11 @@ impl Checker<'_> {
 /// Fills in defaults, applies `overrides`, and checks everything.
 pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene> {
     let c = Checker { file };
-    let params = raw.liquid.params.unwrap_or_default();
-    check_params(&c, &params)?;
+    let preset = overrides.preset.or(raw.liquid.preset).unwrap_or_default();
+    let params = super::liquid::resolve_params(&c, preset, raw.liquid.params.as_ref())?;
+    if let LiquidModel::Paper(p) = &params {
+        check_params(&c, p)?;
+    }
     let spacing = params.rest_spacing_m();
 
     let duration_s = c.positive(
@@ -98,14 +107,22 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
     let raw_vessel = c.required("vessel", raw.vessel.clone(), "a [vessel] table")?;
     let (vessel, fixed_particles) = resolve_vessel(&c, &raw_vessel, &params)?;
 
-    let max_dt = params
-        .boundary_stability_limit_s()
-        .min(params.max_time_step_s / params.courant_number * 2.0);
-    let time_step_s = match raw.time_step_s {
-        Some(dt) => Some(c.positive("time_step_s", dt, max_dt as f64, &format!(
+    let time_step_s = match (raw.time_step_s, &params) {
+        (Some(dt), LiquidModel::Paper(params)) => {
+            let max_dt = params
+                .boundary_stability_limit_s()
+                .min(params.max_time_step_s / params.courant_number * 2.0);
+            Some(c.positive("time_step_s", dt, max_dt as f64, &format!(
             "s: a step above {max_dt:.5} s is not stable for the wall stiffness {} /s² and damping {} /s (leapfrog needs Δt < 2/√stiff and Δt < 2/damp)",
-            params.boundary_stiffness, params.boundary_damping))?),
-        None => None,
+            params.boundary_stiffness, params.boundary_damping))?)
+        }
+        (Some(dt), LiquidModel::Dfsph(params)) => Some(c.positive(
+            "time_step_s",
+            dt,
+            params.max_time_step_s as f64,
+            "s (at most liquid.params.max_time_step_s)",
+        )?),
+        (None, _) => None,
     };
 
     let colour = match &raw.liquid.colour {
@@ -178,7 +195,7 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         neighbors,
         time_step_s,
         liquid: Liquid {
-            preset: overrides.preset.or(raw.liquid.preset).unwrap_or_default(),
+            preset,
             colour_name: colour.0,
             colour_rgb: colour.1,
             params,
@@ -260,7 +277,7 @@ fn check_params(c: &Checker, p: &PaperParams) -> Result<()> {
     Ok(())
 }
 
-fn resolve_vessel(c: &Checker, v: &RawVessel, p: &PaperParams) -> Result<(Vessel, FixedParticles)> {
+fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel, FixedParticles)> {
     let shape_name = c.required(
         "vessel.shape",
         v.shape.as_deref(),
@@ -527,7 +544,7 @@ fn check_source_placement(
     s: &Source,
     vessel: &Vessel,
     domain: &Domain,
-    p: &PaperParams,
+    p: &LiquidModel,
 ) -> Result<()> {
     let inner = domain.bounds.padded(-p.particle_radius_m());
     match s {

@@ -338,6 +338,39 @@ impl Vessel {
     }
 }
 
+impl Vessel {
+    /// Points on the wall's surfaces, about `spacing` apart, each moved `inset` (m) into
+    /// the wall material, for boundary particles (Akinci et al. 2012): the inner
+    /// (cavity) surface, the outer surface (the inner samples carried across the wall
+    /// along their normals) and the rim's top between the two. The inset is limited to
+    /// half the wall thickness.
+    pub fn surface_points(&self, spacing: Real, inset: Real) -> Vec<Vec3> {
+        let t = self.wall_thickness_m;
+        let d = inset.clamp(0.0, 0.5 * t);
+        let samples = self.cavity_samples(spacing);
+        let rim_local = self.shape.inner_depth();
+        let mut out = Vec::with_capacity(samples.len() * 2 + 64);
+        out.extend(samples.iter().map(|s| self.world(s.point + s.outward * d)));
+        out.extend(
+            samples
+                .iter()
+                .map(|s| self.world(s.point + s.outward * (t - d))),
+        );
+        let across = intervals(t, spacing);
+        for s in samples
+            .iter()
+            .filter(|s| (s.point.z - rim_local).abs() < 1e-5 * rim_local.max(1.0))
+        {
+            let h = Vec3::new(s.outward.x, s.outward.y, 0.0).normalize_or_zero();
+            for k in 0..=across {
+                let o = t * k as Real / across as Real;
+                out.push(self.world(Vec3::new(s.point.x, s.point.y, rim_local - d) + h * o));
+            }
+        }
+        out
+    }
+}
+
 /// `n` evenly spaced values from `a` to `b` inclusive (`n ≥ 2`), or `[a]` for `n ≤ 1`.
 pub(crate) fn linspace(a: Real, b: Real, n: usize) -> impl Iterator<Item = Real> {
     let n = n.max(1);

@@ -1,0 +1,320 @@
+//! `pour validate CASE --out DIR`: runs a validation case of [`pour::validation`],
+//! writes its figures to `DIR/<case>.json` and a plot to `DIR/<case>.png`.
+
+use crate::plot::{PALETTE, Panel, Series, Style, write_png};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use pour::preset::{LiquidModel, Preset};
+use pour::validation::{dam_break, fill, hydrostatic};
+use std::path::{Path, PathBuf};
+
+/// The validation cases.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Case {
+    /// Collapse of a water column against Martin & Moyce 1952.
+    DamBreak,
+    /// A tank at rest: pressure against depth, density error, settling time.
+    Hydrostatic,
+    /// A known volume in each vessel: fill height against the geometry.
+    Fill,
+}
+
+impl Case {
+    fn name(self) -> &'static str {
+        match self {
+            Case::DamBreak => "dam-break",
+            Case::Hydrostatic => "hydrostatic",
+            Case::Fill => "fill",
+        }
+    }
+}
+
+/// Arguments of `pour validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// The case: `dam-break`, `hydrostatic` or `fill`.
+    pub case: Case,
+    /// Output folder for `<case>.json` and `<case>.png`.
+    #[arg(long, default_value = "validation")]
+    pub out: PathBuf,
+    /// Small, fast versions (coarse resolution, short runs), as the tests run them.
+    #[arg(long)]
+    pub quick: bool,
+    /// Leave out the `paper` preset's runs.
+    #[arg(long)]
+    pub no_paper: bool,
+    /// Print nothing.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Runs `pour validate`.
+pub fn run(args: &ValidateArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create the folder", args.out.display()))?;
+    let json = args.out.join(format!("{}.json", args.case.name()));
+    let png = args.out.join(format!("{}.png", args.case.name()));
+    let say = |s: String| {
+        if !args.quiet {
+            println!("{s}");
+        }
+    };
+    match args.case {
+        Case::DamBreak => {
+            let runs = dam_break_runs(args, &say)?;
+            write_json(&json, serde_json::to_string_pretty(&runs)?)?;
+            plot_dam_break(&runs, &png)?;
+        }
+        Case::Hydrostatic => {
+            let mut reports = Vec::new();
+            let depth = if args.quick { 0.1 } else { 0.2 };
+            let water = water_with_spacing(if args.quick { 0.01 } else { 0.005 });
+            let mut cases = vec![("water", water, 0.2, depth)];
+            if !args.no_paper {
+                cases.push(("paper", Preset::Paper.defaults(), 0.4, 0.3));
+            }
+            for (name, model, width, depth) in cases {
+                let r = hydrostatic::run(
+                    &hydrostatic::HydrostaticConfig {
+                        model,
+                        width_m: width,
+                        depth_m: depth,
+                        duration_s: if args.quick { 0.6 } else { 2.0 },
+                        settle_threshold_j_per_kg: 1.0e-5,
+                    },
+                    name,
+                )?;
+                say(format!(
+                    "{name}: slope {:.1} Pa/m vs ρ0 g {:.1} ({:+.2} %), interior density error mean {:.4} % max {:.4} %, settled at {:?} s",
+                    r.pressure_slope_pa_per_m,
+                    r.expected_slope_pa_per_m,
+                    100.0 * r.pressure_slope_relative_error,
+                    100.0 * r.interior_mean_density_error,
+                    100.0 * r.interior_max_density_error,
+                    r.settle_time_s
+                ));
+                reports.push(r);
+            }
+            write_json(&json, serde_json::to_string_pretty(&reports)?)?;
+            plot_hydrostatic(&reports, &png)?;
+        }
+        Case::Fill => {
+            let mut reports = Vec::new();
+            let mut presets = vec![Preset::Water];
+            if !args.no_paper {
+                presets.push(Preset::Paper);
+            }
+            for preset in presets {
+                let r = fill::run(&fill::FillConfig {
+                    preset,
+                    particles: if args.quick { 600 } else { 2000 },
+                    duration_s: if args.quick { 2.5 } else { 5.0 },
+                })?;
+                for v in &r.vessels {
+                    say(format!(
+                        "{} {}: depth {:.4} m vs {:.4} m ({:+.2} %), volume {:+.2} %",
+                        preset.name(),
+                        v.scene,
+                        v.measured_depth_m,
+                        v.geometric_depth_m,
+                        100.0 * v.depth_relative_error,
+                        100.0 * v.volume_relative_error
+                    ));
+                }
+                reports.push(r);
+            }
+            write_json(&json, serde_json::to_string_pretty(&reports)?)?;
+            plot_fill(&reports, &png)?;
+        }
+    }
+    say(format!("wrote {} and {}", json.display(), png.display()));
+    Ok(())
+}
+
+fn water_with_spacing(s: f32) -> LiquidModel {
+    match Preset::Water.defaults() {
+        LiquidModel::Dfsph(mut p) => {
+            p.particle_spacing_m = s;
+            LiquidModel::Dfsph(p)
+        }
+        other => other,
+    }
+}
+
+fn dam_break_runs(
+    args: &ValidateArgs,
+    say: &dyn Fn(String),
+) -> Result<Vec<dam_break::DamBreakRun>> {
+    let resolutions: &[usize] = if args.quick { &[10] } else { &[10, 15, 20] };
+    let duration_s = if args.quick { 0.2 } else { 0.6 };
+    let mut plan: Vec<(&str, LiquidModel, usize)> = resolutions
+        .iter()
+        .map(|&n| ("water", Preset::Water.defaults(), n))
+        .collect();
+    if !args.no_paper {
+        plan.push((
+            "paper",
+            Preset::Paper.defaults(),
+            *resolutions.last().unwrap_or(&10),
+        ));
+    }
+    let mut runs = Vec::new();
+    for (name, model, n) in plan {
+        let run = dam_break::run(
+            &dam_break::DamBreakConfig {
+                model,
+                particles_across: n,
+                thickness_particles: 4,
+                duration_s,
+                sample_interval_s: 0.0025,
+            },
+            name,
+        )?;
+        say(format!(
+            "{name} at {n} across a: front max |error| {:.1} % (all within 10 %: {}), residual height max |error| {:.1} %, {:.1} s",
+            100.0 * run.front_max_abs_relative_error,
+            run.front_all_within_10_percent,
+            100.0 * run.residual_max_abs_relative_error,
+            run.wall_time_s
+        ));
+        runs.push(run);
+    }
+    Ok(runs)
+}
+
+fn write_json(path: &Path, text: String) -> Result<()> {
+    std::fs::write(path, text + "\n").with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn plot_dam_break(runs: &[dam_break::DamBreakRun], png: &Path) -> Result<()> {
+    let front = dam_break::parse_csv(dam_break::SURGE_FRONT_CSV)?;
+    let eta = dam_break::parse_csv(dam_break::RESIDUAL_HEIGHT_CSV)?;
+    let mut a = vec![Series {
+        label: "Martin & Moyce 1952".into(),
+        points: front,
+        colour: PALETTE[0],
+        style: Style::Points,
+    }];
+    let mut b = vec![Series {
+        label: "Martin & Moyce 1952".into(),
+        points: eta,
+        colour: PALETTE[0],
+        style: Style::Points,
+    }];
+    for (k, r) in runs.iter().enumerate() {
+        let label = format!("{}, {} across a", r.preset, r.particles_across);
+        let colour = PALETTE[1 + k % (PALETTE.len() - 1)];
+        a.push(Series {
+            label: label.clone(),
+            points: r.series.iter().map(|p| (p.big_t, p.z)).collect(),
+            colour,
+            style: Style::Line,
+        });
+        b.push(Series {
+            label,
+            points: r.series.iter().map(|p| (p.tau, p.eta)).collect(),
+            colour,
+            style: Style::Line,
+        });
+    }
+    write_png(
+        &[
+            Panel {
+                title: "Surge front".into(),
+                x_label: "T = t sqrt(2g/a)".into(),
+                y_label: "Z = x/a".into(),
+                x_range: (0.0, 3.5),
+                y_range: (1.0, 4.5),
+                series: a,
+                legend_left: true,
+            },
+            Panel {
+                title: "Residual height".into(),
+                x_label: "tau = t sqrt(g/a)".into(),
+                y_label: "eta = h/2a".into(),
+                x_range: (0.0, 8.0),
+                y_range: (0.0, 1.05),
+                series: b,
+                legend_left: false,
+            },
+        ],
+        png,
+    )
+}
+
+fn plot_hydrostatic(reports: &[hydrostatic::HydrostaticReport], png: &Path) -> Result<()> {
+    let mut panels = Vec::new();
+    for (k, r) in reports.iter().enumerate() {
+        let depth_max = r.profile.iter().map(|p| p.0).fold(0.0, f64::max).max(0.01);
+        let p_max = r
+            .profile
+            .iter()
+            .map(|p| p.1)
+            .fold(r.expected_slope_pa_per_m * depth_max, f64::max);
+        panels.push(Panel {
+            title: format!("{} at rest", r.preset),
+            x_label: "depth (m)".into(),
+            y_label: "p (Pa)".into(),
+            x_range: (0.0, depth_max * 1.05),
+            y_range: (0.0, p_max * 1.1),
+            series: vec![
+                Series {
+                    label: "particles".into(),
+                    points: r.profile.clone(),
+                    colour: PALETTE[1 + k],
+                    style: Style::Points,
+                },
+                Series {
+                    label: "rho0 g depth".into(),
+                    points: vec![
+                        (0.0, 0.0),
+                        (
+                            depth_max * 1.05,
+                            r.expected_slope_pa_per_m * depth_max * 1.05,
+                        ),
+                    ],
+                    colour: PALETTE[0],
+                    style: Style::Line,
+                },
+            ],
+            legend_left: true,
+        });
+    }
+    write_png(&panels, png)
+}
+
+fn plot_fill(reports: &[fill::FillReport], png: &Path) -> Result<()> {
+    let mut series = vec![Series {
+        label: "geometry (y = x)".into(),
+        points: vec![(0.0, 0.0), (0.5, 0.5)],
+        colour: PALETTE[0],
+        style: Style::Line,
+    }];
+    let mut top: f64 = 0.05;
+    for (k, r) in reports.iter().enumerate() {
+        let points: Vec<(f64, f64)> = r
+            .vessels
+            .iter()
+            .map(|v| (v.geometric_depth_m, v.measured_depth_m))
+            .collect();
+        top = points.iter().fold(top, |t, p| t.max(p.0).max(p.1));
+        series.push(Series {
+            label: format!("{} (glass, bowl, cube, trapezoid)", r.config.preset.name()),
+            points,
+            colour: PALETTE[1 + k],
+            style: Style::Points,
+        });
+    }
+    write_png(
+        &[Panel {
+            title: "Resting fill depth".into(),
+            x_label: "geometric depth (m)".into(),
+            y_label: "measured (m)".into(),
+            x_range: (0.0, top * 1.15),
+            y_range: (0.0, top * 1.15),
+            series,
+            legend_left: true,
+        }],
+        png,
+    )
+}

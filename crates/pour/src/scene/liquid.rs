@@ -1,0 +1,129 @@
+//! `[liquid.params]`: the chosen preset's parameters with the file's overrides, every
+//! field checked against that preset.
+
+use super::validate::Checker;
+use crate::preset::{DfsphParams, LiquidModel, Preset};
+use crate::{Error, Result};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// The preset's parameters with `overrides` applied; unknown fields and bad values are
+/// errors naming the file and the field.
+pub(super) fn resolve_params(
+    c: &Checker,
+    preset: Preset,
+    overrides: Option<&toml::Table>,
+) -> Result<LiquidModel> {
+    let model = match preset.defaults() {
+        LiquidModel::Paper(p) => LiquidModel::Paper(overlay(c, preset, &p, overrides)?),
+        LiquidModel::Dfsph(p) => {
+            let p = overlay(c, preset, &p, overrides)?;
+            check_dfsph(c, &p)?;
+            LiquidModel::Dfsph(p)
+        }
+    };
+    Ok(model)
+}
+
+/// `defaults` with the fields of `overrides` replaced.
+fn overlay<T: Serialize + DeserializeOwned>(
+    c: &Checker,
+    preset: Preset,
+    defaults: &T,
+    overrides: Option<&toml::Table>,
+) -> Result<T> {
+    let mut table = toml::Table::try_from(defaults)
+        .map_err(|e| c.err("liquid.params", format!("internal: {e}")))?;
+    if let Some(o) = overrides {
+        for (key, value) in o {
+            if !table.contains_key(key) {
+                let known: Vec<&str> = table.keys().map(String::as_str).collect();
+                return Err(c.err(
+                    &format!("liquid.params.{key}"),
+                    format!(
+                        "not a parameter of the `{}` preset: expected one of {}",
+                        preset.name(),
+                        known.join(", ")
+                    ),
+                ));
+            }
+            table.insert(key.clone(), value.clone());
+        }
+    }
+    toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            let field = overrides
+                .into_iter()
+                .flat_map(|o| o.keys())
+                .find(|k| e.message().contains(k.as_str()))
+                .map(|k| format!("liquid.params.{k}"))
+                .unwrap_or_else(|| "liquid.params".to_string());
+            Error::invalid(c.file, field, e.message().trim_end().to_string())
+        })
+}
+
+fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {
+    let f = |name: &str| format!("liquid.params.{name}");
+    c.range(
+        &f("particle_spacing_m"),
+        p.particle_spacing_m,
+        1.0e-4,
+        1.0,
+        "m",
+    )?;
+    c.range(
+        &f("rest_density_kg_m3"),
+        p.rest_density_kg_m3,
+        1.0,
+        1.0e5,
+        "kg/m³",
+    )?;
+    c.range(
+        &f("kinematic_viscosity_m2_s"),
+        p.kinematic_viscosity_m2_s,
+        0.0,
+        1.0,
+        "m²/s",
+    )?;
+    c.range(&f("xsph_coefficient"), p.xsph_coefficient, 0.0, 1.0, "")?;
+    c.range(
+        &f("surface_tension_n_m"),
+        p.surface_tension_n_m,
+        0.0,
+        10.0,
+        "N/m",
+    )?;
+    c.range(&f("gravity_m_s2"), p.gravity_m_s2, 0.0, 1.0e3, "m/s²")?;
+    c.range(
+        &f("max_density_error"),
+        p.max_density_error,
+        1.0e-6,
+        0.1,
+        "(a fraction of the rest density)",
+    )?;
+    c.range(
+        &f("max_divergence_error_per_s"),
+        p.max_divergence_error_per_s,
+        1.0e-6,
+        10.0,
+        "1/s (a fraction of the rest density per second)",
+    )?;
+    c.range(&f("min_iterations"), p.min_iterations, 0.0, 1000.0, "")?;
+    c.range(
+        &f("max_iterations"),
+        p.max_iterations,
+        p.min_iterations.max(1) as f64,
+        10_000.0,
+        "(at least min_iterations and 1)",
+    )?;
+    c.positive(&f("courant_number"), p.courant_number, 1.0, "")?;
+    c.positive(&f("max_time_step_s"), p.max_time_step_s, 0.1, "s")?;
+    c.positive(
+        &f("min_time_step_s"),
+        p.min_time_step_s,
+        p.max_time_step_s as f64,
+        "s (at most max_time_step_s)",
+    )?;
+    Ok(())
+}

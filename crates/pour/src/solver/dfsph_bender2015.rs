@@ -1,0 +1,501 @@
+//! Divergence-free SPH of Bender & Koschier 2015, "Divergence-free smoothed particle
+//! hydrodynamics" (SCA 2015), and 2017, "Divergence-free SPH for incompressible and
+//! viscous fluids" (IEEE TVCG 23(3)): the `water` and `wine` presets' solver.
+//!
+//! With the rest volume V = m/ρ0, the normalised density ρ̂_i = ρ_i/ρ0 =
+//! Σ_j V W_ij + Σ_b V_b W_ib (fluid j, Akinci boundary b, [`crate::boundary::akinci2012`])
+//! and its rate Dρ̂_i/Dt = Σ_j V (v_i − v_j)·∇W_ij + Σ_b V_b v_i·∇W_ib, a stiffness κ_i
+//! changes the velocities by
+//!
+//!   Δv_i = −Δt [Σ_j V (κ_i + κ_j) ∇W_ij + Σ_b V_b κ_i ∇W_ib]
+//!
+//! (pressure p_i = ρ0 κ_i; the boundary takes the particle's own pressure, with the one
+//! term p_i/ρ_i² of Akinci 2012 eq. 10, as SPlisHSPlasH's DFSPH does; the doubled term
+//! of full pressure mirroring, κ_b = κ_i in the symmetric form, made our hydrostatic tank
+//! gain energy). With G_f = Σ_j V ∇W_ij and G_b = Σ_b V_b ∇W_ib the factor (2017,
+//! eq. 11; 2015, eq. 8, for equal masses) is
+//!
+//!   α_i = 1 / (|G_f + G_b|² + Σ_j |V ∇W_ij|²)
+//!
+//! makes one Jacobi step cancel particle i's own error:
+//! - divergence-free solve (2017 §4.2): κ_i = (1/Δt) max(Dρ̂_i/Dt, 0) α_i, until the
+//!   mean of Dρ̂/Dt is below η_v;
+//! - constant-density solve (2017 §4.3): κ_i = (1/Δt²) max(ρ̂*_i − 1, 0) α_i with the
+//!   predicted ρ̂*_i = ρ̂_i + Δt Dρ̂_i/Dt, until the mean of ρ̂* − 1 is below η.
+//!
+//! One step (2017 Algorithm 1, in the order of SPlisHSPlasH: one neighbour search per
+//! step): densities and α; divergence-free solve; non-pressure accelerations (gravity,
+//! Morris 1997 viscosity, Akinci 2013 surface tension, XSPH); CFL time step
+//! Δt ≤ λ s/|v|max (2017 §4.4); v* = v + Δt a; constant-density solve on v*; x += Δt v*;
+//! the geometric guard. The constant-density solve is warm-started with half of the
+//! previous step's κ (2017 §4.3 warm-starts with the previous values).
+//!
+//! Every pass is a gather (each particle writes only its own slots), reductions use
+//! [`deterministic_sum`], so results do not depend on the thread count; the per-particle
+//! arrays grow only when particles are added.
+
+use crate::boundary::AkinciBoundary;
+use crate::kernel::CubicSpline;
+use crate::math::{Real, Vec3, deterministic_sum};
+use crate::neighbors::NeighborSearch;
+use crate::particles::Particles;
+use crate::preset::DfsphParams;
+use crate::solver::{Akinci2013SurfaceTension, Morris1997Viscosity};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Particles per rayon task.
+const CHUNK: usize = 256;
+
+/// Fewer fluid and boundary neighbours than this (itself included) and a particle is
+/// left out of the divergence-free solve: it is at a free surface or flying, where a
+/// divergence is expansion into air (SPlisHSPlasH uses 20 in 3D with h = 2 s).
+const MIN_NEIGHBOURS_FOR_DIVERGENCE: u32 = 20;
+
+/// What one DFSPH step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DfsphStepReport {
+    /// Iterations of the divergence-free solve.
+    pub divergence_iterations: u32,
+    /// Iterations of the constant-density solve.
+    pub density_iterations: u32,
+    /// Mean predicted density error (ρ̂* − 1)⁺ after the constant-density solve.
+    pub density_error: f64,
+    /// Mean divergence error (Dρ̂/Dt)⁺ after the divergence-free solve (1/s).
+    pub divergence_error_per_s: f64,
+    /// Particles the geometric guard had to put back.
+    pub guard_corrections: u64,
+}
+
+/// A fluid neighbour j of a particle i and V ∇W(x_i − x_j) (1/m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Pair {
+    j: u32,
+    grad: Vec3,
+}
+
+/// The DFSPH solver with its per-particle work arrays.
+#[derive(Clone, Debug)]
+pub struct Dfsph {
+    /// Its parameters.
+    pub params: DfsphParams,
+    kernel: CubicSpline,
+    surface_tension: Akinci2013SurfaceTension,
+    viscosity: Morris1997Viscosity,
+    /// α_i (m²).
+    alpha: Vec<Real>,
+    /// ρ̂_i at the current positions.
+    density_hat: Vec<Real>,
+    /// Fluid and boundary neighbours, itself included.
+    neighbour_count: Vec<u32>,
+    /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, `stride` slots each: the
+    /// solves' iterations read these instead of searching again.
+    pairs: Vec<Pair>,
+    /// Fluid neighbours j ≠ i of each particle (how many of its `stride` slots are used).
+    pair_count: Vec<u32>,
+    stride: usize,
+    /// Σ_b V_b ∇W_ib over the boundary neighbours (1/m).
+    boundary_gradient: Vec<Vec3>,
+    /// The current iteration's κ̃ = κ Δt² (density) or κ Δt (divergence).
+    kappa_step: Vec<Real>,
+    /// The constant-density solve's κ of the last step, summed over iterations (m²/s²):
+    /// the pressure over ρ0, and the warm start.
+    kappa_density: Vec<Real>,
+    /// The divergence-free solve's κ̃ = κΔt of this step, summed over iterations (m²/s).
+    kappa_divergence: Vec<Real>,
+    previous_position: Vec<Vec3>,
+}
+
+impl Dfsph {
+    /// A solver with `params`.
+    pub fn new(params: DfsphParams) -> Self {
+        let h = params.support_radius_m();
+        Self {
+            params,
+            kernel: CubicSpline::new(h),
+            surface_tension: Akinci2013SurfaceTension::new(
+                params.surface_tension_n_m,
+                params.rest_density_kg_m3,
+                h,
+            ),
+            viscosity: Morris1997Viscosity::new(params.kinematic_viscosity_m2_s, h),
+            alpha: Vec::new(),
+            density_hat: Vec::new(),
+            neighbour_count: Vec::new(),
+            pairs: Vec::new(),
+            pair_count: Vec::new(),
+            stride: 48,
+            boundary_gradient: Vec::new(),
+            kappa_step: Vec::new(),
+            kappa_density: Vec::new(),
+            kappa_divergence: Vec::new(),
+            previous_position: Vec::new(),
+        }
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &CubicSpline {
+        &self.kernel
+    }
+
+    fn resize(&mut self, n: usize) {
+        if self.alpha.len() != n {
+            self.alpha.resize(n, 0.0);
+            self.density_hat.resize(n, 1.0);
+            self.neighbour_count.resize(n, 0);
+            self.pair_count.resize(n, 0);
+            self.boundary_gradient.resize(n, Vec3::ZERO);
+            self.kappa_step.resize(n, 0.0);
+            self.kappa_density.resize(n, 0.0);
+            self.kappa_divergence.resize(n, 0.0);
+        }
+    }
+
+    /// Densities ρ_i (into `particles.density`) and the factors α_i for the current
+    /// positions; `search` must be updated with them.
+    pub fn compute_density_and_factor(
+        &mut self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        boundary: &AkinciBoundary,
+    ) {
+        self.resize(particles.len());
+        loop {
+            let most = self.density_pass(particles, search, boundary);
+            if most <= self.stride {
+                break;
+            }
+            // More neighbours than slots: grow (rarely, and never back) and redo.
+            self.stride = most + 16;
+        }
+    }
+
+    /// One try of [`Self::compute_density_and_factor`] with the current stride; returns
+    /// the most fluid neighbours of any particle.
+    fn density_pass(
+        &mut self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        boundary: &AkinciBoundary,
+    ) -> usize {
+        let n = particles.len();
+        let stride = self.stride;
+        if self.pairs.len() < n * stride {
+            self.pairs.resize(n * stride, Pair::default());
+        }
+        let k = &self.kernel;
+        let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
+        let rho0 = self.params.rest_density_kg_m3;
+        let positions = &particles.position;
+        self.alpha
+            .par_iter_mut()
+            .zip(self.density_hat.par_iter_mut())
+            .zip(self.neighbour_count.par_iter_mut())
+            .zip(particles.density.par_iter_mut())
+            .zip(self.pairs[..n * stride].par_chunks_mut(stride))
+            .zip(self.pair_count.par_iter_mut())
+            .zip(self.boundary_gradient.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(
+                |(i, ((((((alpha, rho_hat), count), rho), slots), pairs), b_grad))| {
+                    let x_i = positions[i];
+                    let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
+                    let mut m = 0usize;
+                    search.for_each_neighbor(x_i, positions, |j, r, q2| {
+                        let len = q2.sqrt();
+                        sum += v * k.value(len);
+                        total += 1;
+                        if j != i {
+                            let g = k.gradient(r, len) * v;
+                            grad += g;
+                            grad_sq += g.length_squared();
+                            if m < slots.len() {
+                                slots[m] = Pair {
+                                    j: j as u32,
+                                    grad: g,
+                                };
+                            }
+                            m += 1;
+                        }
+                    });
+                    let mut g_b = Vec3::ZERO;
+                    boundary.for_each_neighbor(x_i, |vb, r, q2| {
+                        let len = q2.sqrt();
+                        sum += vb * k.value(len);
+                        g_b += k.gradient(r, len) * vb;
+                        total += 1;
+                    });
+                    let denominator = (grad + g_b).length_squared() + grad_sq;
+                    *alpha = if denominator > 1.0e-6 {
+                        1.0 / denominator
+                    } else {
+                        0.0
+                    };
+                    *rho_hat = sum;
+                    *count = total;
+                    *rho = rho0 * sum;
+                    *pairs = m as u32;
+                    *b_grad = g_b;
+                },
+            );
+        self.pair_count
+            .par_iter()
+            .map(|&c| c as usize)
+            .reduce(|| 0, usize::max)
+    }
+
+    /// The CFL time step λ s/|v|max (2017 §4.4) within the parameters' bounds (s).
+    pub fn cfl_time_step(&self, particles: &Particles) -> Real {
+        let p = &self.params;
+        let max_speed = particles
+            .velocity
+            .par_iter()
+            .map(|v| v.length())
+            .reduce(|| 0.0, Real::max);
+        (p.courant_number * p.particle_spacing_m / max_speed.max(1.0e-9))
+            .clamp(p.min_time_step_s, p.max_time_step_s)
+    }
+
+    /// The mean of the sources computed by `source` (each particle's own value), with
+    /// κ̃_i = source_i · α_i written for the next velocity pass.
+    fn source_pass(&mut self, particles: &Particles, dt: Real, density: bool) -> f64 {
+        let stride = self.stride;
+        let velocity = &particles.velocity;
+        let (alpha, rho_hat, count) = (&self.alpha, &self.density_hat, &self.neighbour_count);
+        let (pairs, pair_count, b_grad) = (&self.pairs, &self.pair_count, &self.boundary_gradient);
+        self.kappa_step
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, kappa)| {
+                let v_i = velocity[i];
+                let mut rate = v_i.dot(b_grad[i]);
+                for p in &pairs[i * stride..i * stride + pair_count[i] as usize] {
+                    rate += (v_i - velocity[p.j as usize]).dot(p.grad);
+                }
+                let source = if density {
+                    (rho_hat[i] + dt * rate - 1.0).max(0.0)
+                } else if count[i] < MIN_NEIGHBOURS_FOR_DIVERGENCE {
+                    0.0
+                } else {
+                    rate.max(0.0)
+                };
+                // κ̃ = source·α; a particle with α = 0 has no neighbours to push, and
+                // the error below is recovered as κ̃/α over the others.
+                *kappa = source * alpha[i];
+            });
+        let n = particles.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let kappa = &self.kappa_step;
+        deterministic_sum(n, |i| {
+            if alpha[i] > 0.0 {
+                (kappa[i] / alpha[i]) as f64
+            } else {
+                0.0
+            }
+        }) / n as f64
+    }
+
+    /// v_i −= (1/Δt)[Σ_j V (κ̃_i + κ̃_j) ∇W_ij + Σ_b V_b κ̃_i ∇W_ib] for the density
+    /// solve (κ̃ = κΔt²), or without the 1/Δt for the divergence solve (κ̃ = κΔt).
+    /// Adds κ̃ to the running sum of the solve (`density` or divergence).
+    fn velocity_pass(&mut self, particles: &mut Particles, scale: Real, density: bool) {
+        let stride = self.stride;
+        let kappa = &self.kappa_step;
+        let (pairs, pair_count, b_grad) = (&self.pairs, &self.pair_count, &self.boundary_gradient);
+        let sums = if density {
+            &mut self.kappa_density
+        } else {
+            &mut self.kappa_divergence
+        };
+        particles
+            .velocity
+            .par_iter_mut()
+            .zip(sums.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (v_i, kappa_sum))| {
+                let k_i = kappa[i];
+                let mut dv = b_grad[i] * k_i;
+                for p in &pairs[i * stride..i * stride + pair_count[i] as usize] {
+                    dv += p.grad * (k_i + kappa[p.j as usize]);
+                }
+                *v_i -= dv * scale;
+                *kappa_sum += k_i;
+            });
+    }
+
+    /// The divergence-free solve (2017 §4.2, Algorithm 2) on the current velocities;
+    /// returns (iterations, mean divergence error in 1/s).
+    /// Needs [`Self::compute_density_and_factor`] for the current positions.
+    pub fn divergence_solve(&mut self, particles: &mut Particles) -> (u32, f64) {
+        self.resize(particles.len());
+        let p = self.params;
+        let max = (p.max_iterations / 2).max(1);
+        self.kappa_divergence.iter_mut().for_each(|k| *k = 0.0);
+        let mut error = self.source_pass(particles, 0.0, false);
+        let mut iterations = 0;
+        while (error > p.max_divergence_error_per_s as f64 || iterations < p.min_iterations)
+            && iterations < max
+        {
+            self.velocity_pass(particles, 1.0, false);
+            iterations += 1;
+            error = self.source_pass(particles, 0.0, false);
+        }
+        (iterations, error)
+    }
+
+    /// Non-pressure accelerations into `particles.acceleration`: gravity, viscosity,
+    /// surface tension and XSPH (as an acceleration over `dt`); needs current densities.
+    pub fn compute_non_pressure(
+        &mut self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        dt: Real,
+    ) {
+        let k = &self.kernel;
+        let p = &self.params;
+        let m = p.particle_mass_kg();
+        let h = k.h;
+        let st = self.surface_tension;
+        let visc = self.viscosity;
+        let gravity = Vec3::new(0.0, 0.0, -p.gravity_m_s2);
+        let xsph = p.xsph_coefficient / dt.max(1.0e-9);
+        let Particles {
+            position,
+            velocity,
+            acceleration,
+            density,
+            normal,
+            ..
+        } = particles;
+        let (position, velocity, density) = (&*position, &*velocity, &*density);
+        if st.active() {
+            normal
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, n_i)| {
+                    let mut n = Vec3::ZERO;
+                    search.for_each_neighbor(position[i], position, |j, r, q2| {
+                        if j != i {
+                            n += k.gradient(r, q2.sqrt()) * (m / density[j]);
+                        }
+                    });
+                    *n_i = n * h;
+                });
+        }
+        let normal = &*normal;
+        acceleration
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, acc)| {
+                let (x_i, v_i, rho_i) = (position[i], velocity[i], density[i]);
+                let mut a = gravity;
+                search.for_each_neighbor(x_i, position, |j, r, q2| {
+                    if j == i {
+                        return;
+                    }
+                    let len = q2.sqrt();
+                    let volume_j = m / density[j];
+                    let v_ij = v_i - velocity[j];
+                    if visc.kinematic_viscosity_m2_s > 0.0 {
+                        a += visc.pair_acceleration(v_ij, r, q2, volume_j, k.gradient(r, len));
+                    }
+                    if xsph > 0.0 {
+                        a -= v_ij * (xsph * volume_j * k.value(len));
+                    }
+                    if st.active() {
+                        a += st
+                            .pair_acceleration(r, len, m, rho_i, density[j], normal[i], normal[j]);
+                    }
+                });
+                *acc = a;
+            });
+    }
+
+    /// The rest of a step once the divergence-free solve is done and `dt` (s) chosen:
+    /// non-pressure forces, v* = v + Δt a, the constant-density solve (2017 §4.3,
+    /// Algorithm 3) with a warm start, x += Δt v*, and `guard(x_prev, &mut x, &mut v)`.
+    /// Fills `particles.pressure` (Pa). Returns (iterations, mean density error, guard
+    /// corrections).
+    pub fn advance(
+        &mut self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        dt: Real,
+        guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+    ) -> (u32, f64, u64) {
+        self.resize(particles.len());
+        self.compute_non_pressure(particles, search, dt);
+        particles
+            .velocity
+            .par_iter_mut()
+            .zip(particles.acceleration.par_iter())
+            .with_min_len(2048)
+            .for_each(|(v, a)| *v += *a * dt);
+
+        let p = self.params;
+        let (inv_dt, dt2) = (1.0 / dt, dt * dt);
+        // Warm start: half of last step's κ, where the liquid is compressed now.
+        let _ = self.source_pass(particles, dt, true);
+        self.kappa_step
+            .par_iter_mut()
+            .zip(self.kappa_density.par_iter_mut())
+            .with_min_len(2048)
+            .for_each(|(k_step, k_prev)| {
+                *k_step = if *k_step > 0.0 && *k_prev > 0.0 {
+                    0.5 * *k_prev * dt2
+                } else {
+                    0.0
+                };
+                *k_prev = 0.0;
+            });
+        self.velocity_pass(particles, inv_dt, true);
+
+        let mut error = self.source_pass(particles, dt, true);
+        let mut iterations = 0;
+        while (error > p.max_density_error as f64 || iterations < p.min_iterations)
+            && iterations < p.max_iterations
+        {
+            self.velocity_pass(particles, inv_dt, true);
+            iterations += 1;
+            error = self.source_pass(particles, dt, true);
+        }
+        let rho0 = p.rest_density_kg_m3;
+        // The pressure: both solves' κ as accelerations over this step.
+        particles
+            .pressure
+            .par_iter_mut()
+            .zip(self.kappa_density.par_iter_mut())
+            .zip(self.kappa_divergence.par_iter())
+            .with_min_len(2048)
+            .for_each(|((pressure, kappa), kappa_v)| {
+                *kappa /= dt2;
+                *pressure = rho0 * (*kappa + *kappa_v * inv_dt);
+            });
+
+        self.previous_position.clear();
+        self.previous_position
+            .extend_from_slice(&particles.position);
+        let corrections: u64 = particles
+            .position
+            .par_iter_mut()
+            .zip(particles.velocity.par_iter_mut())
+            .zip(particles.velocity_half.par_iter_mut())
+            .zip(self.previous_position.par_iter())
+            .with_min_len(2048)
+            .map(|(((x, v), v_half), &x_prev)| {
+                *x += *v * dt;
+                let acted = guard(x_prev, x, v);
+                *v_half = *v;
+                acted as u64
+            })
+            .sum();
+        (iterations, error, corrections)
+    }
+}
