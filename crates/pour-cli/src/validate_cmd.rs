@@ -67,9 +67,13 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         }
         Case::Hydrostatic => {
             let mut reports = Vec::new();
-            let depth = if args.quick { 0.1 } else { 0.2 };
-            let water = water_with_spacing(if args.quick { 0.01 } else { 0.005 });
-            let mut cases = vec![("water", water, 0.2, depth)];
+            // Quick: 20 × 20 × 10 particles of 1 cm; full: 20 × 20 × 20 of 5 mm.
+            let (spacing, width, depth) = if args.quick {
+                (0.01, 0.2, 0.1)
+            } else {
+                (0.005, 0.1, 0.1)
+            };
+            let mut cases = vec![("water", water_with_spacing(spacing), width, depth)];
             if !args.no_paper {
                 cases.push(("paper", Preset::Paper.defaults(), 0.4, 0.3));
             }
@@ -79,8 +83,8 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                         model,
                         width_m: width,
                         depth_m: depth,
-                        duration_s: if args.quick { 0.6 } else { 2.0 },
-                        settle_threshold_j_per_kg: 1.0e-5,
+                        duration_s: if args.quick { 0.8 } else { 2.0 },
+                        settle_threshold_j_per_kg: 1.0e-4,
                     },
                     name,
                 )?;
@@ -107,8 +111,8 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             for preset in presets {
                 let r = fill::run(&fill::FillConfig {
                     preset,
-                    particles: if args.quick { 600 } else { 2000 },
-                    duration_s: if args.quick { 2.5 } else { 5.0 },
+                    particles: if args.quick { 1000 } else { 2000 },
+                    duration_s: if args.quick { 3.0 } else { 6.0 },
                 })?;
                 for v in &r.vessels {
                     say(format!(

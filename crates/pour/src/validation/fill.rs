@@ -4,7 +4,9 @@
 //! Each built-in scene is run with the chosen preset and particle count. At the end,
 //! over the N particles the vessel holds (each standing for the volume m/ρ0):
 //! - the measured surface height: the xy-plane is cut into square bins of two spacings;
-//!   the median over bins of the highest particle in each, plus s/2;
+//!   the median over the bins within 60 % of the vessel's inner half-width from its axis
+//!   (away from liquid running up or down the walls) of the highest particle in each,
+//!   plus s/2;
 //! - the geometric height: [`crate::vessel::Vessel::fill_height`] of N m/ρ0;
 //! - the volume under the measured surface, [`crate::vessel::Vessel::volume_below`],
 //!   against N m/ρ0.
@@ -105,8 +107,13 @@ pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
     let volume = held.len() as f64 * p.mass_kg as f64 / rho0;
     let bin = 2.0 * s;
     let mut tops: BTreeMap<(i64, i64), Real> = BTreeMap::new();
+    let reach = 0.6 * vessel.shape.inner_half_extent();
     for &i in &held {
         let x = p.position[i];
+        let off = x - vessel.position_m;
+        if off.x.abs() > reach || off.y.abs() > reach {
+            continue;
+        }
         let key = ((x.x / bin).floor() as i64, (x.y / bin).floor() as i64);
         let top = tops.entry(key).or_insert(Real::NEG_INFINITY);
         *top = top.max(x.z);

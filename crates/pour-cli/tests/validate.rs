@@ -1,0 +1,91 @@
+//! `pour validate` and `pour run --preset water`: the files they write and their errors.
+
+use std::process::{Command, Output};
+
+fn pour(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(args)
+        .output()
+        .expect("the pour binary runs")
+}
+
+#[test]
+fn validate_hydrostatic_writes_json_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let o = pour(&[
+        "validate",
+        "hydrostatic",
+        "--quick",
+        "--no-paper",
+        "--quiet",
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("hydrostatic.json")).unwrap())
+            .unwrap();
+    let r = &json[0];
+    assert_eq!(r["preset"], "water");
+    assert!(r["pressure_slope_relative_error"].as_f64().unwrap().abs() < 0.15);
+    let png = std::fs::read(dir.path().join("hydrostatic.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
+#[test]
+fn validate_dam_break_writes_the_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let o = pour(&["validate", "dam-break", "--quick", "--quiet", "--out", out]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("dam-break.json")).unwrap()).unwrap();
+    let runs = json.as_array().unwrap();
+    assert_eq!(runs.len(), 2, "water and paper");
+    let series = runs[0]["series"].as_array().unwrap();
+    assert!(series.len() > 50);
+    assert!(series[0]["big_t"].is_number() && series[0]["z"].is_number());
+    assert!(dir.path().join("dam-break.png").exists());
+}
+
+#[test]
+fn validate_rejects_an_unknown_case() {
+    let o = pour(&["validate", "tsunami"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("dam-break"));
+}
+
+#[test]
+fn run_accepts_the_water_preset_and_rejects_unknown_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cube");
+    let o = pour(&[
+        "run",
+        "cube",
+        "--preset",
+        "water",
+        "--particles",
+        "150",
+        "--duration",
+        "0.2",
+        "--fps",
+        "5",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scene"]["liquid"]["preset"], "water");
+    assert!(
+        summary["run"]["solver"]["density_iterations_total"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
+    let o = pour(&["run", "cube", "--preset", "honey"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("water"));
+}

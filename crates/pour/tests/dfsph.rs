@@ -1,0 +1,119 @@
+//! The DFSPH presets: every built-in scene runs with `water`, nothing passes through a
+//! wall, the constant-density solve meets its tolerance, and iteration counts are kept.
+
+use pour::preset::Preset;
+use pour::scene::{Overrides, Scene};
+use pour::simulation::Simulation;
+use pour::summary::RunSummary;
+
+fn run(name: &str, preset: Preset, particles: usize, duration_s: f64) -> Simulation {
+    let overrides = Overrides {
+        particles: Some(particles),
+        duration_s: Some(duration_s),
+        preset: Some(preset),
+        ..Default::default()
+    };
+    let scene = Scene::built_in(name, &overrides).unwrap();
+    let vessel = scene.vessel;
+    let mut sim = Simulation::new(scene);
+    for frame in 1..=(duration_s * 25.0).round() as usize {
+        sim.advance_to(frame as f64 / 25.0)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        for &x in &sim.particles().position {
+            assert!(
+                !vessel.in_wall(x),
+                "{name}: a particle at {x:?} is inside the wall"
+            );
+            assert!(
+                x.z >= vessel.outer_bottom_z(),
+                "{name}: below the floor: {x:?}"
+            );
+        }
+    }
+    sim
+}
+
+#[test]
+fn every_built_in_scene_runs_with_water() {
+    for name in ["glass", "bowl", "cube", "trapezoid"] {
+        let mut sim = run(name, Preset::Water, 400, 1.2);
+        let stats = sim.stats();
+        assert!(stats.steps > 0);
+        let s = stats.solver;
+        assert!(
+            s.density_iterations_total >= 2 * stats.steps,
+            "{name}: {s:?}"
+        );
+        assert!(s.divergence_iterations_total > 0, "{name}: {s:?}");
+        assert!(
+            s.max_density_error_after_solve <= 0.001 + 1e-6 || s.density_solves_at_limit > 0,
+            "{name}: the solve stopped above its tolerance without reaching its limit: {s:?}"
+        );
+        assert_eq!(s.density_solves_at_limit, 0, "{name}: {s:?}");
+        let summary = RunSummary::of(&mut sim, 1, 0.0);
+        assert!(summary.boundary_particle_count > 1000, "{name}");
+        assert!(summary.density_iterations_mean >= 2.0, "{name}");
+        assert_eq!(summary.particles_in_wall, 0, "{name}");
+        let json = serde_json::to_string(&summary).unwrap();
+        assert!(json.contains("\"density_iterations_total\""), "{name}");
+    }
+}
+
+#[test]
+fn water_and_wine_differ_where_they_really_differ() {
+    let (water, wine) = (Preset::Water.defaults(), Preset::Wine.defaults());
+    let (w, v) = (water.dfsph().unwrap(), wine.dfsph().unwrap());
+    assert_eq!(w.rest_density_kg_m3, 998.2);
+    assert!(v.rest_density_kg_m3 < w.rest_density_kg_m3);
+    assert!(v.kinematic_viscosity_m2_s > w.kinematic_viscosity_m2_s);
+    assert!(v.surface_tension_n_m < w.surface_tension_n_m);
+    assert_eq!(w.particle_mass_kg(), 998.2 * 0.02f32.powi(3));
+    let sim = run("cube", Preset::Wine, 200, 0.4);
+    assert!((sim.particles().mass_kg - v.particle_mass_kg()).abs() < 1e-9);
+}
+
+#[test]
+fn the_paper_preset_is_unchanged_by_the_new_presets() {
+    let scene = Scene::built_in("cube", &Overrides::default()).unwrap();
+    let p = scene
+        .liquid
+        .params
+        .paper()
+        .expect("the cube scene is the paper preset");
+    assert_eq!(*p, pour::preset::PaperParams::default());
+}
+
+#[test]
+fn liquid_params_are_checked_against_the_chosen_preset() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/cube.toml"
+    ))
+    .unwrap()
+    .replace("preset = \"paper\"", "preset = \"water\"");
+    let ok = format!("{base}\n[liquid.params]\nparticle_spacing_m = 0.03\n");
+    let scene = Scene::from_toml(&ok, "cube.toml", &Overrides::default()).unwrap();
+    assert_eq!(scene.liquid.params.rest_spacing_m(), 0.03);
+    let wrong = format!("{base}\n[liquid.params]\ngas_stiffness = 3.0\n");
+    let e = Scene::from_toml(&wrong, "cube.toml", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cube.toml") && e.contains("liquid.params.gas_stiffness"),
+        "{e}"
+    );
+    assert!(e.contains("water"), "{e}");
+    let bad = format!("{base}\n[liquid.params]\nmax_density_error = -1.0\n");
+    let e = Scene::from_toml(&bad, "cube.toml", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("liquid.params.max_density_error"), "{e}");
+    let typed = format!("{base}\n[liquid.params]\nmin_iterations = \"two\"\n");
+    let e = Scene::from_toml(&typed, "cube.toml", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cube.toml") && e.contains("liquid.params"),
+        "{e}"
+    );
+}

@@ -1,0 +1,98 @@
+//! Small, fast versions of the validation cases, with tolerances that a broken solver
+//! (a flipped pressure sign, a missing boundary term) does not meet.
+
+use pour::preset::{LiquidModel, Preset};
+use pour::validation::{dam_break, fill, hydrostatic};
+
+fn water(spacing_m: f32) -> LiquidModel {
+    let LiquidModel::Dfsph(mut p) = Preset::Water.defaults() else {
+        unreachable!()
+    };
+    p.particle_spacing_m = spacing_m;
+    LiquidModel::Dfsph(p)
+}
+
+#[test]
+fn hydrostatic_tank_has_rest_density_and_linear_pressure() {
+    let r = hydrostatic::run(
+        &hydrostatic::HydrostaticConfig {
+            model: water(0.01),
+            width_m: 0.2,
+            depth_m: 0.1,
+            duration_s: 0.8,
+            settle_threshold_j_per_kg: 1.0e-3,
+        },
+        "water",
+    )
+    .unwrap();
+    assert!(
+        r.interior_mean_density_error < 0.01,
+        "{}",
+        r.interior_mean_density_error
+    );
+    assert!(
+        r.pressure_slope_relative_error.abs() < 0.10,
+        "slope {} vs {}",
+        r.pressure_slope_pa_per_m,
+        r.expected_slope_pa_per_m
+    );
+    assert!(r.mean_compression.abs() < 0.01, "{}", r.mean_compression);
+    // The free surface stays where the volume puts it (no collapse, no blow-up).
+    assert!(
+        (r.top_height_m - r.surface_height_m).abs() < 0.01,
+        "{} vs {}",
+        r.top_height_m,
+        r.surface_height_m
+    );
+    assert!(
+        r.settle_time_s.is_some(),
+        "{:?}",
+        r.kinetic_energy_series.last()
+    );
+}
+
+#[test]
+fn coarse_dam_break_front_follows_martin_and_moyce() {
+    let run = dam_break::run(
+        &dam_break::DamBreakConfig {
+            model: Preset::Water.defaults(),
+            particles_across: 10,
+            thickness_particles: 4,
+            duration_s: 0.2,
+            sample_interval_s: 0.0025,
+        },
+        "water",
+    )
+    .unwrap();
+    assert!(run.front.len() >= 12, "{:?}", run.front);
+    let near_2 = run
+        .front
+        .iter()
+        .find(|p| (p.x - 1.98).abs() < 0.01)
+        .expect("the T = 1.98 point");
+    assert!(near_2.relative_error.abs() < 0.20, "{near_2:?}");
+    assert!(run.front_max_abs_relative_error < 0.25, "{:?}", run.front);
+    assert!(
+        run.residual_max_abs_relative_error < 0.15,
+        "{:?}",
+        run.residual_height
+    );
+}
+
+#[test]
+fn fill_height_matches_the_geometry() {
+    // The glass: 1000 particles of 2 cm (8 litres) settle about 9 spacings deep.
+    let r = fill::run_one(
+        "glass",
+        &fill::FillConfig {
+            preset: Preset::Water,
+            particles: 1000,
+            duration_s: 3.0,
+        },
+    )
+    .unwrap();
+    assert!(r.held >= 980, "{r:?}");
+    assert_eq!(r.particles_in_wall, 0);
+    assert!(r.depth_relative_error.abs() < 0.08, "{r:?}");
+    assert!(r.volume_relative_error.abs() < 0.12, "{r:?}");
+}
