@@ -3,7 +3,6 @@
 //! bitmap font, so that no system font is needed.
 
 use plotters::coord::Shift;
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use pour_render::Image;
 use std::path::Path;
@@ -72,9 +71,9 @@ pub fn write_png(panels: &[Panel], path: &Path) -> anyhow::Result<()> {
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        let areas = root.split_evenly((1, panels.len().max(1)));
-        for (panel, area) in panels.iter().zip(areas.iter()) {
-            draw_panel(panel, area).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        for (k, panel) in panels.iter().enumerate() {
+            draw_panel(panel, &root, k as u32 * PANEL_W)
+                .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         }
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
@@ -116,42 +115,64 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
 type DrawResult<'a> =
     Result<(), DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>;
 
-fn draw_panel<'a>(panel: &Panel, area: &DrawingArea<BitMapBackend<'a>, Shift>) -> DrawResult<'a> {
-    let (px, py) = (PANEL_W as i32, PANEL_H as i32);
+/// Data → pixel of the panel whose left edge is at pixel `left`.
+struct Frame {
+    left: f64,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+}
+
+impl Frame {
+    fn px(&self, x: f64, y: f64) -> (i32, i32) {
+        let (x0, x1) = self.x_range;
+        let (y0, y1) = self.y_range;
+        let w = (PANEL_W - LEFT - RIGHT) as f64;
+        let h = (PANEL_H - TOP - BOTTOM) as f64;
+        (
+            (self.left + LEFT as f64 + (x - x0) / (x1 - x0) * w).round() as i32,
+            (TOP as f64 + (y1 - y) / (y1 - y0) * h).round() as i32,
+        )
+    }
+}
+
+fn draw_panel<'a>(
+    panel: &Panel,
+    root: &DrawingArea<BitMapBackend<'a>, Shift>,
+    left: u32,
+) -> DrawResult<'a> {
     let (x0, x1) = panel.x_range;
     let (y0, y1) = panel.y_range;
-    let plot = area
-        .clone()
-        .apply_coord_spec(Cartesian2d::<RangedCoordf64, RangedCoordf64>::new(
-            x0..x1,
-            y0..y1,
-            (
-                LEFT as i32..px - RIGHT as i32,
-                TOP as i32..py - BOTTOM as i32,
-            ),
-        ));
+    let f = Frame {
+        left: left as f64,
+        x_range: panel.x_range,
+        y_range: panel.y_range,
+    };
     let grid = RGBColor(225, 225, 225);
     for t in ticks(x0, x1) {
-        plot.draw(&PathElement::new(vec![(t, y0), (t, y1)], grid))?;
+        root.draw(&PathElement::new(vec![f.px(t, y0), f.px(t, y1)], grid))?;
     }
     for t in ticks(y0, y1) {
-        plot.draw(&PathElement::new(vec![(x0, t), (x1, t)], grid))?;
+        root.draw(&PathElement::new(vec![f.px(x0, t), f.px(x1, t)], grid))?;
     }
-    plot.draw(&PathElement::new(
-        vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)],
+    let corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)];
+    root.draw(&PathElement::new(
+        corners.iter().map(|&(x, y)| f.px(x, y)).collect::<Vec<_>>(),
         BLACK,
     ))?;
     let inside = |&(x, y): &(f64, f64)| x >= x0 && x <= x1 && y >= y0 && y <= y1;
     for s in &panel.series {
         let colour = rgb(s.colour);
+        let pts: Vec<(i32, i32)> = s
+            .points
+            .iter()
+            .filter(|p| inside(p))
+            .map(|&(x, y)| f.px(x, y))
+            .collect();
         match s.style {
-            Style::Line => {
-                let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(inside).collect();
-                plot.draw(&PathElement::new(pts, colour.stroke_width(2)))?;
-            }
+            Style::Line => root.draw(&PathElement::new(pts, colour.stroke_width(2)))?,
             Style::Points => {
-                for p in s.points.iter().filter(|p| inside(p)) {
-                    plot.draw(&Circle::new(*p, 4, colour.stroke_width(2)))?;
+                for p in pts {
+                    root.draw(&Circle::new(p, 4, colour.stroke_width(2)))?;
                 }
             }
         }

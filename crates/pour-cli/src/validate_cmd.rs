@@ -194,13 +194,13 @@ fn plot_dam_break(runs: &[dam_break::DamBreakRun], png: &Path) -> Result<()> {
     let front = dam_break::parse_csv(dam_break::SURGE_FRONT_CSV)?;
     let eta = dam_break::parse_csv(dam_break::RESIDUAL_HEIGHT_CSV)?;
     let mut a = vec![Series {
-        label: "Martin & Moyce 1952".into(),
+        label: "Martin and Moyce 1952".into(),
         points: front,
         colour: PALETTE[0],
         style: Style::Points,
     }];
     let mut b = vec![Series {
-        label: "Martin & Moyce 1952".into(),
+        label: "Martin and Moyce 1952".into(),
         points: eta,
         colour: PALETTE[0],
         style: Style::Points,
@@ -288,12 +288,7 @@ fn plot_hydrostatic(reports: &[hydrostatic::HydrostaticReport], png: &Path) -> R
 }
 
 fn plot_fill(reports: &[fill::FillReport], png: &Path) -> Result<()> {
-    let mut series = vec![Series {
-        label: "geometry (y = x)".into(),
-        points: vec![(0.0, 0.0), (0.5, 0.5)],
-        colour: PALETTE[0],
-        style: Style::Line,
-    }];
+    let mut series = Vec::new();
     let mut top: f64 = 0.05;
     for (k, r) in reports.iter().enumerate() {
         let points: Vec<(f64, f64)> = r
@@ -309,13 +304,23 @@ fn plot_fill(reports: &[fill::FillReport], png: &Path) -> Result<()> {
             style: Style::Points,
         });
     }
+    let edge = top * 1.15;
+    series.insert(
+        0,
+        Series {
+            label: "geometry (y = x)".into(),
+            points: vec![(0.0, 0.0), (edge, edge)],
+            colour: PALETTE[0],
+            style: Style::Line,
+        },
+    );
     write_png(
         &[Panel {
             title: "Resting fill depth".into(),
             x_label: "geometric depth (m)".into(),
             y_label: "measured (m)".into(),
-            x_range: (0.0, top * 1.15),
-            y_range: (0.0, top * 1.15),
+            x_range: (0.0, edge),
+            y_range: (0.0, edge),
             series,
             legend_left: true,
         }],

@@ -89,3 +89,46 @@ fn run_accepts_the_water_preset_and_rejects_unknown_ones() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("water"));
 }
+
+#[test]
+fn water_runs_are_the_same_for_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut frames = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(threads);
+        let o = pour(&[
+            "--threads",
+            threads,
+            "run",
+            "glass",
+            "--preset",
+            "water",
+            "--particles",
+            "300",
+            "--duration",
+            "0.3",
+            "--fps",
+            "10",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut files: Vec<_> = std::fs::read_dir(out.join("particles"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        assert!(!files.is_empty());
+        frames.push(
+            files
+                .iter()
+                .map(|f| std::fs::read(f).unwrap())
+                .collect::<Vec<_>>(),
+        );
+    }
+    assert!(
+        frames[0] == frames[1],
+        "the particle files differ between 1 and 2 threads"
+    );
+}

@@ -30,13 +30,14 @@
 //! the geometric guard. The constant-density solve is warm-started with half of the
 //! previous step's κ (2017 §4.3 warm-starts with the previous values).
 //!
-//! Every pass is a gather (each particle writes only its own slots), reductions use
-//! [`deterministic_sum`], so results do not depend on the thread count; the per-particle
-//! arrays grow only when particles are added.
+//! Every pass is a gather (each particle writes only its own slots) and reductions are
+//! fixed-chunk sums taken in order (as [`crate::math::deterministic_sum`]), so results do
+//! not depend on the thread count. The per-particle arrays, the neighbour lists included,
+//! grow only when particles are added, so a running simulation does not allocate.
 
 use crate::boundary::AkinciBoundary;
 use crate::kernel::CubicSpline;
-use crate::math::{Real, Vec3, deterministic_sum};
+use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
 use crate::preset::DfsphParams;
@@ -46,6 +47,9 @@ use serde::{Deserialize, Serialize};
 
 /// Particles per rayon task.
 const CHUNK: usize = 256;
+
+/// Particles per partial sum of the error means.
+const SUM_CHUNK: usize = 4096;
 
 /// Fewer fluid and boundary neighbours than this (itself included) and a particle is
 /// left out of the divergence-free solve: it is at a free surface or flying, where a
@@ -104,6 +108,7 @@ pub struct Dfsph {
     /// The divergence-free solve's κ̃ = κΔt of this step, summed over iterations (m²/s).
     kappa_divergence: Vec<Real>,
     previous_position: Vec<Vec3>,
+    partial_sums: Vec<f64>,
 }
 
 impl Dfsph {
@@ -130,6 +135,7 @@ impl Dfsph {
             kappa_density: Vec::new(),
             kappa_divergence: Vec::new(),
             previous_position: Vec::new(),
+            partial_sums: Vec::new(),
         }
     }
 
@@ -289,14 +295,25 @@ impl Dfsph {
         if n == 0 {
             return 0.0;
         }
+        // The mean in fixed chunks summed in order (as `deterministic_sum`), into a kept
+        // buffer so that iterating does not allocate.
         let kappa = &self.kappa_step;
-        deterministic_sum(n, |i| {
-            if alpha[i] > 0.0 {
-                (kappa[i] / alpha[i]) as f64
-            } else {
-                0.0
-            }
-        }) / n as f64
+        self.partial_sums.resize(n.div_ceil(SUM_CHUNK), 0.0);
+        self.partial_sums
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, out)| {
+                *out = (c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(n))
+                    .map(|i| {
+                        if alpha[i] > 0.0 {
+                            (kappa[i] / alpha[i]) as f64
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum();
+            });
+        self.partial_sums.iter().sum::<f64>() / n as f64
     }
 
     /// v_i −= (1/Δt)[Σ_j V (κ̃_i + κ̃_j) ∇W_ij + Σ_b V_b κ̃_i ∇W_ib] for the density
