@@ -26,7 +26,9 @@
 //! cubic spline with h = 2s) scales every volume, V_b = γ / Σ_k W(x_b − x_k), so that a
 //! cubic lattice of liquid against a flat wall has ρ = ρ0 in its first layer too. Liquid
 //! at rest against a wall thus has the rest density and no gap: its volume ends at the
-//! wall surface.
+//! wall surface. (The density alone does not fix the arrangement: liquid poured against
+//! a wall can also settle with its first layer on the wall surface, where the guard holds
+//! it, at ρ0 too; it then rests about half a spacing low — `docs/validation.md`, fill.)
 
 use crate::boundary::Domain;
 use crate::kernel::CubicSpline;
