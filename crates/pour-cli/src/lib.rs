@@ -4,8 +4,10 @@
 mod bench_cmd;
 mod frames;
 mod mesh_cmd;
+mod plot;
 mod render_cmd;
 mod run_cmd;
+mod validate_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -16,6 +18,7 @@ pub use bench_cmd::BenchArgs;
 pub use mesh_cmd::MeshArgs;
 pub use render_cmd::RenderArgs;
 pub use run_cmd::RunArgs;
+pub use validate_cmd::ValidateArgs;
 
 /// Simulate liquid poured into vessels (SPH), reconstruct its surface, render it.
 #[derive(Debug, Parser)]
@@ -42,6 +45,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Measure the speed of one SPH step and of the neighbour search.
     Bench(BenchArgs),
+    /// Run a validation case (dam-break, hydrostatic, fill) and write its figures and plot.
+    Validate(ValidateArgs),
 }
 
 /// Runs the command line `args` (program name first).
@@ -68,6 +73,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
         Command::Bench(args) => bench_cmd::run(&args),
         Command::Mesh(args) => mesh_cmd::run(&args),
         Command::Render(args) => render_cmd::run(&args),
+        Command::Validate(args) => validate_cmd::run(&args),
     }
 }
 
