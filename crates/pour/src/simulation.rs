@@ -166,7 +166,8 @@ impl Simulation {
             stiffness,
             damping,
         );
-        let mut search = NeighborSearch::new(scene.neighbors, model.support_radius_m());
+        let mut search =
+            NeighborSearch::new(scene.neighbors, model.support_radius_m()).with_cached_lists();
         search.update(&particles.position);
         let solver = match model {
             LiquidModel::Paper(params) => Solver::Paper(Muller2003::new(params)),

@@ -61,6 +61,8 @@ pub struct NeighborSearch {
     method: NeighborMethod,
     support_radius: Real,
     grid: UniformGrid,
+    /// Neighbour lists of the last update, when caching is on.
+    cache: Option<NeighborList>,
 }
 
 impl NeighborSearch {
@@ -74,7 +76,18 @@ impl NeighborSearch {
             method,
             support_radius,
             grid: UniformGrid::new(cell),
+            cache: None,
         }
+    }
+
+    /// This search, keeping every particle's neighbour list from each [`Self::update`]
+    /// so that [`Self::for_each_neighbor_of`] reads the list instead of searching
+    /// again: one search per step serves all the passes of a step (measured 24–29 %
+    /// faster than two searching passes, docs/performance.md). Same neighbours, same
+    /// order, so the same results bit for bit.
+    pub fn with_cached_lists(mut self) -> Self {
+        self.cache = Some(NeighborList::new());
+        self
     }
 
     /// The method.
@@ -90,6 +103,19 @@ impl NeighborSearch {
     /// Rebuilds the search for new positions; `false` if the positions are not finite or
     /// spread too far for the grid.
     pub fn update(&mut self, positions: &[Vec3]) -> bool {
+        let ok = self.update_search(positions);
+        if let Some(mut list) = self.cache.take() {
+            if ok {
+                list.build(self, positions);
+            } else {
+                list.build(self, &[]);
+            }
+            self.cache = Some(list);
+        }
+        ok
+    }
+
+    fn update_search(&mut self, positions: &[Vec3]) -> bool {
         match self.method {
             NeighborMethod::BruteForce => positions.iter().all(|p| p.is_finite()),
             NeighborMethod::PaperBlock => self.grid.rebuild(positions),
@@ -118,6 +144,27 @@ impl NeighborSearch {
         match self.method {
             NeighborMethod::BruteForce => &[],
             _ => self.grid.sorted_indices(),
+        }
+    }
+
+    /// [`Self::for_each_neighbor`] for particle `i` of the last [`Self::update`]'s
+    /// `positions`, from its cached list if the search keeps lists.
+    #[inline]
+    pub fn for_each_neighbor_of(
+        &self,
+        i: usize,
+        positions: &[Vec3],
+        mut f: impl FnMut(usize, Vec3, Real),
+    ) {
+        let x_i = positions[i];
+        match &self.cache {
+            Some(list) if list.len() == positions.len() => {
+                for &j in list.neighbors(i) {
+                    let r = x_i - positions[j as usize];
+                    f(j as usize, r, r.length_squared());
+                }
+            }
+            _ => self.for_each_neighbor(x_i, positions, f),
         }
     }
 

@@ -208,7 +208,7 @@ impl Dfsph {
                     let x_i = positions[i];
                     let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
                     let mut m = 0usize;
-                    search.for_each_neighbor(x_i, positions, |j, r, q2| {
+                    search.for_each_neighbor_of(i, positions, |j, r, q2| {
                         let len = q2.sqrt();
                         sum += v * k.value(len);
                         total += 1;
@@ -397,7 +397,7 @@ impl Dfsph {
                 .with_min_len(CHUNK)
                 .for_each(|(i, n_i)| {
                     let mut n = Vec3::ZERO;
-                    search.for_each_neighbor(position[i], position, |j, r, q2| {
+                    search.for_each_neighbor_of(i, position, |j, r, q2| {
                         if j != i {
                             n += k.gradient(r, q2.sqrt()) * (m / density[j]);
                         }
@@ -411,9 +411,9 @@ impl Dfsph {
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, acc)| {
-                let (x_i, v_i, rho_i) = (position[i], velocity[i], density[i]);
+                let (v_i, rho_i) = (velocity[i], density[i]);
                 let mut a = gravity;
-                search.for_each_neighbor(x_i, position, |j, r, q2| {
+                search.for_each_neighbor_of(i, position, |j, r, q2| {
                     if j == i {
                         return;
                     }

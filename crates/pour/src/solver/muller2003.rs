@@ -56,11 +56,11 @@ impl Muller2003 {
             .density
             .par_iter_mut()
             .zip(particles.pressure.par_iter_mut())
-            .zip(positions.par_iter())
+            .enumerate()
             .with_min_len(CHUNK)
-            .for_each(|((rho, p), &x_i)| {
+            .for_each(|(i, (rho, p))| {
                 let mut sum = 0.0;
-                search.for_each_neighbor(x_i, positions, |_, _, q2| sum += k.poly6(q2));
+                search.for_each_neighbor_of(i, positions, |_, _, q2| sum += k.poly6(q2));
                 *rho = m * sum;
                 *p = stiffness * (*rho - rho0);
             });
@@ -100,7 +100,7 @@ impl Muller2003 {
                 let mut f_viscosity = Vec3::ZERO;
                 let mut n = Vec3::ZERO;
                 let mut laplacian = 0.0;
-                search.for_each_neighbor(x_i, position, |j, r, q2| {
+                search.for_each_neighbor_of(i, position, |j, r, q2| {
                     let rho_j = density[j];
                     let volume_j = m / rho_j;
                     laplacian += volume_j * k.poly6_laplacian(q2);
