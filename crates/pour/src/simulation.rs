@@ -68,6 +68,22 @@ pub struct SolverStats {
 }
 
 impl SolverStats {
+    /// Adds one step's solves: `density` = (iterations, error after), `divergence` =
+    /// (iterations, error after, 1/s), `limit` the constant-density iteration limit.
+    pub fn record(&mut self, density: (u32, f64), divergence: (u32, f64), limit: u32) {
+        let ((iter, err), (div_iter, div_err)) = (density, divergence);
+        self.density_iterations_total += iter as u64;
+        self.density_iterations_max = self.density_iterations_max.max(iter);
+        self.density_iterations_last = iter;
+        self.density_solves_at_limit += (iter >= limit) as u64;
+        self.divergence_iterations_total += div_iter as u64;
+        self.divergence_iterations_max = self.divergence_iterations_max.max(div_iter);
+        self.divergence_iterations_last = div_iter;
+        self.last_density_error = err;
+        self.max_density_error_after_solve = self.max_density_error_after_solve.max(err);
+        self.last_divergence_error_per_s = div_err;
+    }
+
     /// Mean constant-density iterations per step over `steps` steps.
     pub fn density_iterations_mean(&self, steps: u64) -> f64 {
         self.density_iterations_total as f64 / steps.max(1) as f64
@@ -312,17 +328,11 @@ impl Simulation {
                     solver.advance(p, &self.search, dt as Real, |x_prev, x, v| {
                         boundary.confine(x_prev, x, v)
                     });
-                let s = &mut self.stats.solver;
-                s.density_iterations_total += iter as u64;
-                s.density_iterations_max = s.density_iterations_max.max(iter);
-                s.density_iterations_last = iter;
-                s.density_solves_at_limit += (iter >= solver.params.max_iterations) as u64;
-                s.divergence_iterations_total += div_iter as u64;
-                s.divergence_iterations_max = s.divergence_iterations_max.max(div_iter);
-                s.divergence_iterations_last = div_iter;
-                s.last_density_error = err;
-                s.max_density_error_after_solve = s.max_density_error_after_solve.max(err);
-                s.last_divergence_error_per_s = div_err;
+                self.stats.solver.record(
+                    (iter, err),
+                    (div_iter, div_err),
+                    solver.params.max_iterations,
+                );
                 self.stats.guard_corrections += corrections;
                 (dt, last)
             }

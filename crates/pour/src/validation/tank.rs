@@ -226,17 +226,11 @@ impl Tank {
                     solver.advance(p, &self.search, dt as Real, |x_prev, x, v| {
                         walls.confine(x_prev, x, v)
                     });
-                let s = &mut self.stats;
-                s.density_iterations_total += iter as u64;
-                s.density_iterations_max = s.density_iterations_max.max(iter);
-                s.density_iterations_last = iter;
-                s.density_solves_at_limit += (iter >= solver.params.max_iterations) as u64;
-                s.divergence_iterations_total += div_iter as u64;
-                s.divergence_iterations_max = s.divergence_iterations_max.max(div_iter);
-                s.divergence_iterations_last = div_iter;
-                s.last_density_error = err;
-                s.max_density_error_after_solve = s.max_density_error_after_solve.max(err);
-                s.last_divergence_error_per_s = div_err;
+                self.stats.record(
+                    (iter, err),
+                    (div_iter, div_err),
+                    solver.params.max_iterations,
+                );
                 self.guard_corrections += corrections;
                 dt
             }
