@@ -26,7 +26,7 @@ pub struct PaperParams {
     /// Rest density ρ0 (kg/m³). Paper §3.2: 1000.
     pub rest_density_kg_m3: Real,
     /// Gas stiffness K of P = K(ρ − ρ0) (Pa·m³/kg = m²/s²). Paper §3.2: 1.5.
-    /// The liquid's sound speed is √K ≈ 1.22 m/s: it is very compressible (SPEC §1).
+    /// The liquid's sound speed is √K ≈ 1.22 m/s: it is very compressible (see the README).
     pub gas_stiffness: Real,
     /// Support radius h (m). Not in the paper; Müller 2003 uses 0.0457 m for m = 0.02 kg.
     /// At the rest spacing (m/ρ0)^⅓ = 0.0271 m a cubic lattice then has 18 neighbours

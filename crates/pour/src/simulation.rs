@@ -372,7 +372,7 @@ impl Simulation {
         land_on(dt, t_end - self.time_s)
     }
 
-    /// Leapfrog (paper eq. 9, SPEC §1): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) +
+    /// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) +
     /// Δt v(t+½); v(t) = (v(t−½) + v(t+½))/2. Then the guard.
     fn integrate(&mut self, dt: Real) {
         let boundary = &self.boundary;

@@ -9,7 +9,7 @@
 //!
 //! Eq. (8) prints it as a velocity update; in metres per second per step it would throw
 //! particles out at hundreds of m/s, so it is an acceleration, as in the penalty
-//! boundaries of Hoetzlein's "Fluids" code (SPEC §3). The depths are averaged, not
+//! boundaries of Hoetzlein's "Fluids" code. The depths are averaged, not
 //! summed: a sum would multiply the stiffness by the number of fixed particles in reach.
 //!
 //! The floor and the sides of the simulation domain respond the same way, as planes.

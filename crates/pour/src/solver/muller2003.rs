@@ -1,5 +1,5 @@
 //! The `paper` solver: weakly compressible SPH of Müller, Charypar & Gross 2003 with the
-//! equation of state P = K(ρ − ρ0) (Song et al. 2012, §3.2), read as SPEC §1 says.
+//! equation of state P = K(ρ − ρ0) (Song et al. 2012, §3.2), read as the README explains.
 //!
 //! - density  ρ_i = Σ_j m W_poly6(|x_i − x_j|)  (j = i included)
 //! - pressure f_i^p = −Σ_{j≠i} m (P_i + P_j)/(2ρ_j) ∇W_spiky(x_i − x_j)
