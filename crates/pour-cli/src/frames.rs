@@ -63,21 +63,33 @@ impl FrameSink {
         camera: CameraConfig,
     ) -> Result<Self> {
         let frames = scene.frame_count();
-        let mut dirs = Vec::new();
-        if choice.particles {
-            dirs.push("particles");
+        // A new run (it writes particles) clears every output of an earlier run, so that
+        // no picture or mesh is left that does not belong to it; a re-render clears what
+        // it rewrites.
+        let new_run = choice.particles;
+        for (dir, on) in [
+            ("particles", choice.particles),
+            ("surface", choice.surface),
+            ("render", choice.render),
+        ] {
+            let dir = out.join(dir);
+            if on {
+                std::fs::create_dir_all(&dir).with_context(|| {
+                    format!("cannot create the output folder {}", dir.display())
+                })?;
+            }
+            if (on || new_run) && dir.is_dir() {
+                remove_stale_frames(&dir)?;
+            }
         }
-        if choice.surface {
-            dirs.push("surface");
-        }
-        if choice.render {
-            dirs.push("render");
-        }
-        for d in dirs {
-            let dir = out.join(d);
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
-            remove_stale_frames(&dir)?;
+        if new_run || choice.render {
+            for file in ["pour.gif", "contact_sheet.png", "pour.mp4"] {
+                let path = out.join(file);
+                if path.is_file() {
+                    std::fs::remove_file(&path)
+                        .with_context(|| format!("cannot remove {}", path.display()))?;
+                }
+            }
         }
         let settings = RenderSettings {
             camera,
@@ -185,12 +197,16 @@ impl FrameSink {
             self.sheet.write(&sheet)?;
             notes.push(format!("contact sheet: {}", sheet.display()));
             let pattern = self.out.join("render").join("frame_%05d.png");
-            match encode_mp4(&pattern, self.fps as f32, &self.out.join("pour.mp4"))? {
-                Mp4Outcome::Written(p) => notes.push(format!("video: {}", p.display())),
-                Mp4Outcome::FfmpegNotFound => notes.push(
+            // The frames and the GIF are written; a failing ffmpeg is reported, not fatal.
+            match encode_mp4(&pattern, self.fps as f32, &self.out.join("pour.mp4")) {
+                Ok(Mp4Outcome::Written(p)) => notes.push(format!("video: {}", p.display())),
+                Ok(Mp4Outcome::FfmpegNotFound) => notes.push(
                     "video: ffmpeg is not on PATH, so pour.mp4 was not written (pour.gif was)"
                         .into(),
                 ),
+                Err(e) => notes.push(format!(
+                    "video: ffmpeg failed, so pour.mp4 was not written: {e}"
+                )),
             }
         }
         Ok(notes)
@@ -229,10 +245,8 @@ pub fn remove_stale_frames(dir: &Path) -> Result<()> {
         let path = entry?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let stem = name.split('.').next().unwrap_or("");
-        if stem.len() == 11
-            && stem.starts_with("frame_")
-            && stem[6..].bytes().all(|b| b.is_ascii_digit())
-        {
+        let digits = stem.strip_prefix("frame_").unwrap_or("");
+        if digits.len() >= 5 && digits.bytes().all(|b| b.is_ascii_digit()) {
             std::fs::remove_file(&path)
                 .with_context(|| format!("cannot remove {}", path.display()))?;
         }

@@ -81,6 +81,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 frames + 1
             );
         }
+        // Every frame is read before anything is replaced, so a damaged run folder
+        // keeps its old pictures.
+        read_particle_frame(&path)?;
     }
     let choice = OutputChoice {
         particles: false,

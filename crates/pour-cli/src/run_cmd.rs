@@ -135,9 +135,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let wall = started.elapsed().as_secs_f64();
     log.finish();
-    for note in sink.finish()? {
-        log.line(&format!("pour: {note}"));
-    }
     let summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
     let json = serde_json::to_string_pretty(&summary)?;
     let summary_path = out.join("summary.json");
@@ -146,6 +143,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
     })?;
+    for note in sink.finish()? {
+        log.line(&format!("pour: {note}"));
+    }
     log.line(&format!(
         "pour: done in {wall:.1} s ({:.1} s simulating, {} steps); {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
         sim_wall,

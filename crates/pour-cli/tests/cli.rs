@@ -252,18 +252,17 @@ fn a_diverging_run_stops_and_says_where() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("simulation stopped at step"), "{err}");
     assert!(!out.join("summary.json").exists());
-    // Frames written before the failure are whole; no partial files are left.
-    for e in std::fs::read_dir(out.join("particles")).unwrap() {
-        let p = e.unwrap().path();
-        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+    // Frames written before the failure are whole; no partial file is left anywhere.
+    for (name, bytes) in tree(&out) {
         assert!(!name.contains("partial"), "left {name}");
-        let bytes = std::fs::read(&p).unwrap();
-        let header_end = bytes
-            .windows(11)
-            .position(|w| w == b"end_header\n")
-            .unwrap()
-            + 11;
-        assert_eq!((bytes.len() - header_end) % 32, 0);
+        if name.starts_with("particles/") {
+            let header_end = bytes
+                .windows(11)
+                .position(|w| w == b"end_header\n")
+                .unwrap()
+                + 11;
+            assert_eq!((bytes.len() - header_end) % 32, 0);
+        }
     }
 }
 

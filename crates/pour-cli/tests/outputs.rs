@@ -136,6 +136,73 @@ fn no_surface_and_no_render_leave_them_out() {
 }
 
 #[test]
+fn a_new_run_clears_the_outputs_of_the_last_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path());
+    let out = dir.path().join("o");
+    let o = out.to_str().unwrap();
+    pour(&["run", &scene, "--out", o, "--particles", "200", "--quiet"]);
+    assert!(out.join("render/frame_00007.png").exists());
+    pour(&[
+        "run",
+        &scene,
+        "--out",
+        o,
+        "--particles",
+        "200",
+        "--duration",
+        "0.2",
+        "--no-render",
+        "--no-surface",
+        "--quiet",
+    ]);
+    assert!(out.join("particles/frame_00002.ply").exists());
+    assert!(!out.join("particles/frame_00003.ply").exists());
+    for gone in [
+        "render/frame_00000.png",
+        "surface/frame_00000.obj",
+        "pour.gif",
+        "contact_sheet.png",
+    ] {
+        assert!(
+            !out.join(gone).exists(),
+            "{gone} of the earlier run is still there"
+        );
+    }
+}
+
+#[test]
+fn render_keeps_the_old_pictures_when_a_frame_is_damaged() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path());
+    let out = dir.path().join("o");
+    pour(&[
+        "run",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+        "--particles",
+        "200",
+        "--quiet",
+    ]);
+    let before = std::fs::read(out.join("render/frame_00005.png")).unwrap();
+    let frame = out.join("particles/frame_00002.ply");
+    let bytes = std::fs::read(&frame).unwrap();
+    std::fs::write(&frame, &bytes[..100]).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(["render", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("frame_00002.ply"));
+    assert_eq!(
+        std::fs::read(out.join("render/frame_00005.png")).unwrap(),
+        before
+    );
+    assert!(out.join("pour.gif").exists() && !out.join("pour.gif.partial").exists());
+}
+
+#[test]
 fn render_refuses_a_folder_that_is_not_a_run() {
     let dir = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_pour"))

@@ -123,6 +123,15 @@ impl GifWriter {
     }
 }
 
+impl Drop for GifWriter {
+    /// A GIF that was never finished (the run failed) leaves no partial file behind.
+    fn drop(&mut self) {
+        if self.encoder.take().is_some() {
+            let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}
+
 /// Panels in a contact sheet.
 pub const CONTACT_SHEET_PANELS: usize = 6;
 const SHEET_MARGIN_PX: u32 = 8;

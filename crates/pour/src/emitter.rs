@@ -85,6 +85,11 @@ impl StreamEmitter {
         }
     }
 
+    /// Where the particles of a disc are placed when it is emitted.
+    pub fn disc_points(&self) -> impl Iterator<Item = Vec3> + '_ {
+        self.disc.iter().map(|&o| self.position + o)
+    }
+
     /// Particles of one disc.
     pub fn disc_len(&self) -> usize {
         self.disc.len()

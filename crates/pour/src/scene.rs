@@ -224,8 +224,9 @@ impl Scene {
     }
 
     /// Number of output frames after the initial one.
+    /// The run ends at the last whole frame: frame k is at k/fps ≤ `duration_s`.
     pub fn frame_count(&self) -> usize {
-        (self.duration_s * self.fps).round() as usize
+        (self.duration_s * self.fps + 1e-6).floor() as usize
     }
 }
 

@@ -79,7 +79,14 @@ impl RunSummary {
                 .solver
                 .divergence_iterations_mean(sim.stats().steps),
             frames,
-            run: sim.stats(),
+            run: {
+                let mut run = sim.stats();
+                // No step taken: no smallest step (and JSON has no infinity).
+                if run.steps == 0 {
+                    run.min_time_step_s = 0.0;
+                }
+                run
+            },
             simulated_time_s: sim.time_s(),
             wall_time_s,
             total_mass_first_kg: scene.particle_count() as f64 * p.mass_kg as f64,

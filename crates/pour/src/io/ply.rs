@@ -78,7 +78,7 @@ pub fn read_particle_frame(path: &Path) -> Result<ParticleFrame> {
         return Err(bad("not a pour particle frame (expected binary little-endian float x y z vx vy vz density pressure)".into()));
     }
     let body = &bytes[end..];
-    if body.len() != n * 32 {
+    if n.checked_mul(32) != Some(body.len()) {
         return Err(bad(format!(
             "{} bytes of data for {n} particles: expected {}",
             body.len(),

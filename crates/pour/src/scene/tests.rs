@@ -104,6 +104,40 @@ fn bad_values_name_their_field() {
 }
 
 #[test]
+fn values_found_in_review_are_refused() {
+    expect_error(&format!("name = \"../elsewhere\"\n{MINIMAL}"), "name");
+    expect_error(&format!("name = \"\"\n{MINIMAL}"), "name");
+    expect_error(
+        &format!("{MINIMAL}\n[camera]\nwidth_px = 100000"),
+        "camera.width_px",
+    );
+    expect_error(
+        &format!("{MINIMAL}\n[camera]\nfov_deg = nan"),
+        "camera.fov_deg",
+    );
+    expect_error(&format!("duration_s = 0.01\n{MINIMAL}"), "duration_s");
+    expect_error(
+        &format!("{MINIMAL}\ncount = 9223372036854775807"),
+        "source[0].count",
+    );
+    expect_error(
+        &MINIMAL.replace(
+            "width_m = 0.5",
+            "width_m = 0.5\nfixed_particle_spacing_m = 0.0001",
+        ),
+        "vessel.fixed_particle_spacing_m",
+    );
+    let trapezoid = "[vessel]\nshape = \"trapezoid\"\nbottom_width_m = 0.6\ntop_width_m = 0.1\nheight_m = 0.3\n[[source]]\nkind = \"block\"\ncenter_m = [0.0, 0.0, 0.9]\ncount = 10\n";
+    expect_error(trapezoid, "vessel.top_width_m");
+    // A nozzle whose disc reaches into the wall, though its centre is clear.
+    let wide = "[vessel]\nshape = \"cube\"\nwidth_m = 0.4\n[[source]]\nkind = \"stream\"\nposition_m = [0.0, 0.0, 0.3]\nspeed_m_s = 1.0\nradius_m = 0.5\n";
+    expect_error(wide, "source[0].position_m");
+    // Frames end at the last whole frame.
+    let s = load(&format!("duration_s = 0.3\n{MINIMAL}")).unwrap();
+    assert_eq!(s.frame_count(), 7);
+}
+
+#[test]
 fn unknown_fields_are_rejected() {
     let e = load(&format!("colour = 1\n{MINIMAL}"))
         .unwrap_err()

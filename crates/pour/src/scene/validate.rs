@@ -93,6 +93,12 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         1000.0,
         "frames per second",
     )?;
+    if duration_s * fps < 1.0 - 1e-6 {
+        return Err(c.err(
+            "duration_s",
+            format!("{duration_s} s at {fps} frames per second is less than one frame: expected at least 1/fps = {:.4} s", 1.0 / fps),
+        ));
+    }
     if duration_s * fps > 1.0e6 {
         return Err(c.err(
             "fps",
@@ -151,6 +157,18 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
             "missing: expected at least one [[source]] table (kind = \"block\" or \"stream\")",
         ));
     }
+    for (k, src) in raw.source.iter().enumerate() {
+        if raw_count(src) > MAX_PARTICLES {
+            return Err(c.err(
+                &format!("source[{k}].count"),
+                format!(
+                    "{} particles: expected at most {MAX_PARTICLES}",
+                    raw_count(src)
+                ),
+            ));
+        }
+    }
+    // Each count is at most MAX_PARTICLES and there are few sources: no overflow.
     let raw_total: usize = raw.source.iter().map(raw_count).sum();
     let mut sources = Vec::new();
     let mut assigned = 0usize;
@@ -187,8 +205,23 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         check_source_placement(&c, k, s, &vessel, &domain, &params)?;
     }
 
+    let name = raw.name.clone().unwrap_or_else(|| "scene".to_string());
+    let name_ok = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch));
+    if !name_ok {
+        return Err(c.err(
+            "name",
+            format!("`{name}`: expected a non-empty name of letters, digits, `-`, `_` and `.` (it names the output folder)"),
+        ));
+    }
+    let camera = check_camera(&c, raw.camera)?;
+
     Ok(Scene {
-        name: raw.name.unwrap_or_else(|| "scene".to_string()),
+        name,
         description: raw.description.unwrap_or_default(),
         duration_s,
         fps,
@@ -204,8 +237,41 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         fixed_particles,
         domain,
         sources,
-        camera: raw.camera,
+        camera,
     })
+}
+
+/// The camera's values, checked: sizes 16 to 8192 pixels, field of view 1° to 170°,
+/// finite positions.
+fn check_camera(c: &Checker, camera: super::CameraConfig) -> Result<super::CameraConfig> {
+    for (field, px) in [
+        ("camera.width_px", camera.width_px),
+        ("camera.height_px", camera.height_px),
+    ] {
+        if let Some(px) = px {
+            c.range(field, px as f64, 16.0, 8192.0, "pixels")?;
+        }
+    }
+    if let Some(fov) = camera.fov_deg {
+        c.range("camera.fov_deg", fov, 1.0, 170.0, "degrees")?;
+    }
+    for (field, v) in [
+        ("camera.position_m", camera.position_m),
+        ("camera.target_m", camera.target_m),
+    ] {
+        if let Some(v) = v {
+            c.vec(field, v.to_array(), 1.0e4)?;
+        }
+    }
+    if let (Some(a), Some(b)) = (camera.position_m, camera.target_m)
+        && a.distance(b) < 1e-3
+    {
+        return Err(c.err(
+            "camera.target_m",
+            "the camera looks at its own position: expected a target apart from position_m",
+        ));
+    }
+    Ok(camera)
 }
 
 /// Linear RGB of water: pale blue-green.
@@ -347,9 +413,17 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
                 ("radius_m", v.radius_m.is_some()),
                 ("width_m", v.width_m.is_some()),
             ])?;
+            let bottom_width_m = dim("bottom_width_m", v.bottom_width_m)?;
+            let top_width_m = dim("top_width_m", v.top_width_m)?;
+            if top_width_m < bottom_width_m {
+                return Err(c.err(
+                    "vessel.top_width_m",
+                    format!("{top_width_m} m is less than the bottom width {bottom_width_m} m: the trapezoid vessel is an inverted frustum, wider at the top"),
+                ));
+            }
             VesselShape::Trapezoid {
-                bottom_width_m: dim("bottom_width_m", v.bottom_width_m)?,
-                top_width_m: dim("top_width_m", v.top_width_m)?,
+                bottom_width_m,
+                top_width_m,
                 height_m: dim("height_m", v.height_m)?,
             }
         }
@@ -367,8 +441,15 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
         "m",
     )?;
     let spacing = v.fixed_particle_spacing_m.unwrap_or(0.012);
-    c.positive("vessel.fixed_particle_spacing_m", spacing, (2.0 * radius) as f64, &format!(
-        "m (at most twice the fixed-particle radius {radius} m, so that the lining has no holes)"))?;
+    c.range("vessel.fixed_particle_spacing_m", spacing, (0.25 * radius) as f64, (2.0 * radius) as f64, &format!(
+        "m (from a quarter of the fixed-particle radius {radius} m, so the lining stays a sensible size, to twice it, so that it has no holes)"))?;
+    c.range(
+        "vessel.fixed_particle_radius_m",
+        radius,
+        (0.25 * p.particle_radius_m()) as f64,
+        1.0,
+        "m (at least a quarter of a liquid particle's radius)",
+    )?;
     let liquid_r = p.particle_radius_m();
     if radius + liquid_r <= spacing * 0.75 {
         return Err(c.err("vessel.fixed_particle_spacing_m", "the lining would let particles through: spacing must be below 4/3 of fixed radius + particle radius"));
@@ -533,7 +614,7 @@ fn resolve_domain(
     };
     let cells = (bounds.size() / spacing).ceil();
     if (cells.x as f64) * (cells.y as f64) * (cells.z as f64) > crate::neighbors::MAX_CELLS as f64 {
-        return Err(c.err("domain.half_width_m", "the domain is too large for the particle size: it would need more than 2^27 grid cells"));
+        return Err(c.err("domain", "the domain (set by the vessel, the sources and [domain]) is too large for the particle size: it would need more than 2^27 grid cells"));
     }
     Ok(Domain { bounds })
 }
@@ -570,13 +651,16 @@ fn check_source_placement(
                 }
             }
         }
-        Source::Stream { position_m, .. } => {
-            if vessel.wall_sdf(*position_m) < p.particle_radius_m() || !inner.contains(*position_m)
-            {
-                return Err(c.err(
-                    &format!("source[{k}].position_m"),
-                    "the nozzle is in the vessel's wall or outside the domain",
-                ));
+        Source::Stream { .. } => {
+            let spec = s.stream_spec().expect("a stream");
+            let emitter = StreamEmitter::new(spec, p.rest_spacing_m());
+            for x in emitter.disc_points() {
+                if vessel.wall_sdf(x) < p.particle_radius_m() || !inner.contains(x) {
+                    return Err(c.err(
+                        &format!("source[{k}].position_m"),
+                        format!("the nozzle's disc reaches {x:?}, in or touching the vessel's wall or outside the domain: move the nozzle or make radius_m smaller"),
+                    ));
+                }
             }
         }
     }
