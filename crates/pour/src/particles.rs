@@ -23,6 +23,31 @@ pub struct Particles {
     pub pressure: Vec<Real>,
     /// Colour-field gradients n = ∇c (1/m), the surface normal where |n| is large.
     pub normal: Vec<Vec3>,
+    /// Each particle's number in order of creation: particles are reordered in memory
+    /// for speed, and frames are written in this order so they stay comparable.
+    pub id: Vec<u32>,
+}
+
+/// Scratch buffers for [`Particles::permute`], kept so that reordering does not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct PermuteScratch {
+    vectors: Vec<Vec3>,
+    scalars: Vec<Real>,
+    ids: Vec<u32>,
+}
+
+impl PermuteScratch {
+    /// The scalar buffer, for other per-particle state that moves with the particles.
+    pub fn scalars_mut(&mut self) -> &mut Vec<Real> {
+        &mut self.scalars
+    }
+}
+
+/// `values[s] ← values[order[s]]`, through `scratch`.
+pub fn permute_into<T: Copy>(values: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+    scratch.clear();
+    scratch.extend(order.iter().map(|&k| values[k as usize]));
+    std::mem::swap(values, scratch);
 }
 
 impl Particles {
@@ -53,6 +78,41 @@ impl Particles {
         self.density.reserve(additional);
         self.pressure.reserve(additional);
         self.normal.reserve(additional);
+        self.id.reserve(additional);
+    }
+
+    /// Puts particle `order[s]` in slot `s`, for every per-particle array. `order` must be
+    /// a permutation of `0..len`.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        for v in [
+            &mut self.position,
+            &mut self.velocity,
+            &mut self.velocity_half,
+            &mut self.acceleration,
+            &mut self.normal,
+        ] {
+            permute_into(v, order, &mut scratch.vectors);
+        }
+        permute_into(&mut self.density, order, &mut scratch.scalars);
+        permute_into(&mut self.pressure, order, &mut scratch.scalars);
+        if self.id.len() == order.len() {
+            permute_into(&mut self.id, order, &mut scratch.ids);
+        }
+    }
+
+    /// The slot of each particle by id (`slot[id]`), for writing in creation order;
+    /// the slots in order if the ids are not those of [`Self::push`].
+    pub fn slots_by_id(&self) -> Vec<u32> {
+        let n = self.len();
+        let valid = self.id.len() == n && self.id.iter().all(|&id| (id as usize) < n);
+        if !valid {
+            return (0..n as u32).collect();
+        }
+        let mut slot = vec![0u32; n];
+        for (i, &id) in self.id.iter().enumerate() {
+            slot[id as usize] = i as u32;
+        }
+        slot
     }
 
     /// Adds a particle at `x` with velocity `v`, at rest density `rho0`.
@@ -64,6 +124,7 @@ impl Particles {
         self.density.push(rho0);
         self.pressure.push(0.0);
         self.normal.push(Vec3::ZERO);
+        self.id.push(self.id.len() as u32);
     }
 
     /// Total mass (kg).
@@ -77,5 +138,31 @@ impl Particles {
         crate::math::deterministic_sum(self.len(), |i| {
             0.5 * m * self.velocity[i].length_squared() as f64
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permuting_moves_every_array_and_keeps_ids() {
+        let mut p = Particles::new(0.02);
+        for k in 0..5 {
+            p.push(Vec3::splat(k as f32), Vec3::X * k as f32, 1000.0 + k as f32);
+        }
+        let order = [4u32, 2, 0, 1, 3];
+        p.permute(&order, &mut PermuteScratch::default());
+        for (s, &k) in order.iter().enumerate() {
+            assert_eq!(p.id[s], k);
+            assert_eq!(p.position[s], Vec3::splat(k as f32));
+            assert_eq!(p.velocity_half[s], Vec3::X * k as f32);
+            assert_eq!(p.density[s], 1000.0 + k as f32);
+        }
+        // Written by id, the particles come out in creation order.
+        let slots = p.slots_by_id();
+        for (id, &slot) in slots.iter().enumerate() {
+            assert_eq!(p.id[slot as usize], id as u32);
+        }
     }
 }

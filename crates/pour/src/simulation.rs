@@ -14,7 +14,7 @@ use crate::boundary::{AkinciBoundary, PenaltyBoundary};
 use crate::emitter::{StreamEmitter, block_positions};
 use crate::math::{Real, Vec3, deterministic_sum};
 use crate::neighbors::{NeighborSearch, NeighborStats, compare_with_exact};
-use crate::particles::Particles;
+use crate::particles::{Particles, PermuteScratch};
 use crate::preset::LiquidModel;
 use crate::scene::{Scene, Source};
 use crate::solver::{Dfsph, Muller2003};
@@ -126,6 +126,9 @@ fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
     (remaining / steps, steps <= 1.0)
 }
 
+/// Steps between two reorderings of the particles in memory.
+const REORDER_EVERY_STEPS: u64 = 16;
+
 /// A running simulation of one scene.
 #[derive(Debug)]
 pub struct Simulation {
@@ -137,6 +140,8 @@ pub struct Simulation {
     boundary: PenaltyBoundary,
     emitters: Vec<StreamEmitter>,
     previous_position: Vec<Vec3>,
+    permute_scratch: PermuteScratch,
+    reorder_order: Vec<u32>,
     time_s: f64,
     stats: RunStats,
 }
@@ -202,6 +207,8 @@ impl Simulation {
             solver,
             rest_density: rho0,
             previous_position: Vec::with_capacity(scene.particle_count()),
+            permute_scratch: PermuteScratch::default(),
+            reorder_order: Vec::with_capacity(scene.particle_count()),
             scene,
             particles,
             search,
@@ -297,6 +304,28 @@ impl Simulation {
         Ok(())
     }
 
+    /// Puts the particles in the grid's cell order, so that neighbours are near each
+    /// other in memory: a pass over a million shuffled particles is 4× slower than in
+    /// cell order (docs/performance.md). Every per-particle array moves together;
+    /// frames are written by particle id, so the output order does not change.
+    fn reorder(&mut self) -> Result<()> {
+        self.reorder_order.clear();
+        self.reorder_order
+            .extend_from_slice(self.search.spatial_order());
+        if self.reorder_order.len() != self.particles.len() {
+            return Ok(());
+        }
+        self.particles
+            .permute(&self.reorder_order, &mut self.permute_scratch);
+        if let Solver::Dfsph(solver, _) = &mut self.solver {
+            solver.permute(&self.reorder_order, self.permute_scratch.scalars_mut());
+        }
+        if !self.search.update(&self.particles.position) {
+            return Err(self.diverged("positions are not finite or spread beyond the grid"));
+        }
+        Ok(())
+    }
+
     /// One step, not past `t_end`.
     pub fn step(&mut self, t_end: f64) -> Result<()> {
         let rho0 = self.rest_density;
@@ -305,6 +334,9 @@ impl Simulation {
         }
         if !self.search.update(&self.particles.position) {
             return Err(self.diverged("positions are not finite or spread beyond the grid"));
+        }
+        if self.stats.steps.is_multiple_of(REORDER_EVERY_STEPS) {
+            self.reorder()?;
         }
         let (dt, last) = match &mut self.solver {
             Solver::Paper(solver) => {

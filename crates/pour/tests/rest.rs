@@ -175,3 +175,29 @@ fn paper_block_search_runs_and_reports_its_errors() {
     assert!(stats.missed_pairs > 0 && stats.exact_pairs > stats.missed_pairs);
     assert_eq!(sim.particles().len(), 2000);
 }
+
+#[test]
+fn frames_are_written_by_particle_id_after_reordering() {
+    let overrides = Overrides {
+        duration_s: Some(0.2),
+        ..Default::default()
+    };
+    let scene = Scene::built_in("cube", &overrides).unwrap();
+    let mut sim = Simulation::new(scene);
+    sim.advance_to(0.2).unwrap();
+    let p = sim.particles();
+    let moved =
+        p.id.iter()
+            .enumerate()
+            .filter(|&(s, &id)| s as u32 != id)
+            .count();
+    assert!(moved > 0, "the particles were never reordered in memory");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("f.ply");
+    pour::io::ply::write_particle_frame(&path, p).unwrap();
+    let frame = pour::io::ply::read_particle_frame(&path).unwrap();
+    for (slot, &id) in p.id.iter().enumerate() {
+        assert_eq!(frame.position[id as usize], p.position[slot]);
+        assert_eq!(frame.velocity[id as usize], p.velocity[slot]);
+    }
+}

@@ -20,7 +20,9 @@ pub fn write_particle_frame(path: &Path, particles: &Particles) -> Result<()> {
     write_atomic(path, |w| {
         w.write_all(particle_header(particles.len()).as_bytes())?;
         let mut record = [0u8; 32];
-        for i in 0..particles.len() {
+        // In creation order, whatever order the simulation keeps them in.
+        for i in particles.slots_by_id() {
+            let i = i as usize;
             let (x, v) = (particles.position[i], particles.velocity[i]);
             let values = [
                 x.x,

@@ -144,6 +144,14 @@ impl Dfsph {
         &self.kernel
     }
 
+    /// Reorders the state kept from step to step (the warm start of the pressure solve)
+    /// with the particles: slot `s` takes particle `order[s]`.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut Vec<Real>) {
+        if self.kappa_density.len() == order.len() {
+            crate::particles::permute_into(&mut self.kappa_density, order, scratch);
+        }
+    }
+
     fn resize(&mut self, n: usize) {
         if self.alpha.len() != n {
             self.alpha.resize(n, 0.0);
