@@ -127,6 +127,24 @@ impl Particles {
         self.id.push(self.id.len() as u32);
     }
 
+    /// Largest speed (m/s); exact in parallel (a max does not depend on the order).
+    pub fn max_speed(&self) -> Real {
+        use rayon::prelude::*;
+        self.velocity
+            .par_iter()
+            .map(|v| v.length())
+            .reduce(|| 0.0, Real::max)
+    }
+
+    /// Largest acceleration (m/s²).
+    pub fn max_acceleration(&self) -> Real {
+        use rayon::prelude::*;
+        self.acceleration
+            .par_iter()
+            .map(|a| a.length())
+            .reduce(|| 0.0, Real::max)
+    }
+
     /// Total mass (kg).
     pub fn total_mass(&self) -> f64 {
         self.mass_kg as f64 * self.len() as f64

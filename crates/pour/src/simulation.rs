@@ -118,7 +118,7 @@ pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
 
 /// A step of about `dt` (s), shortened so that `remaining` (s) is met in whole equal
 /// steps; and whether it is the last one.
-fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
+pub(crate) fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
     if !remaining.is_finite() || remaining > 1.0e6 * dt {
         return (dt, false);
     }
@@ -385,16 +385,8 @@ impl Simulation {
             Some(dt) => dt,
             None => {
                 let p = &self.particles;
-                let max_speed = p
-                    .velocity
-                    .par_iter()
-                    .map(|v| v.length())
-                    .reduce(|| 0.0, Real::max);
-                let max_accel = p
-                    .acceleration
-                    .par_iter()
-                    .map(|a| a.length())
-                    .reduce(|| 0.0, Real::max);
+                let max_speed = p.max_speed();
+                let max_accel = p.max_acceleration();
                 match &self.solver {
                     Solver::Paper(solver) => solver.stable_time_step(max_speed, max_accel),
                     Solver::Dfsph(solver, _) => solver.cfl_time_step(p),

@@ -181,16 +181,8 @@ impl Tank {
             TankSolver::Paper(solver) => {
                 solver.compute_density_pressure(p, &self.search);
                 solver.compute_accelerations(p, &self.search, walls);
-                let max_speed = p
-                    .velocity
-                    .par_iter()
-                    .map(|v| v.length())
-                    .reduce(|| 0.0, Real::max);
-                let max_accel = p
-                    .acceleration
-                    .par_iter()
-                    .map(|a| a.length())
-                    .reduce(|| 0.0, Real::max);
+                let max_speed = p.max_speed();
+                let max_accel = p.max_acceleration();
                 let dt = land(
                     solver.stable_time_step(max_speed, max_accel) as f64,
                     remaining,
@@ -248,10 +240,7 @@ impl Tank {
 
 /// A step of about `dt` (s), shortened to meet `remaining` (s) in whole equal steps.
 fn land(dt: f64, remaining: f64) -> f64 {
-    if !remaining.is_finite() || remaining > 1.0e6 * dt {
-        return dt;
-    }
-    remaining / (remaining / dt).ceil().max(1.0)
+    crate::simulation::land_on(dt, remaining).0
 }
 
 /// Positions of a lattice of spacing `s` (m) filling the box `[min, min + counts·s]`,
