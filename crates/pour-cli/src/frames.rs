@@ -232,7 +232,7 @@ fn pour_box(scene: &Scene) -> Aabb {
     for s in &scene.sources {
         let p = match *s {
             Source::Block { center_m, .. } => center_m,
-            Source::Stream { position_m, .. } => position_m,
+            Source::Stream(spec) => spec.position_m,
         };
         b = b.grow(p);
     }

@@ -42,7 +42,7 @@ pub struct StreamEmitter {
 }
 
 /// What a stream emitter is asked to do.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StreamSpec {
     /// Centre of the nozzle (m).
     pub position_m: Vec3,

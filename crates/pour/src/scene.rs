@@ -76,53 +76,22 @@ pub enum Source {
         /// Initial velocity (m/s).
         velocity_m_s: Vec3,
     },
-    /// A pouring stream.
-    Stream {
-        /// Centre of the nozzle (m).
-        position_m: Vec3,
-        /// Direction of the jet (unit).
-        direction: Vec3,
-        /// Jet speed (m/s).
-        speed_m_s: Real,
-        /// Jet radius (m).
-        radius_m: Real,
-        /// Particles per second (`None`: the jet's natural rate).
-        rate_per_s: Option<Real>,
-        /// When the nozzle opens (s).
-        start_s: Real,
-        /// Particles emitted in all.
-        count: usize,
-    },
+    /// A pouring stream: the emitter's specification, fields inline.
+    Stream(StreamSpec),
 }
 
 impl Source {
     /// Number of particles this source brings.
     pub fn count(&self) -> usize {
         match self {
-            Source::Block { count, .. } | Source::Stream { count, .. } => *count,
+            Source::Block { count, .. } | Source::Stream(StreamSpec { count, .. }) => *count,
         }
     }
 
     /// The emitter specification of a stream.
     pub fn stream_spec(&self) -> Option<StreamSpec> {
-        match *self {
-            Source::Stream {
-                position_m,
-                direction,
-                speed_m_s,
-                radius_m,
-                rate_per_s,
-                start_s,
-                count,
-            } => Some(StreamSpec {
-                position_m,
-                direction,
-                speed_m_s,
-                radius_m,
-                rate_per_s,
-                start_s,
-                count,
-            }),
+        match self {
+            Source::Stream(spec) => Some(*spec),
             Source::Block { .. } => None,
         }
     }

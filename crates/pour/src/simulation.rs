@@ -167,8 +167,7 @@ impl Simulation {
                         particles.push(x, velocity_m_s, rho0);
                     }
                 }
-                Source::Stream { .. } => {
-                    let spec = source.stream_spec().expect("a stream source");
+                Source::Stream(spec) => {
                     emitters.push(StreamEmitter::new(spec, spacing));
                 }
             }

@@ -4,7 +4,7 @@
 use super::raw::{RawColour, RawScene, RawSource, RawVessel};
 use super::{FixedParticles, Liquid, Overrides, Scene, Source};
 use crate::boundary::Domain;
-use crate::emitter::StreamEmitter;
+use crate::emitter::{StreamEmitter, StreamSpec};
 use crate::math::{Aabb, Real, Vec3};
 use crate::preset::{LiquidModel, PaperParams};
 use crate::vessel::{Vessel, VesselShape};
@@ -529,7 +529,7 @@ fn resolve_source(
             let speed = c.positive(&f("speed_m_s"), *speed_m_s, 100.0, "m/s")?;
             let radius = c.range(&f("radius_m"), *radius_m, 0.0, 10.0, "m")?;
             let start = c.range(&f("start_s"), start_s.unwrap_or(0.0), 0.0, 86_400.0, "s")?;
-            let src = Source::Stream {
+            let spec = StreamSpec {
                 position_m: c.vec(&f("position_m"), *position_m, 1.0e4)?,
                 direction: dir.normalize(),
                 speed_m_s: speed,
@@ -539,13 +539,15 @@ fn resolve_source(
                 count,
             };
             if let Some(rate) = rate_per_s {
-                let mut natural_spec = src.stream_spec().expect("a stream");
-                natural_spec.rate_per_s = None;
+                let natural_spec = StreamSpec {
+                    rate_per_s: None,
+                    ..spec
+                };
                 let natural = StreamEmitter::new(natural_spec, spacing).natural_rate();
                 c.positive(&f("rate_per_s"), *rate, natural, &format!(
                     "particles/s: a jet of radius {radius} m at {speed} m/s delivers at most {natural:.1} particles/s without putting particles on top of each other"))?;
             }
-            src
+            Source::Stream(spec)
         }
     })
 }
@@ -567,11 +569,11 @@ fn source_bounds(s: &Source) -> Aabb {
             }
             .padded(0.5 * n * spacing_m + spacing_m)
         }
-        Source::Stream {
+        Source::Stream(StreamSpec {
             position_m,
             radius_m,
             ..
-        } => Aabb {
+        }) => Aabb {
             min: position_m,
             max: position_m,
         }
@@ -651,9 +653,8 @@ fn check_source_placement(
                 }
             }
         }
-        Source::Stream { .. } => {
-            let spec = s.stream_spec().expect("a stream");
-            let emitter = StreamEmitter::new(spec, p.rest_spacing_m());
+        Source::Stream(spec) => {
+            let emitter = StreamEmitter::new(*spec, p.rest_spacing_m());
             for x in emitter.disc_points() {
                 if vessel.wall_sdf(x) < p.particle_radius_m() || !inner.contains(x) {
                     return Err(c.err(
