@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 use crate::font;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// An 8-bit sRGB image, rows top to bottom, 3 bytes per pixel.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -158,23 +158,13 @@ impl Image {
     }
 }
 
-/// The temporary name beside `path` that [`write_atomically`] writes first.
-fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(".partial");
-    path.with_file_name(name)
-}
-
-/// Writes `bytes` to `path` through a temporary file and a rename.
+/// Writes `bytes` to `path` through a temporary file and a rename (the engine's
+/// [`pour::io::write_atomic`]), so no reader sees half a file.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = temporary_path(path);
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
+    use std::io::Write;
+    pour::io::write_atomic(path, |w| w.write_all(bytes)).map_err(|e| match e {
+        pour::Error::Io { path, source } => Error::io(path, source),
+        other => Error::io(path, std::io::Error::other(other.to_string())),
     })
 }
 
@@ -200,7 +190,12 @@ mod tests {
         let path = dir.join("a.png");
         let img = Image::new(3, 2, [1, 2, 3]);
         img.write_png(&path).unwrap();
-        assert!(!temporary_path(&path).exists());
+        // Nothing but the picture is left: no temporary file.
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("a.png")]);
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(bytes, img.png_bytes().unwrap());
         std::fs::remove_dir_all(&dir).unwrap();
