@@ -35,7 +35,7 @@ pub struct RunArgs {
     /// Neighbour search: `exact` or the paper's `paper-block`.
     #[arg(long, value_parser = parse_neighbors)]
     pub neighbors: Option<NeighborMethod>,
-    /// Liquid preset, replacing the scene's: `paper`, `water` or `wine`.
+    /// Liquid preset, replacing the scene's: `paper`, `water`, `wine` or `water-wcsph`.
     #[arg(long, value_parser = parse_preset)]
     pub preset: Option<Preset>,
     /// Do not reconstruct surfaces (`surface/`).
@@ -53,7 +53,13 @@ pub struct RunArgs {
 }
 
 fn parse_preset(s: &str) -> Result<Preset, String> {
-    Preset::from_name(s).ok_or_else(|| format!("`{s}`: expected `paper`, `water` or `wine`"))
+    Preset::from_name(s).ok_or_else(|| {
+        let names: Vec<String> = Preset::ALL
+            .iter()
+            .map(|p| format!("`{}`", p.name()))
+            .collect();
+        format!("`{s}`: expected one of {}", names.join(", "))
+    })
 }
 
 fn parse_neighbors(s: &str) -> Result<NeighborMethod, String> {

@@ -43,6 +43,10 @@ pub struct ValidateArgs {
     /// Leave out the `paper` preset's runs.
     #[arg(long)]
     pub no_paper: bool,
+    /// Leave out the `water-wcsph` preset's runs (Tait WCSPH: explicit, so many short
+    /// steps).
+    #[arg(long)]
+    pub no_wcsph: bool,
     /// Print nothing.
     #[arg(long)]
     pub quiet: bool,
@@ -73,7 +77,15 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             } else {
                 (0.005, 0.1, 0.1)
             };
-            let mut cases = vec![("water", water_with_spacing(spacing), width, depth)];
+            let mut cases = vec![("water", with_spacing(Preset::Water, spacing), width, depth)];
+            if !args.no_wcsph {
+                cases.push((
+                    "water-wcsph",
+                    with_spacing(Preset::WaterWcsph, spacing),
+                    width,
+                    depth,
+                ));
+            }
             if !args.no_paper {
                 cases.push(("paper", Preset::Paper.defaults(), 0.4, 0.3));
             }
@@ -105,6 +117,9 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         Case::Fill => {
             let mut reports = Vec::new();
             let mut presets = vec![Preset::Water];
+            if !args.no_wcsph {
+                presets.push(Preset::WaterWcsph);
+            }
             if !args.no_paper {
                 presets.push(Preset::Paper);
             }
@@ -135,14 +150,9 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     Ok(())
 }
 
-fn water_with_spacing(s: f32) -> LiquidModel {
-    match Preset::Water.defaults() {
-        LiquidModel::Dfsph(mut p) => {
-            p.particle_spacing_m = s;
-            LiquidModel::Dfsph(p)
-        }
-        other => other,
-    }
+/// `preset`'s parameters with particles of spacing `s` (m).
+fn with_spacing(preset: Preset, s: f32) -> LiquidModel {
+    dam_break::with_spacing(preset.defaults(), s)
 }
 
 fn dam_break_runs(
@@ -155,12 +165,12 @@ fn dam_break_runs(
         .iter()
         .map(|&n| ("water", Preset::Water.defaults(), n))
         .collect();
+    let finest = *resolutions.last().unwrap_or(&10);
+    if !args.no_wcsph {
+        plan.push(("water-wcsph", Preset::WaterWcsph.defaults(), finest));
+    }
     if !args.no_paper {
-        plan.push((
-            "paper",
-            Preset::Paper.defaults(),
-            *resolutions.last().unwrap_or(&10),
-        ));
+        plan.push(("paper", Preset::Paper.defaults(), finest));
     }
     let mut runs = Vec::new();
     for (name, model, n) in plan {

@@ -18,6 +18,7 @@ fn validate_hydrostatic_writes_json_and_png() {
         "hydrostatic",
         "--quick",
         "--no-paper",
+        "--no-wcsph",
         "--quiet",
         "--out",
         out,
@@ -42,7 +43,8 @@ fn validate_dam_break_writes_the_series() {
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("dam-break.json")).unwrap()).unwrap();
     let runs = json.as_array().unwrap();
-    assert_eq!(runs.len(), 2, "water and paper");
+    assert_eq!(runs.len(), 3, "water, water-wcsph and paper");
+    assert_eq!(runs[1]["preset"], "water-wcsph");
     let series = runs[0]["series"].as_array().unwrap();
     assert!(series.len() > 50);
     assert!(series[0]["big_t"].is_number() && series[0]["z"].is_number());
@@ -92,6 +94,12 @@ fn run_accepts_the_water_preset_and_rejects_unknown_ones() {
 
 #[test]
 fn water_runs_are_the_same_for_any_thread_count() {
+    for preset in ["water", "water-wcsph"] {
+        same_for_any_thread_count(preset);
+    }
+}
+
+fn same_for_any_thread_count(preset: &str) {
     let dir = tempfile::tempdir().unwrap();
     let mut frames = Vec::new();
     for threads in ["1", "2"] {
@@ -102,7 +110,7 @@ fn water_runs_are_the_same_for_any_thread_count() {
             "run",
             "glass",
             "--preset",
-            "water",
+            preset,
             "--particles",
             "300",
             "--duration",

@@ -99,9 +99,24 @@ impl PaperParams {
     }
 }
 
-/// The parameters of the DFSPH presets (`water`, `wine`): an incompressible liquid with
-/// physical material constants, after Bender & Koschier 2015/2017, with Akinci et al.
-/// 2012 boundaries and Akinci et al. 2013 surface tension.
+/// Which pressure solver a physical preset runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureSolver {
+    /// DFSPH, Bender & Koschier 2015/2017: a constant-density and a divergence-free
+    /// solve each step ([`crate::solver::dfsph_bender2015`]). The default.
+    #[default]
+    Dfsph,
+    /// Weakly compressible SPH with the Tait equation of state, Becker & Teschner 2007
+    /// ([`crate::solver::tait_becker2007`]): explicit, no iterations, a step limited by
+    /// the speed of sound.
+    Tait,
+}
+
+/// The parameters of the physical presets (`water`, `wine`, `water-wcsph`): a liquid
+/// with physical material constants, Akinci et al. 2012 boundaries and Akinci et al.
+/// 2013 surface tension, whose pressure comes from DFSPH (Bender & Koschier 2015/2017,
+/// the default, hence the name) or from the Tait equation (Becker & Teschner 2007).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DfsphParams {
@@ -141,6 +156,17 @@ pub struct DfsphParams {
     pub max_time_step_s: Real,
     /// Smallest time step (s): the CFL step is not taken below it. Default 10 µs.
     pub min_time_step_s: Real,
+    /// The pressure solver. Default DFSPH; `tait` for `water-wcsph`.
+    pub pressure_solver: PressureSolver,
+    /// Speed of sound c (m/s) of the Tait equation (`tait` only). Becker & Teschner 2007
+    /// §4: density varies by η ≈ (v_max/c)², so c = 10 v_max keeps it near 1 %. Default
+    /// 40 m/s: ten times the speed of liquid that fell 0.8 m (√(2g·0.8) ≈ 4 m/s), the
+    /// highest drop of the built-in scenes. Real water's 1480 m/s would need steps 37×
+    /// shorter for no visible difference.
+    pub sound_speed_m_s: Real,
+    /// Exponent γ of the Tait equation p = B((ρ/ρ0)^γ − 1), B = ρ0 c²/γ (`tait` only).
+    /// Becker & Teschner 2007 (after Monaghan 1994): 7.
+    pub tait_exponent: Real,
 }
 
 impl DfsphParams {
@@ -161,6 +187,24 @@ impl DfsphParams {
             courant_number: 0.4,
             max_time_step_s: 0.005,
             min_time_step_s: 1.0e-5,
+            pressure_solver: PressureSolver::Dfsph,
+            sound_speed_m_s: 40.0,
+            tait_exponent: 7.0,
+        }
+    }
+
+    /// Water at 20 °C as [`Self::water`], with the Tait equation of state instead of
+    /// DFSPH (Becker & Teschner 2007): the `water-wcsph` preset. XSPH smooths the
+    /// velocities once per step, and the explicit Tait step (Δt ≈ 0.4 s/c) is about 25
+    /// times shorter than DFSPH's at these sizes, so its ε is 0.05/25 = 0.002 for the
+    /// same smoothing per second; with 0.05 the dam-break front is slowed by a third of
+    /// its lead over the experiment and the column drains late (measured, see
+    /// `docs/validation.md`).
+    pub fn water_wcsph() -> Self {
+        Self {
+            pressure_solver: PressureSolver::Tait,
+            xsph_coefficient: 0.002,
+            ..Self::water()
         }
     }
 
@@ -279,11 +323,19 @@ pub enum Preset {
     Water,
     /// Red wine, incompressible (DFSPH), approximate constants: [`DfsphParams::wine`].
     Wine,
+    /// Water at 20 °C, weakly compressible (Tait equation, Becker & Teschner 2007):
+    /// [`DfsphParams::water_wcsph`].
+    WaterWcsph,
 }
 
 impl Preset {
     /// Every preset, in the order of the README's table.
-    pub const ALL: [Preset; 3] = [Preset::Paper, Preset::Water, Preset::Wine];
+    pub const ALL: [Preset; 4] = [
+        Preset::Paper,
+        Preset::Water,
+        Preset::Wine,
+        Preset::WaterWcsph,
+    ];
 
     /// The preset's name.
     pub fn name(self) -> &'static str {
@@ -291,6 +343,7 @@ impl Preset {
             Preset::Paper => "paper",
             Preset::Water => "water",
             Preset::Wine => "wine",
+            Preset::WaterWcsph => "water-wcsph",
         }
     }
 
@@ -305,6 +358,7 @@ impl Preset {
             Preset::Paper => LiquidModel::Paper(PaperParams::default()),
             Preset::Water => LiquidModel::Dfsph(DfsphParams::water()),
             Preset::Wine => LiquidModel::Dfsph(DfsphParams::wine()),
+            Preset::WaterWcsph => LiquidModel::Dfsph(DfsphParams::water_wcsph()),
         }
     }
 }

@@ -17,7 +17,7 @@ use crate::neighbors::{NeighborSearch, NeighborStats, compare_with_exact};
 use crate::particles::{Particles, PermuteScratch};
 use crate::preset::LiquidModel;
 use crate::scene::{Scene, Source};
-use crate::solver::{Dfsph, Muller2003};
+use crate::solver::{Dfsph, DfsphStepReport, Muller2003, land_on};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -84,6 +84,15 @@ impl SolverStats {
         self.last_divergence_error_per_s = div_err;
     }
 
+    /// Adds one DFSPH or Tait step's report (`limit` as in [`Self::record`]).
+    pub fn record_step(&mut self, report: &DfsphStepReport, limit: u32) {
+        self.record(
+            (report.density_iterations, report.density_error),
+            (report.divergence_iterations, report.divergence_error_per_s),
+            limit,
+        );
+    }
+
     /// Mean constant-density iterations per step over `steps` steps.
     pub fn density_iterations_mean(&self, steps: u64) -> f64 {
         self.density_iterations_total as f64 / steps.max(1) as f64
@@ -114,16 +123,6 @@ pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
     let max = (0..n).into_par_iter().map(err).reduce(|| 0.0, f64::max);
     let mean = deterministic_sum(n, err) / n as f64;
     (max, mean)
-}
-
-/// A step of about `dt` (s), shortened so that `remaining` (s) is met in whole equal
-/// steps; and whether it is the last one.
-pub(crate) fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
-    if !remaining.is_finite() || remaining > 1.0e6 * dt {
-        return (dt, false);
-    }
-    let steps = (remaining / dt).ceil().max(1.0);
-    (remaining / steps, steps <= 1.0)
 }
 
 /// Steps between two reorderings of the particles in memory.
@@ -346,25 +345,19 @@ impl Simulation {
                 (dt, last)
             }
             Solver::Dfsph(solver, walls) => {
-                let p = &mut self.particles;
-                solver.compute_density_and_factor(p, &self.search, walls);
-                let (div_iter, div_err) = solver.divergence_solve(p);
-                let stable = match self.scene.time_step_s {
-                    Some(dt) => dt,
-                    None => solver.cfl_time_step(p),
-                } as f64;
-                let (dt, last) = land_on(stable, t_end - self.time_s);
                 let boundary = &self.boundary;
-                let (iter, err, corrections) =
-                    solver.advance(p, &self.search, dt as Real, |x_prev, x, v| {
-                        boundary.confine(x_prev, x, v)
-                    });
-                self.stats.solver.record(
-                    (iter, err),
-                    (div_iter, div_err),
-                    solver.params.max_iterations,
+                let (dt, last, report) = solver.step(
+                    &mut self.particles,
+                    &self.search,
+                    walls,
+                    self.scene.time_step_s.map(f64::from),
+                    t_end - self.time_s,
+                    |x_prev, x, v| boundary.confine(x_prev, x, v),
                 );
-                self.stats.guard_corrections += corrections;
+                self.stats
+                    .solver
+                    .record_step(&report, solver.params.max_iterations);
+                self.stats.guard_corrections += report.guard_corrections;
                 (dt, last)
             }
         };

@@ -60,6 +60,31 @@ fn every_built_in_scene_runs_with_water() {
 }
 
 #[test]
+fn every_built_in_scene_runs_with_the_tait_equation() {
+    for name in ["glass", "bowl", "cube", "trapezoid"] {
+        let mut sim = run(name, Preset::WaterWcsph, 300, 0.8);
+        let stats = sim.stats();
+        let p = sim.scene().liquid.params.dfsph().copied().unwrap();
+        // Explicit: no iterations, and steps within the sound speed's Courant limit.
+        assert_eq!(stats.solver.density_iterations_total, 0, "{name}");
+        assert!(
+            stats.max_time_step_s
+                <= (p.courant_number * p.particle_spacing_m / p.sound_speed_m_s) as f64 + 1e-9,
+            "{name}: {stats:?}"
+        );
+        // c = 40 m/s keeps the liquid within a few percent of ρ0 on average, impacts
+        // included (a flipped pressure sign collapses it).
+        assert!(
+            stats.solver.max_density_error_after_solve < 0.05,
+            "{name}: {stats:?}"
+        );
+        let summary = RunSummary::of(&mut sim, 1, 0.0);
+        assert_eq!(summary.particles_in_wall, 0, "{name}");
+        assert!(summary.boundary_particle_count > 1000, "{name}");
+    }
+}
+
+#[test]
 fn water_and_wine_differ_where_they_really_differ() {
     let (water, wine) = (Preset::Water.defaults(), Preset::Wine.defaults());
     let (w, v) = (water.dfsph().unwrap(), wine.dfsph().unwrap());
@@ -108,6 +133,21 @@ fn liquid_params_are_checked_against_the_chosen_preset() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("liquid.params.max_density_error"), "{e}");
+    let tait = base.replace("preset = \"water\"", "preset = \"water-wcsph\"");
+    let bad = format!("{tait}\n[liquid.params]\nsound_speed_m_s = -1.0\n");
+    let e = Scene::from_toml(&bad, "cube.toml", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("liquid.params.sound_speed_m_s"), "{e}");
+    // An explicit step beyond the sound's Courant limit is refused, naming the field.
+    let fast = format!("time_step_s = 0.002\n{tait}");
+    let e = Scene::from_toml(&fast, "cube.toml", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("time_step_s") && e.contains("sound speed"),
+        "{e}"
+    );
     let typed = format!("{base}\n[liquid.params]\nmin_iterations = \"two\"\n");
     let e = Scene::from_toml(&typed, "cube.toml", &Overrides::default())
         .unwrap_err()

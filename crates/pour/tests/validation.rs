@@ -4,25 +4,31 @@
 use pour::preset::{LiquidModel, Preset};
 use pour::validation::{dam_break, fill, hydrostatic};
 
-fn water(spacing_m: f32) -> LiquidModel {
-    let LiquidModel::Dfsph(mut p) = Preset::Water.defaults() else {
-        unreachable!()
-    };
-    p.particle_spacing_m = spacing_m;
-    LiquidModel::Dfsph(p)
+fn with_spacing(preset: Preset, spacing_m: f32) -> LiquidModel {
+    dam_break::with_spacing(preset.defaults(), spacing_m)
 }
 
 #[test]
 fn hydrostatic_tank_has_rest_density_and_linear_pressure() {
+    assert_hydrostatic(Preset::Water, 0.2);
+}
+
+#[test]
+fn hydrostatic_tank_with_the_tait_equation() {
+    // A narrower tank: the explicit Tait step is 25 times shorter than DFSPH's.
+    assert_hydrostatic(Preset::WaterWcsph, 0.1);
+}
+
+fn assert_hydrostatic(preset: Preset, width_m: f64) {
     let r = hydrostatic::run(
         &hydrostatic::HydrostaticConfig {
-            model: water(0.01),
-            width_m: 0.2,
+            model: with_spacing(preset, 0.01),
+            width_m,
             depth_m: 0.1,
             duration_s: 0.8,
             settle_threshold_j_per_kg: 1.0e-3,
         },
-        "water",
+        preset.name(),
     )
     .unwrap();
     assert!(
@@ -53,15 +59,24 @@ fn hydrostatic_tank_has_rest_density_and_linear_pressure() {
 
 #[test]
 fn coarse_dam_break_front_follows_martin_and_moyce() {
+    assert_dam_break(Preset::Water);
+}
+
+#[test]
+fn coarse_dam_break_with_the_tait_equation() {
+    assert_dam_break(Preset::WaterWcsph);
+}
+
+fn assert_dam_break(preset: Preset) {
     let run = dam_break::run(
         &dam_break::DamBreakConfig {
-            model: Preset::Water.defaults(),
+            model: preset.defaults(),
             particles_across: 10,
             thickness_particles: 4,
             duration_s: 0.2,
             sample_interval_s: 0.0025,
         },
-        "water",
+        preset.name(),
     )
     .unwrap();
     assert!(run.front.len() >= 12, "{:?}", run.front);

@@ -118,6 +118,8 @@ fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {
         "(at least min_iterations and 1)",
     )?;
     c.positive(&f("courant_number"), p.courant_number, 1.0, "")?;
+    c.positive(&f("sound_speed_m_s"), p.sound_speed_m_s, 1.0e4, "m/s")?;
+    c.range(&f("tait_exponent"), p.tait_exponent, 1.0, 20.0, "")?;
     c.positive(&f("max_time_step_s"), p.max_time_step_s, 0.1, "s")?;
     c.positive(
         &f("min_time_step_s"),

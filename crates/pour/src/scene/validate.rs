@@ -6,7 +6,7 @@ use super::{FixedParticles, Liquid, Overrides, Scene, Source};
 use crate::boundary::Domain;
 use crate::emitter::{StreamEmitter, StreamSpec};
 use crate::math::{Aabb, Real, Vec3};
-use crate::preset::{LiquidModel, PaperParams};
+use crate::preset::{LiquidModel, PaperParams, PressureSolver};
 use crate::vessel::{Vessel, VesselShape};
 use crate::{Error, Result};
 
@@ -122,12 +122,22 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
             "s: a step above {max_dt:.5} s is not stable for the wall stiffness {} /s² and damping {} /s (leapfrog needs Δt < 2/√stiff and Δt < 2/damp)",
             params.boundary_stiffness, params.boundary_damping))?)
         }
-        (Some(dt), LiquidModel::Dfsph(params)) => Some(c.positive(
-            "time_step_s",
-            dt,
-            params.max_time_step_s as f64,
-            "s (at most liquid.params.max_time_step_s)",
-        )?),
+        (Some(dt), LiquidModel::Dfsph(params)) => Some(match params.pressure_solver {
+            PressureSolver::Dfsph => c.positive(
+                "time_step_s",
+                dt,
+                params.max_time_step_s as f64,
+                "s (at most liquid.params.max_time_step_s)",
+            )?,
+            PressureSolver::Tait => {
+                // The Courant limit of the explicit Tait step: sound crosses at most one
+                // particle spacing per step.
+                let max_dt = (params.particle_spacing_m / params.sound_speed_m_s)
+                    .min(params.max_time_step_s);
+                c.positive("time_step_s", dt, max_dt as f64, &format!(
+                    "s: the Tait equation is explicit, so a step must be below spacing / sound speed = {max_dt:.6} s"))?
+            }
+        }),
         (None, _) => None,
     };
 

@@ -40,8 +40,8 @@ use crate::kernel::CubicSpline;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
-use crate::preset::DfsphParams;
-use crate::solver::{Akinci2013SurfaceTension, Morris1997Viscosity};
+use crate::preset::{DfsphParams, PressureSolver};
+use crate::solver::{Akinci2013SurfaceTension, Morris1997Viscosity, TaitEos, land_on};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -456,13 +456,7 @@ impl Dfsph {
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> (u32, f64, u64) {
         self.resize(particles.len());
-        self.compute_non_pressure(particles, search, dt);
-        particles
-            .velocity
-            .par_iter_mut()
-            .zip(particles.acceleration.par_iter())
-            .with_min_len(2048)
-            .for_each(|(v, a)| *v += *a * dt);
+        self.apply_non_pressure(particles, search, dt);
 
         let p = self.params;
         let (inv_dt, dt2) = (1.0 / dt, dt * dt);
@@ -504,10 +498,32 @@ impl Dfsph {
                 *pressure = rho0 * (*kappa + *kappa_v * inv_dt);
             });
 
+        let corrections = self.move_and_guard(particles, dt, guard);
+        (iterations, error, corrections)
+    }
+
+    /// v += Δt a with the non-pressure accelerations a of [`Self::compute_non_pressure`].
+    fn apply_non_pressure(&mut self, particles: &mut Particles, search: &NeighborSearch, dt: Real) {
+        self.compute_non_pressure(particles, search, dt);
+        particles
+            .velocity
+            .par_iter_mut()
+            .zip(particles.acceleration.par_iter())
+            .with_min_len(2048)
+            .for_each(|(v, a)| *v += *a * dt);
+    }
+
+    /// x += Δt v, then `guard(x_prev, &mut x, &mut v)`; returns the guard's corrections.
+    fn move_and_guard(
+        &mut self,
+        particles: &mut Particles,
+        dt: Real,
+        guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+    ) -> u64 {
         self.previous_position.clear();
         self.previous_position
             .extend_from_slice(&particles.position);
-        let corrections: u64 = particles
+        particles
             .position
             .par_iter_mut()
             .zip(particles.velocity.par_iter_mut())
@@ -520,7 +536,97 @@ impl Dfsph {
                 *v_half = *v;
                 acted as u64
             })
-            .sum();
-        (iterations, error, corrections)
+            .sum()
+    }
+
+    /// One explicit step of the Tait equation ([`crate::solver::tait_becker2007`]) once
+    /// densities are computed for the current positions: non-pressure forces,
+    /// v += Δt (a + a_p) with p_i = B((ρ_i/ρ0)^γ − 1), x += Δt v, the guard. Fills
+    /// `particles.pressure` (Pa). Returns (mean density error (ρ̂ − 1)⁺, guard
+    /// corrections).
+    pub fn advance_tait(
+        &mut self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        dt: Real,
+        eos: &TaitEos,
+        guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+    ) -> (f64, u64) {
+        self.resize(particles.len());
+        let error = self.source_pass(particles, 0.0, true);
+        self.apply_non_pressure(particles, search, dt);
+        // κ_i = p_i/(ρ0 ρ̂_i²) makes the velocity pass's Σ_j V (κ_i + κ_j) ∇W_ij
+        // + κ_i Σ_b V_b ∇W_ib the Tait pressure acceleration; κ̃ = κ Δt² as there.
+        let rho0 = eos.rest_density_kg_m3;
+        let dt2 = dt * dt;
+        self.kappa_step
+            .par_iter_mut()
+            .zip(particles.pressure.par_iter_mut())
+            .zip(self.density_hat.par_iter())
+            .with_min_len(2048)
+            .for_each(|((kappa, pressure), &rho_hat)| {
+                let p = eos.pressure_pa(rho_hat);
+                *pressure = p;
+                *kappa = p / (rho0 * rho_hat.max(1.0e-3).powi(2)) * dt2;
+            });
+        self.velocity_pass(particles, 1.0 / dt, true);
+        let corrections = self.move_and_guard(particles, dt, guard);
+        (error, corrections)
+    }
+
+    /// One whole step with the preset's pressure solver, not past `remaining_s` (s)
+    /// from now: densities and factors for the current positions (`search` updated with
+    /// them), then DFSPH's two solves or the Tait step, then the guard. The step is
+    /// `fixed_dt_s` or the solver's CFL step, shortened to land on `remaining_s` in whole
+    /// steps. Returns (Δt, whether it is the last step, what the step did).
+    pub fn step(
+        &mut self,
+        particles: &mut Particles,
+        search: &NeighborSearch,
+        boundary: &AkinciBoundary,
+        fixed_dt_s: Option<f64>,
+        remaining_s: f64,
+        guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+    ) -> (f64, bool, DfsphStepReport) {
+        self.compute_density_and_factor(particles, search, boundary);
+        match self.params.pressure_solver {
+            PressureSolver::Dfsph => {
+                let (divergence_iterations, divergence_error_per_s) =
+                    self.divergence_solve(particles);
+                let stable = fixed_dt_s.unwrap_or_else(|| self.cfl_time_step(particles) as f64);
+                let (dt, last) = land_on(stable, remaining_s);
+                let (density_iterations, density_error, guard_corrections) =
+                    self.advance(particles, search, dt as Real, guard);
+                let report = DfsphStepReport {
+                    divergence_iterations,
+                    density_iterations,
+                    density_error,
+                    divergence_error_per_s,
+                    guard_corrections,
+                };
+                (dt, last, report)
+            }
+            PressureSolver::Tait => {
+                let eos = TaitEos::new(&self.params);
+                let p = &self.params;
+                let stable = fixed_dt_s.unwrap_or_else(|| {
+                    eos.courant_time_step_s(
+                        p.courant_number,
+                        p.particle_spacing_m,
+                        particles.max_speed(),
+                    )
+                    .clamp(p.min_time_step_s, p.max_time_step_s) as f64
+                });
+                let (dt, last) = land_on(stable, remaining_s);
+                let (density_error, guard_corrections) =
+                    self.advance_tait(particles, search, dt as Real, &eos, guard);
+                let report = DfsphStepReport {
+                    density_error,
+                    guard_corrections,
+                    ..Default::default()
+                };
+                (dt, last, report)
+            }
+        }
     }
 }

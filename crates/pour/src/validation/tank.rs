@@ -211,19 +211,17 @@ impl Tank {
                 dt
             }
             TankSolver::Dfsph(solver, boundary) => {
-                solver.compute_density_and_factor(p, &self.search, boundary);
-                let (div_iter, div_err) = solver.divergence_solve(p);
-                let dt = land(solver.cfl_time_step(p) as f64, remaining);
-                let (iter, err, corrections) =
-                    solver.advance(p, &self.search, dt as Real, |x_prev, x, v| {
-                        walls.confine(x_prev, x, v)
-                    });
-                self.stats.record(
-                    (iter, err),
-                    (div_iter, div_err),
-                    solver.params.max_iterations,
+                let (dt, _, report) = solver.step(
+                    p,
+                    &self.search,
+                    boundary,
+                    None,
+                    remaining,
+                    |x_prev, x, v| walls.confine(x_prev, x, v),
                 );
-                self.guard_corrections += corrections;
+                self.stats
+                    .record_step(&report, solver.params.max_iterations);
+                self.guard_corrections += report.guard_corrections;
                 dt
             }
         };
@@ -240,7 +238,7 @@ impl Tank {
 
 /// A step of about `dt` (s), shortened to meet `remaining` (s) in whole equal steps.
 fn land(dt: f64, remaining: f64) -> f64 {
-    crate::simulation::land_on(dt, remaining).0
+    crate::solver::land_on(dt, remaining).0
 }
 
 /// Positions of a lattice of spacing `s` (m) filling the box `[min, min + counts·s]`,
