@@ -7,10 +7,12 @@
 //! cargo run --release -p pour-bench -- surface
 //! cargo run --release -p pour-bench -- neighbors
 //! cargo run --release -p pour-bench -- paper-step
+//! cargo run --release -p pour-bench -- order
 //! ```
 
 mod cases;
 mod neighbors;
+mod order;
 mod paper_step;
 mod stats;
 mod surface;
@@ -34,6 +36,8 @@ enum Bench {
     Neighbors(neighbors::NeighborArgs),
     /// One step of pour's `paper` preset, as particle-steps per second, and its memory.
     PaperStep(paper_step::PaperStepArgs),
+    /// The particles' memory order: creation, grid cells, or Z-order, from a shuffle.
+    Order(order::OrderArgs),
     /// Prototypes of the exact neighbour query, timed against each other.
     Variants(variants::VariantArgs),
 }
@@ -43,6 +47,7 @@ fn main() -> anyhow::Result<()> {
         Bench::Surface(args) => surface::run(&args),
         Bench::Neighbors(args) => neighbors::run(&args),
         Bench::PaperStep(args) => paper_step::run(&args),
+        Bench::Order(args) => order::run(&args),
         Bench::Variants(args) => variants::run(&args),
     }
 }

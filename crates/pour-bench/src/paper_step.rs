@@ -26,7 +26,7 @@ pub struct PaperStepArgs {
 
 /// A block of `n` particles at rest in a cube vessel just wide enough, `paper` preset
 /// (the liquid of a dam break at rest).
-fn block_scene(n: usize) -> anyhow::Result<Scene> {
+pub(crate) fn block_scene(n: usize) -> anyhow::Result<Scene> {
     let s = PaperParams::default().rest_spacing_m();
     let side = (n as f32).cbrt().ceil() * s;
     let text = format!(

@@ -128,6 +128,20 @@ pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
 /// Steps between two reorderings of the particles in memory.
 const REORDER_EVERY_STEPS: u64 = 16;
 
+/// How a simulation keeps its particles ordered in memory (results are the same up to
+/// rounding in sums; each order is deterministic).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ParticleOrder {
+    /// The order particles were created in, never changed.
+    Creation,
+    /// The neighbour grid's cell order (x-rows, then planes) every 16 steps.
+    #[default]
+    Cells,
+    /// Z-order (Morton) over cells of edge h every 16 steps.
+    Morton,
+}
+
 /// A running simulation of one scene.
 #[derive(Debug)]
 pub struct Simulation {
@@ -141,6 +155,8 @@ pub struct Simulation {
     previous_position: Vec<Vec3>,
     permute_scratch: PermuteScratch,
     reorder_order: Vec<u32>,
+    morton_keys: Vec<(u64, u32)>,
+    particle_order: ParticleOrder,
     time_s: f64,
     stats: RunStats,
 }
@@ -207,6 +223,8 @@ impl Simulation {
             previous_position: Vec::with_capacity(scene.particle_count()),
             permute_scratch: PermuteScratch::default(),
             reorder_order: Vec::with_capacity(scene.particle_count()),
+            morton_keys: Vec::new(),
+            particle_order: ParticleOrder::default(),
             scene,
             particles,
             search,
@@ -218,6 +236,33 @@ impl Simulation {
                 ..Default::default()
             },
         }
+    }
+
+    /// Chooses how the particles are kept ordered in memory from the next step on (for
+    /// benchmarks; the default is the fastest measured, docs/performance.md).
+    pub fn set_particle_order(&mut self, order: ParticleOrder) {
+        self.particle_order = order;
+    }
+
+    /// Puts the particles in memory order `order` (slot `s` takes particle `order[s]`;
+    /// a permutation of `0..len`, else nothing is done and `false` returned), with every
+    /// per-particle array. For benchmarks that need a shuffled memory order; frames are
+    /// written by particle id, so outputs do not change.
+    pub fn permute_particles(&mut self, order: &[u32]) -> bool {
+        let n = self.particles.len();
+        let mut seen = vec![false; n];
+        let is_permutation = order.len() == n
+            && order
+                .iter()
+                .all(|&i| (i as usize) < n && !std::mem::replace(&mut seen[i as usize], true));
+        if !is_permutation {
+            return false;
+        }
+        self.particles.permute(order, &mut self.permute_scratch);
+        if let Solver::Dfsph(solver, _) = &mut self.solver {
+            solver.permute(order, self.permute_scratch.scalars_mut());
+        }
+        true
     }
 
     /// The scene.
@@ -308,8 +353,17 @@ impl Simulation {
     /// frames are written by particle id, so the output order does not change.
     fn reorder(&mut self) -> Result<()> {
         self.reorder_order.clear();
-        self.reorder_order
-            .extend_from_slice(self.search.spatial_order());
+        match self.particle_order {
+            ParticleOrder::Creation => return Ok(()),
+            ParticleOrder::Cells => self
+                .reorder_order
+                .extend_from_slice(self.search.spatial_order()),
+            // Grid cells are h/2: groups of 2 are cells of edge h.
+            ParticleOrder::Morton => {
+                self.search
+                    .morton_order(2, &mut self.morton_keys, &mut self.reorder_order)
+            }
+        }
         if self.reorder_order.len() != self.particles.len() {
             return Ok(());
         }

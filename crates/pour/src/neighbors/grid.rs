@@ -57,6 +57,53 @@ impl UniformGrid {
         &self.sorted_index
     }
 
+    /// The caller's indices in Z-order (Morton 1966): cells of edge `group` grid cells
+    /// ordered by the interleaved bits of their integer coordinates, the points of one
+    /// such cell in the grid's cell order. Unlike [`Self::sorted_indices`] (x-rows, then
+    /// planes), points close in space in any direction are mostly close in this order.
+    /// `keys` is scratch, `out` receives the order; both are reused, so this does not
+    /// allocate once they are large enough. Depends only on the positions.
+    pub fn morton_order(&self, group: i32, keys: &mut Vec<(u64, u32)>, out: &mut Vec<u32>) {
+        out.clear();
+        keys.clear();
+        let n_cells = self.cell_count();
+        if n_cells == 0 {
+            return;
+        }
+        let g = group.max(1);
+        // Every slot with the key of its Morton cell; the slot breaks ties, so the
+        // (unstable, parallel) sort gives one order for any thread count.
+        let (dims, starts) = (self.dims, &self.cell_start);
+        keys.resize(self.sorted_index.len(), (0, 0));
+        keys.par_chunks_mut(4096)
+            .enumerate()
+            .for_each(|(chunk, out_keys)| {
+                let first = chunk * 4096;
+                // The cell of the chunk's first slot, then walk forward.
+                let mut c = starts.partition_point(|&s| s as usize <= first) - 1;
+                for (k, key) in out_keys.iter_mut().enumerate() {
+                    let slot = first + k;
+                    while starts[c + 1] as usize <= slot {
+                        c += 1;
+                    }
+                    let cell = c as i32;
+                    let (x, y, z) = (
+                        cell % dims[0],
+                        (cell / dims[0]) % dims[1],
+                        cell / (dims[0] * dims[1]),
+                    );
+                    let code = morton3(x / g, y / g, z / g);
+                    *key = (code, slot as u32);
+                }
+            });
+        keys.par_sort_unstable();
+        out.resize(keys.len(), 0);
+        out.par_iter_mut()
+            .zip(keys.par_iter())
+            .with_min_len(4096)
+            .for_each(|(o, &(_, slot))| *o = self.sorted_index[slot as usize]);
+    }
+
     /// Number of cells of the current grid.
     pub fn cell_count(&self) -> usize {
         self.cell_start.len().saturating_sub(1)
@@ -262,9 +309,80 @@ fn floor_i32(v: Vec3) -> [i32; 3] {
     [f(v.x), f(v.y), f(v.z)]
 }
 
+/// The Morton code of non-negative cell coordinates (21 bits each): x in bit 0, y in
+/// bit 1, z in bit 2, then the next bits of each.
+#[inline]
+fn morton3(x: i32, y: i32, z: i32) -> u64 {
+    fn spread(v: i32) -> u64 {
+        let mut v = (v.max(0) as u64) & 0x1f_ffff;
+        v = (v | (v << 32)) & 0x1f_0000_0000_ffff;
+        v = (v | (v << 16)) & 0x1f_0000_ff00_00ff;
+        v = (v | (v << 8)) & 0x100f_00f0_0f00_f00f;
+        v = (v | (v << 4)) & 0x10c3_0c30_c30c_30c3;
+        v = (v | (v << 2)) & 0x1249_2492_4924_9249;
+        v
+    }
+    spread(x) | (spread(y) << 1) | (spread(z) << 2)
+}
+
 #[inline]
 fn linear_cell(c: [i32; 3], dims: [i32; 3]) -> u32 {
     (c[0] + dims[0] * (c[1] + dims[1] * c[2])) as u32
+}
+
+#[cfg(test)]
+mod morton_tests {
+    use super::*;
+
+    #[test]
+    fn morton_codes_interleave_the_bits() {
+        assert_eq!(morton3(0, 0, 0), 0);
+        assert_eq!(morton3(1, 0, 0), 1);
+        assert_eq!(morton3(0, 1, 0), 2);
+        assert_eq!(morton3(0, 0, 1), 4);
+        assert_eq!(morton3(2, 0, 0), 8);
+        assert_eq!(morton3(3, 3, 3), 63);
+        let big = (1 << 21) - 1;
+        assert_eq!(morton3(big, big, big), (1u64 << 63) - 1);
+    }
+
+    #[test]
+    fn the_morton_order_is_a_permutation_that_groups_cells() {
+        // A 16³ lattice one grid cell apart, shuffled by a fixed stride.
+        let mut points = Vec::new();
+        for k in 0..16 {
+            for j in 0..16 {
+                for i in 0..16 {
+                    points.push(Vec3::new(i as Real, j as Real, k as Real) + Vec3::splat(0.5));
+                }
+            }
+        }
+        let n = points.len();
+        let shuffled: Vec<Vec3> = (0..n).map(|i| points[(i * 1237) % n]).collect();
+        let mut grid = UniformGrid::new(1.0);
+        assert!(grid.rebuild(&shuffled));
+        let (mut keys, mut order) = (Vec::new(), Vec::new());
+        grid.morton_order(1, &mut keys, &mut order);
+        let mut seen = vec![false; n];
+        for &i in &order {
+            assert!(!seen[i as usize]);
+            seen[i as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s));
+        // The first 8 in Z-order are the 2×2×2 corner block.
+        for &i in &order[..8] {
+            let p = shuffled[i as usize];
+            assert!(p.max_element() < 2.0, "{p:?}");
+        }
+        // Consecutive points are close: the mean step is far below the x-row order's.
+        let mean_step = |ord: &[u32]| {
+            ord.windows(2)
+                .map(|w| (shuffled[w[0] as usize] - shuffled[w[1] as usize]).length())
+                .sum::<Real>()
+                / (n - 1) as Real
+        };
+        assert!(mean_step(&order) < 2.0, "{}", mean_step(&order));
+    }
 }
 
 /// The bounding box of `points`, reduced in parallel (min and max are exact, so the

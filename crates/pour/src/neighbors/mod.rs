@@ -147,6 +147,15 @@ impl NeighborSearch {
         }
     }
 
+    /// The particles of the last [`Self::update`] in Z-order over cells of `group` grid
+    /// cells ([`UniformGrid::morton_order`]); empty for brute force. `keys` is scratch.
+    pub fn morton_order(&self, group: i32, keys: &mut Vec<(u64, u32)>, out: &mut Vec<u32>) {
+        match self.method {
+            NeighborMethod::BruteForce => out.clear(),
+            _ => self.grid.morton_order(group, keys, out),
+        }
+    }
+
     /// [`Self::for_each_neighbor`] for particle `i` of the last [`Self::update`]'s
     /// `positions`, from its cached list if the search keeps lists.
     #[inline]
