@@ -7,11 +7,14 @@
 //! cargo run --release -p pour-bench -- surface
 //! cargo run --release -p pour-bench -- neighbors
 //! cargo run --release -p pour-bench -- paper-step
+//! cargo run --release -p pour-bench -- dam-break
 //! ```
 
 mod cases;
+mod dam_break;
 mod neighbors;
 mod paper_step;
+mod salva_dam;
 mod stats;
 mod surface;
 mod variants;
@@ -34,6 +37,9 @@ enum Bench {
     Neighbors(neighbors::NeighborArgs),
     /// One step of pour's `paper` preset, as particle-steps per second, and its memory.
     PaperStep(paper_step::PaperStepArgs),
+    /// A dam break: pour's `paper` and DFSPH steps against salva3d's DFSPH, per
+    /// simulated second.
+    DamBreak(dam_break::DamBreakArgs),
     /// Prototypes of the exact neighbour query, timed against each other.
     Variants(variants::VariantArgs),
 }
@@ -44,5 +50,6 @@ fn main() -> anyhow::Result<()> {
         Bench::Neighbors(args) => neighbors::run(&args),
         Bench::PaperStep(args) => paper_step::run(&args),
         Bench::Variants(args) => variants::run(&args),
+        Bench::DamBreak(args) => dam_break::run(&args),
     }
 }
