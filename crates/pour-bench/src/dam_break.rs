@@ -1,4 +1,4 @@
-//! A dam break, simulated by three contenders in one process, alternately: pour's
+//! A dam break, simulated by three contenders in one benchmark run, alternately: pour's
 //! `paper` preset (Müller, Charypar & Gross 2003 WCSPH with the paper's penalty walls),
 //! pour's DFSPH (`water`: Bender & Koschier 2015/2017 with the cubic spline and Akinci et
 //! al. 2012 boundary particles) and salva3d 0.11's DFSPH on the same particles and walls
@@ -14,9 +14,11 @@
 //! geometric guard closes it all the same). The pour contenders run in
 //! [`pour::validation::tank::Tank`], the box tank of pour's validation cases.
 //!
-//! Every repetition builds each contender afresh, runs it untimed to the end of the
-//! warm-up, then times it over the span; contender and thread count alternate within the
-//! repetition, in an order rotated from one repetition to the next. Each contender takes
+//! Every repetition runs each contender and thread count once, in a child process of
+//! this program of its own (a fresh heap, and a peak RSS that is that contender's):
+//! it builds the scene, runs untimed to the end of the warm-up, then times the span.
+//! Contenders and thread counts alternate within the repetition, in an order rotated
+//! from one repetition to the next, and the table gives medians. Each contender takes
 //! its own time steps: the DFSPH ones the CFL step λ s/|v|max (λ = 0.4, at most 5 ms),
 //! `paper` its own stable step (sound speed, acceleration, at most 4 ms).
 
@@ -60,6 +62,10 @@ pub struct DamBreakArgs {
     /// Particle spacing s (m).
     #[arg(long, default_value_t = 0.025)]
     pub spacing_m: f32,
+    /// Iteration limit of pour's constant-density solve (its divergence-free solve gets
+    /// half): the preset's 100 by default; lower values are a what-if, not the preset.
+    #[arg(long, default_value_t = DfsphParams::water().max_iterations)]
+    pub pour_max_iterations: u32,
     /// Internal: run the first contender once at the first size and thread count in
     /// this process and print its sample as one JSON line (what each child run does).
     #[arg(long, hide = true)]
@@ -165,10 +171,13 @@ enum Contender {
 }
 
 impl Contender {
-    fn new(kind: Kind, scene: &DamScene, s: f32) -> anyhow::Result<Self> {
+    fn new(kind: Kind, scene: &DamScene, s: f32, pour_max_iterations: u32) -> anyhow::Result<Self> {
         let model = match kind {
             Kind::Paper => paper_model(s),
-            Kind::Dfsph => LiquidModel::Dfsph(dfsph_params(s)),
+            Kind::Dfsph => LiquidModel::Dfsph(DfsphParams {
+                max_iterations: pour_max_iterations,
+                ..dfsph_params(s)
+            }),
             Kind::Salva => {
                 let params = dfsph_params(s);
                 let kernel = CubicSpline::new(params.support_radius_m());
@@ -291,7 +300,7 @@ fn run_once(
     pool: &rayon::ThreadPool,
 ) -> anyhow::Result<Sample> {
     pool.install(|| {
-        let mut c = Contender::new(kind, scene, args.spacing_m)?;
+        let mut c = Contender::new(kind, scene, args.spacing_m, args.pour_max_iterations)?;
         c.advance_to(args.warm_up_s)?;
         let (steps0, t0, it0) = (c.steps(), c.time_s(), c.iterations(kind));
         let (r, wall_s) = timed(|| c.advance_to(args.warm_up_s + args.span_s));
@@ -331,6 +340,10 @@ fn run_in_child(
         .arg(format!("--warm-up-s={}", args.warm_up_s))
         .arg(format!("--span-s={}", args.span_s))
         .arg(format!("--spacing-m={}", args.spacing_m))
+        .arg(format!(
+            "--pour-max-iterations={}",
+            args.pour_max_iterations
+        ))
         .stderr(std::process::Stdio::inherit())
         .output()
         .context("starting a child run")?;
@@ -401,8 +414,8 @@ pub fn run(args: &DamBreakArgs) -> anyhow::Result<()> {
     );
     println!(
         "dam break, spacing {} m, warm-up {} s, timed span {} s, {} repetitions, contenders \
-         and thread counts alternated (medians)",
-        args.spacing_m, args.warm_up_s, args.span_s, args.reps
+         and thread counts alternated (medians); pour DFSPH iteration limit {}",
+        args.spacing_m, args.warm_up_s, args.span_s, args.reps, args.pour_max_iterations
     );
     let mut rows = Vec::new();
     for &n in &args.sizes {
