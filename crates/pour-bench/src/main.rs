@@ -8,12 +8,15 @@
 //! cargo run --release -p pour-bench -- neighbors
 //! cargo run --release -p pour-bench -- paper-step
 //! cargo run --release -p pour-bench -- order
+//! cargo run --release -p pour-bench -- dam-break
 //! ```
 
 mod cases;
+mod dam_break;
 mod neighbors;
 mod order;
 mod paper_step;
+mod salva_dam;
 mod stats;
 mod surface;
 mod variants;
@@ -38,6 +41,9 @@ enum Bench {
     PaperStep(paper_step::PaperStepArgs),
     /// The particles' memory order: creation, grid cells, or Z-order, from a shuffle.
     Order(order::OrderArgs),
+    /// A dam break: pour's `paper` and DFSPH steps against salva3d's DFSPH, per
+    /// simulated second.
+    DamBreak(dam_break::DamBreakArgs),
     /// Prototypes of the exact neighbour query, timed against each other.
     Variants(variants::VariantArgs),
 }
@@ -49,5 +55,6 @@ fn main() -> anyhow::Result<()> {
         Bench::PaperStep(args) => paper_step::run(&args),
         Bench::Order(args) => order::run(&args),
         Bench::Variants(args) => variants::run(&args),
+        Bench::DamBreak(args) => dam_break::run(&args),
     }
 }
