@@ -43,13 +43,18 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Runs `pour bench`.
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
-    println!(
+    crate::outln!(
         "pour bench: {} threads, median of {repeats}; `paper` preset, block at rest in a box",
         rayon::current_num_threads()
     );
-    println!(
+    crate::outln!(
         "{:>9} | {:>12} {:>14} | {:>12} {:>12} {:>7}",
-        "particles", "step (ms)", "particle-st/s", "exact (ms)", "block (ms)", "ex/blk"
+        "particles",
+        "step (ms)",
+        "particle-st/s",
+        "exact (ms)",
+        "block (ms)",
+        "ex/blk"
     );
     for &n in &args.sizes {
         let scene = block_scene(n)?;
@@ -101,13 +106,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             search_ms[k] = median(std::mem::take(&mut samples[k]));
         }
         let throughput = n as f64 / (step_ms * 1e-3);
-        println!(
+        crate::outln!(
             "{n:>9} | {step_ms:>12.3} {throughput:>14.0} | {:>12.3} {:>12.3} {:>7.2}",
             search_ms[0],
             search_ms[1],
             search_ms[0] / search_ms[1]
         );
-        println!(
+        crate::outln!(
             "{{\"case\":\"paper-step\",\"particles\":{n},\"threads\":{},\"step_ms\":{step_ms:.4},\"particle_steps_per_s\":{throughput:.0},\"search_exact_ms\":{:.4},\"search_block_ms\":{:.4}}}",
             rayon::current_num_threads(),
             search_ms[0],

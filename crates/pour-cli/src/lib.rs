@@ -1,6 +1,16 @@
 //! The `pour` command line: argument parsing, progress and files around the `pour`
 //! library. [`run`] is what the binary calls, so tests call the same code users run.
 
+/// `println!` that does not panic when standard output is closed (`pour scenes | head
+/// -1`): a line nobody reads is dropped.
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 mod bench_cmd;
 mod frames;
 mod mesh_cmd;
@@ -66,7 +76,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
         Command::Scenes => {
             for (name, text) in pour::scene::BUILT_IN {
                 let scene = pour::scene::Scene::from_toml(text, name, &Default::default())?;
-                println!("{name:<10} {}", scene.description);
+                crate::outln!("{name:<10} {}", scene.description);
             }
             Ok(())
         }

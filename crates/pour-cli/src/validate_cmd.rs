@@ -60,7 +60,7 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     let png = args.out.join(format!("{}.png", args.case.name()));
     let say = |s: String| {
         if !args.quiet {
-            println!("{s}");
+            crate::outln!("{s}");
         }
     };
     match args.case {

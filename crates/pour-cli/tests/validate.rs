@@ -140,3 +140,29 @@ fn same_for_any_thread_count(preset: &str) {
         "the particle files differ between 1 and 2 threads"
     );
 }
+
+#[test]
+fn a_closed_standard_output_is_not_a_panic() {
+    // `pour validate ... | head -0`: the reader is gone before the first line.
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args([
+            "validate",
+            "dam-break",
+            "--quick",
+            "--no-paper",
+            "--no-wcsph",
+        ])
+        .arg("--out")
+        .arg(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the pour binary runs");
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(o.status.success(), "{stderr}");
+    assert!(dir.path().join("dam-break.json").exists());
+}
