@@ -330,6 +330,16 @@ fn linear_cell(c: [i32; 3], dims: [i32; 3]) -> u32 {
     (c[0] + dims[0] * (c[1] + dims[1] * c[2])) as u32
 }
 
+/// The bounding box of `points`, reduced in parallel (min and max are exact, so the
+/// result does not depend on the number of threads).
+pub fn parallel_bounds(points: &[Vec3]) -> Aabb {
+    points
+        .par_iter()
+        .with_min_len(8192)
+        .fold(|| Aabb::EMPTY, |b, &p| b.grow(p))
+        .reduce(|| Aabb::EMPTY, Aabb::union)
+}
+
 #[cfg(test)]
 mod morton_tests {
     use super::*;
@@ -383,14 +393,4 @@ mod morton_tests {
         };
         assert!(mean_step(&order) < 2.0, "{}", mean_step(&order));
     }
-}
-
-/// The bounding box of `points`, reduced in parallel (min and max are exact, so the
-/// result does not depend on the number of threads).
-pub fn parallel_bounds(points: &[Vec3]) -> Aabb {
-    points
-        .par_iter()
-        .with_min_len(8192)
-        .fold(|| Aabb::EMPTY, |b, &p| b.grow(p))
-        .reduce(|| Aabb::EMPTY, Aabb::union)
 }
