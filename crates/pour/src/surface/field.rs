@@ -238,19 +238,48 @@ impl BinnedParticles {
     }
 
     /// Samples the colour field on the `(BLOCK_CELLS + 1)³` points of block `key` into
-    /// `out` (x fastest, then y, then z).
-    pub fn sample_block(&self, key: u64, out: &mut [f32]) {
-        out.fill(0.0);
+    /// `out` (x fastest, then y, then z), using `scratch` (any previous contents).
+    ///
+    /// Each particle is splatted onto the rows of points within `h` of it; along x it
+    /// covers a fixed run of [`SampleScratch::lanes`] points (every point closer than `h`
+    /// and some at which the kernel is exactly 0), so the inner loop has a constant
+    /// length the compiler vectorises and needs no square root. The runs land in a
+    /// buffer padded along x, and the block's points are copied out of it. Every point
+    /// sums its particles in the global sorted order, so points on a face shared by two
+    /// blocks get the same bits in both.
+    pub fn sample_block(&self, key: u64, scratch: &mut SampleScratch, out: &mut [f32]) {
+        match scratch.lanes() {
+            8 => self.sample_block_lanes::<8>(key, scratch, out),
+            16 => self.sample_block_lanes::<16>(key, scratch, out),
+            32 => self.sample_block_lanes::<32>(key, scratch, out),
+            64 => self.sample_block_lanes::<64>(key, scratch, out),
+            _ => self.sample_block_lanes::<{ SampleScratch::MAX_LANES }>(key, scratch, out),
+        }
+    }
+
+    /// [`Self::sample_block`] with runs of `LANES` points.
+    fn sample_block_lanes<const LANES: usize>(
+        &self,
+        key: u64,
+        scratch: &mut SampleScratch,
+        out: &mut [f32],
+    ) {
         let c = self.cell_m;
         let inv_c = 1.0 / c;
         let h = self.support_m;
         let h2 = h * h;
         let inv_h2 = 1.0 / h2;
+        let reach_cells = scratch.reach_cells;
+        let pad_lo = scratch.pad_lo();
+        let row_len = scratch.row_len();
+        let padded = &mut scratch.padded;
+        padded.fill(0.0);
         let b = block_coords(key);
         let base = b.map(|v| v * BLOCK_CELLS);
         let top = base.map(|v| v + BLOCK_CELLS);
         let reach = (h / (BLOCK_CELLS as f32 * c)).floor() as i32 + 1;
         let np = BLOCK_POINTS;
+        let mut dx2_lanes = [0.0f32; LANES];
         for dz in -reach..=reach {
             for dy in -reach..=reach {
                 for dx in -reach..=reach {
@@ -272,6 +301,14 @@ impl BinnedParticles {
                         if klo > khi || jlo > jhi || lo[0] > top[0] || hi[0] < base[0] {
                             continue;
                         }
+                        // The run of points along x: every point closer than h (they
+                        // lie within `reach_cells` of ⌊x/c⌋) and a few beyond.
+                        let i_first = floor_i32(p.x * inv_c) - reach_cells + 1;
+                        for (l, d2) in dx2_lanes.iter_mut().enumerate() {
+                            let dx = (i_first + l as i32) as f32 * c - p.x;
+                            *d2 = dx * dx;
+                        }
+                        let run_start = (i_first - base[0] + pad_lo as i32) as usize;
                         for k in klo..=khi {
                             let dz = k as f32 * c - p.z;
                             let dz2 = dz * dz;
@@ -281,16 +318,13 @@ impl BinnedParticles {
                                 if r2 >= h2 {
                                     continue;
                                 }
-                                let w = (h2 - r2).sqrt();
-                                let ilo = ceil_i32((p.x - w) * inv_c).max(base[0]);
-                                let ihi = floor_i32((p.x + w) * inv_c).min(top[0]);
-                                let row =
-                                    ((k - base[2]) as usize * np + (j - base[1]) as usize) * np;
-                                for i in ilo..=ihi {
-                                    let dx = i as f32 * c - p.x;
-                                    let q2 = dx * dx + r2;
-                                    out[row + (i - base[0]) as usize] +=
-                                        vol * poly6_shape(q2, inv_h2);
+                                let row = ((k - base[2]) as usize * np + (j - base[1]) as usize)
+                                    * row_len
+                                    + run_start;
+                                if let Some(run) = padded[row..].first_chunk_mut::<LANES>() {
+                                    for l in 0..LANES {
+                                        run[l] += vol * poly6_shape(dx2_lanes[l] + r2, inv_h2);
+                                    }
                                 }
                             }
                         }
@@ -298,6 +332,56 @@ impl BinnedParticles {
                 }
             }
         }
+        for (dst, src) in out.chunks_exact_mut(np).zip(padded.chunks_exact(row_len)) {
+            dst.copy_from_slice(&src[pad_lo..pad_lo + np]);
+        }
+    }
+}
+
+/// Per-thread buffer of [`BinnedParticles::sample_block`], sized once for a cell and
+/// support radius.
+pub struct SampleScratch {
+    /// `⌈h / c⌉`: cells from a particle to the farthest point its kernel reaches.
+    reach_cells: i32,
+    /// The block's points with [`Self::pad_lo`] extra points before each row along x
+    /// and enough after it for a run that starts at the row's last point.
+    padded: Vec<f32>,
+}
+
+impl SampleScratch {
+    /// The longest run: `h / c` is at most 64 ([`crate::surface::SurfaceParams::validate`]).
+    const MAX_LANES: usize = 128;
+
+    /// Buffers for cells of `cell_m` and kernel support `support_m` (m).
+    pub fn new(cell_m: f32, support_m: f32) -> Self {
+        let reach_cells = ceil_i32(support_m / cell_m).max(1);
+        let mut scratch = Self {
+            reach_cells,
+            padded: Vec::new(),
+        };
+        scratch.padded = vec![0.0; scratch.row_len() * BLOCK_POINTS * BLOCK_POINTS];
+        scratch
+    }
+
+    /// Points per splatted run: `2 ⌈h / c⌉` rounded up to a power of two, at least 8 (two
+    /// SSE or one AVX register).
+    fn lanes(&self) -> usize {
+        (2 * self.reach_cells as usize)
+            .next_power_of_two()
+            .clamp(8, Self::MAX_LANES)
+    }
+
+    /// Padding before a row: a run starts at most `2 ⌈h / c⌉ − 1` points before the
+    /// block (its particle lies less than `h` before the block's first point), one more
+    /// for rounding.
+    fn pad_lo(&self) -> usize {
+        2 * self.reach_cells as usize
+    }
+
+    /// Length of a padded row: a run ends at most `lanes − 1` points after the block,
+    /// one more for rounding.
+    fn row_len(&self) -> usize {
+        self.pad_lo() + BLOCK_POINTS + self.lanes()
     }
 }
 
@@ -378,7 +462,8 @@ mod tests {
         let b = BinnedParticles::new(&[Vec3::new(0.0, 0.0, 0.0)], 0.1, 0.4);
         assert_eq!(b.volumes, vec![1.0]);
         let mut out = vec![0.0; BLOCK_LEN];
-        b.sample_block(block_key([0, 0, 0]), &mut out);
+        let mut scratch = SampleScratch::new(0.1, 0.4);
+        b.sample_block(block_key([0, 0, 0]), &mut scratch, &mut out);
         assert!((out[0] - 1.0).abs() < 1e-6);
     }
 }

@@ -18,7 +18,10 @@ pub use mesh::TriangleMesh;
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use field::{BLOCK_CELLS, BLOCK_LEN, BinnedParticles, MAX_CELL_COORD, block_coords, solid_colour};
+use field::{
+    BLOCK_CELLS, BLOCK_LEN, BinnedParticles, MAX_CELL_COORD, SampleScratch, block_coords,
+    solid_colour,
+};
 use marching_cubes::{OWNED_EDGES, polygonise_block};
 use rayon::prelude::*;
 
@@ -125,9 +128,15 @@ pub fn reconstruct_surface(
     let pieces: Vec<_> = blocks
         .par_iter()
         .map_init(
-            || (vec![0.0f32; BLOCK_LEN], vec![0u32; OWNED_EDGES]),
-            |(values, edge_map), &key| {
-                binned.sample_block(key, values);
+            || {
+                (
+                    SampleScratch::new(c, h),
+                    vec![0.0f32; BLOCK_LEN],
+                    vec![0u32; OWNED_EDGES],
+                )
+            },
+            |(scratch, values, edge_map), &key| {
+                binned.sample_block(key, scratch, values);
                 match obstacle {
                     None => values.iter_mut().for_each(|v| *v -= iso),
                     Some(sdf) => clip_by_obstacle(key, values, c, h, iso, sdf),
