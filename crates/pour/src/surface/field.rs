@@ -14,6 +14,7 @@
 //! spacing, and an isolated particle still reaches 1 at its centre) and the poly6 kernel
 //! `W ∝ (1 − q²/h²)³` (Müller 2003 eq. 20; its normalisation cancels).
 
+use super::splat::{BlockSplat, SampleScratch};
 use crate::math::Vec3;
 use rayon::prelude::*;
 
@@ -23,6 +24,9 @@ pub const BLOCK_CELLS: i32 = 16;
 pub const BLOCK_POINTS: usize = BLOCK_CELLS as usize + 1;
 /// Grid points in a block.
 pub const BLOCK_LEN: usize = BLOCK_POINTS * BLOCK_POINTS * BLOCK_POINTS;
+
+/// Particles whose volumes are computed together, one per lane.
+const VOLUME_GROUP: usize = 8;
 
 /// Block coordinates are stored biased by this in 17 bits each.
 const BLOCK_BIAS: i32 = 1 << 16;
@@ -43,7 +47,7 @@ pub fn block_coords(key: u64) -> [i32; 3] {
 
 /// The poly6 kernel's shape `(1 − q²/h²)³`, zero outside the support.
 #[inline(always)]
-fn poly6_shape(q2: f32, inv_h2: f32) -> f32 {
+pub(super) fn poly6_shape(q2: f32, inv_h2: f32) -> f32 {
     let t = (1.0 - q2 * inv_h2).max(0.0);
     t * t * t
 }
@@ -184,25 +188,59 @@ impl BinnedParticles {
                             }
                         }
                     }
-                    for i in self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize {
-                        let p = self.positions[i];
-                        let mut sum = 0.0f32;
-                        for r in &ranges {
-                            for q in &self.positions[r.clone()] {
-                                let d2 = (*q - p).length_squared();
-                                if d2 < h2 {
-                                    sum += poly6_shape(d2, inv_h2);
-                                }
-                            }
+                    let members = self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize;
+                    for group in members.step_by(VOLUME_GROUP).map(|start| {
+                        start..(start + VOLUME_GROUP).min(self.sub_starts[s + 1] as usize)
+                    }) {
+                        let sums = self.neighbour_sums(group.clone(), &ranges, h2, inv_h2);
+                        for (i, sum) in group.zip(sums) {
+                            // The particle itself always contributes 1.
+                            out[i - first] = 1.0 / sum.max(1.0);
                         }
-                        // The particle itself always contributes 1.
-                        out[i - first] = 1.0 / sum.max(1.0);
                     }
                 }
                 out
             })
             .collect();
         per_block.concat()
+    }
+
+    /// `Σ_j W(x_i − x_j)` for the particles `i` of `group` (at most [`VOLUME_GROUP`]),
+    /// `j` running over `ranges` in order: one lane per particle, so each sum adds the
+    /// same terms in the same order as a loop over `j` for that particle alone would
+    /// (particles beyond `h` add exactly 0).
+    fn neighbour_sums(
+        &self,
+        group: std::ops::Range<usize>,
+        ranges: &[std::ops::Range<usize>],
+        h2: f32,
+        inv_h2: f32,
+    ) -> [f32; VOLUME_GROUP] {
+        let mut px = [0.0f32; VOLUME_GROUP];
+        let mut py = [0.0f32; VOLUME_GROUP];
+        let mut pz = [0.0f32; VOLUME_GROUP];
+        // Unused lanes repeat the last particle; their sums are not read.
+        let last = group.end.saturating_sub(1);
+        for l in 0..VOLUME_GROUP {
+            let p = self.positions[(group.start + l).min(last)];
+            (px[l], py[l], pz[l]) = (p.x, p.y, p.z);
+        }
+        let mut sums = [0.0f32; VOLUME_GROUP];
+        for r in ranges {
+            for q in &self.positions[r.clone()] {
+                let mut d2 = [0.0f32; VOLUME_GROUP];
+                for l in 0..VOLUME_GROUP {
+                    let (dx, dy, dz) = (q.x - px[l], q.y - py[l], q.z - pz[l]);
+                    d2[l] = dx * dx + dy * dy + dz * dz;
+                }
+                for l in 0..VOLUME_GROUP {
+                    // Times exactly 1 or 0: no branch, and nothing from beyond h.
+                    let inside = f32::from(u8::from(d2[l] < h2));
+                    sums[l] += poly6_shape(d2[l], inv_h2) * inside;
+                }
+            }
+        }
+        sums
     }
 
     /// Keys of every block that some particle's support reaches, ascending.
@@ -264,138 +302,91 @@ impl BinnedParticles {
         scratch: &mut SampleScratch,
         out: &mut [f32],
     ) {
-        let c = self.cell_m;
+        let (c, h) = (self.cell_m, self.support_m);
         let inv_c = 1.0 / c;
-        let h = self.support_m;
-        let h2 = h * h;
-        let inv_h2 = 1.0 / h2;
-        let reach_cells = scratch.reach_cells;
-        let pad_lo = scratch.pad_lo();
-        let row_len = scratch.row_len();
-        let padded = &mut scratch.padded;
-        padded.fill(0.0);
         let b = block_coords(key);
-        let base = b.map(|v| v * BLOCK_CELLS);
-        let top = base.map(|v| v + BLOCK_CELLS);
+        let mut splat = BlockSplat::<LANES>::new(scratch, b, c, h);
+        let (base, top) = (splat.base, splat.top);
+        let (base_f, top_f) = (base.map(|v| v as f32), top.map(|v| v as f32));
         let reach = (h / (BLOCK_CELLS as f32 * c)).floor() as i32 + 1;
-        let np = BLOCK_POINTS;
-        let mut dx2_lanes = [0.0f32; LANES];
+        let n = self.subcells;
         for dz in -reach..=reach {
             for dy in -reach..=reach {
                 for dx in -reach..=reach {
-                    let nkey = block_key([b[0] + dx, b[1] + dy, b[2] + dz]);
-                    let Ok(nb) = self.block_keys.binary_search(&nkey) else {
+                    let nbc = [b[0] + dx, b[1] + dy, b[2] + dz];
+                    let Ok(nb) = self.block_keys.binary_search(&block_key(nbc)) else {
                         continue;
                     };
-                    let range = self.block_starts[nb] as usize..self.block_starts[nb + 1] as usize;
-                    for (p, &vol) in self.positions[range.clone()]
-                        .iter()
-                        .zip(&self.volumes[range])
-                    {
-                        let lo = point_range_lo(*p, h, inv_c);
-                        let hi = point_range_hi(*p, h, inv_c);
-                        let klo = lo[2].max(base[2]);
-                        let khi = hi[2].min(top[2]);
-                        let jlo = lo[1].max(base[1]);
-                        let jhi = hi[1].min(top[1]);
-                        if klo > khi || jlo > jhi || lo[0] > top[0] || hi[0] < base[0] {
+                    let wanted = [0, 1, 2].map(|a| self.subcells_reaching(nbc[a], base[a]));
+                    for s in self.block_subs[nb] as usize..self.block_subs[nb + 1] as usize {
+                        let sub = (self.sub_keys[s] & 0xFFF) as i32;
+                        let local = [sub % n, (sub / n) % n, sub / (n * n)];
+                        if (0..3).any(|a| local[a] < wanted[a].0 || local[a] > wanted[a].1) {
                             continue;
                         }
-                        // The run of points along x: every point closer than h (they
-                        // lie within `reach_cells` of ⌊x/c⌋) and a few beyond.
-                        let i_first = floor_i32(p.x * inv_c) - reach_cells + 1;
-                        for (l, d2) in dx2_lanes.iter_mut().enumerate() {
-                            let dx = (i_first + l as i32) as f32 * c - p.x;
-                            *d2 = dx * dx;
-                        }
-                        let run_start = (i_first - base[0] + pad_lo as i32) as usize;
-                        for k in klo..=khi {
-                            let dz = k as f32 * c - p.z;
-                            let dz2 = dz * dz;
-                            for j in jlo..=jhi {
-                                let dy = j as f32 * c - p.y;
-                                let r2 = dy * dy + dz2;
-                                if r2 >= h2 {
-                                    continue;
-                                }
-                                let row = ((k - base[2]) as usize * np + (j - base[1]) as usize)
-                                    * row_len
-                                    + run_start;
-                                if let Some(run) = padded[row..].first_chunk_mut::<LANES>() {
-                                    for l in 0..LANES {
-                                        run[l] += vol * poly6_shape(dx2_lanes[l] + r2, inv_h2);
-                                    }
-                                }
+                        let range = self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize;
+                        for (p, &vol) in self.positions[range.clone()]
+                            .iter()
+                            .zip(&self.volumes[range])
+                        {
+                            // Grid indices within h of p: ⌈(p − h) / c⌉ ..= ⌊(p + h) / c⌋.
+                            let (lo, hi) = ((*p - h) * inv_c, (*p + h) * inv_c);
+                            if lo.x > top_f[0]
+                                || hi.x < base_f[0]
+                                || lo.y > top_f[1]
+                                || hi.y < base_f[1]
+                                || lo.z > top_f[2]
+                                || hi.z < base_f[2]
+                            {
+                                continue;
                             }
+                            splat.add(
+                                *p,
+                                vol,
+                                [ceil_i32(lo.y), ceil_i32(lo.z)],
+                                [floor_i32(hi.y), floor_i32(hi.z)],
+                            );
                         }
                     }
                 }
             }
         }
-        for (dst, src) in out.chunks_exact_mut(np).zip(padded.chunks_exact(row_len)) {
-            dst.copy_from_slice(&src[pad_lo..pad_lo + np]);
-        }
-    }
-}
-
-/// Per-thread buffer of [`BinnedParticles::sample_block`], sized once for a cell and
-/// support radius.
-pub struct SampleScratch {
-    /// `⌈h / c⌉`: cells from a particle to the farthest point its kernel reaches.
-    reach_cells: i32,
-    /// The block's points with [`Self::pad_lo`] extra points before each row along x
-    /// and enough after it for a run that starts at the row's last point.
-    padded: Vec<f32>,
-}
-
-impl SampleScratch {
-    /// The longest run: `h / c` is at most 64 ([`crate::surface::SurfaceParams::validate`]).
-    const MAX_LANES: usize = 128;
-
-    /// Buffers for cells of `cell_m` and kernel support `support_m` (m).
-    pub fn new(cell_m: f32, support_m: f32) -> Self {
-        let reach_cells = ceil_i32(support_m / cell_m).max(1);
-        let mut scratch = Self {
-            reach_cells,
-            padded: Vec::new(),
-        };
-        scratch.padded = vec![0.0; scratch.row_len() * BLOCK_POINTS * BLOCK_POINTS];
-        scratch
+        splat.copy_points_to(out);
     }
 
-    /// Points per splatted run: `2 ⌈h / c⌉` rounded up to a power of two, at least 8 (two
-    /// SSE or one AVX register).
-    fn lanes(&self) -> usize {
-        (2 * self.reach_cells as usize)
-            .next_power_of_two()
-            .clamp(8, Self::MAX_LANES)
-    }
-
-    /// Padding before a row: a run starts at most `2 ⌈h / c⌉ − 1` points before the
-    /// block (its particle lies less than `h` before the block's first point), one more
-    /// for rounding.
-    fn pad_lo(&self) -> usize {
-        2 * self.reach_cells as usize
-    }
-
-    /// Length of a padded row: a run ends at most `lanes − 1` points after the block,
-    /// one more for rounding.
-    fn row_len(&self) -> usize {
-        self.pad_lo() + BLOCK_POINTS + self.lanes()
+    /// The range of sub-cell coordinates (along one axis, within a block at block
+    /// coordinate `block`) whose particles can reach the points of the block starting
+    /// at cell `base`: a sub-cell spans `sub_len` cells, its particles reach `h / c`
+    /// cells beyond it, and half a cell more absorbs rounding, so every particle whose
+    /// kernel is non-zero at some point of the block is kept.
+    fn subcells_reaching(&self, block: i32, base: i32) -> (i32, i32) {
+        let n = self.subcells;
+        let sub_len = BLOCK_CELLS / n;
+        let reach = self.support_m / self.cell_m + 0.5;
+        let top = base + BLOCK_CELLS;
+        let first_cell = |s: i32| ((block * n + s) * sub_len) as f32;
+        let lo = (0..n)
+            .find(|&s| first_cell(s + 1) + reach >= base as f32)
+            .unwrap_or(n);
+        let hi = (0..n)
+            .rev()
+            .find(|&s| first_cell(s) - reach <= top as f32)
+            .unwrap_or(-1);
+        (lo, hi)
     }
 }
 
 /// `⌊x⌋` for `|x|` well inside the `i32` range, without a library call (the baseline
 /// x86-64 target has no rounding instruction).
 #[inline(always)]
-fn floor_i32(x: f32) -> i32 {
+pub(super) fn floor_i32(x: f32) -> i32 {
     let i = x as i32;
     if (i as f32) > x { i - 1 } else { i }
 }
 
 /// `⌈x⌉` for `|x|` well inside the `i32` range.
 #[inline(always)]
-fn ceil_i32(x: f32) -> i32 {
+pub(super) fn ceil_i32(x: f32) -> i32 {
     let i = x as i32;
     if (i as f32) < x { i + 1 } else { i }
 }

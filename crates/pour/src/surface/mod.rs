@@ -12,18 +12,17 @@
 pub mod field;
 pub mod marching_cubes;
 pub mod mesh;
+mod splat;
 pub mod tables;
 
 pub use mesh::TriangleMesh;
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use field::{
-    BLOCK_CELLS, BLOCK_LEN, BinnedParticles, MAX_CELL_COORD, SampleScratch, block_coords,
-    solid_colour,
-};
+use field::{BLOCK_CELLS, BLOCK_LEN, BinnedParticles, MAX_CELL_COORD, block_coords, solid_colour};
 use marching_cubes::{OWNED_EDGES, polygonise_block};
 use rayon::prelude::*;
+pub use splat::SampleScratch;
 
 /// The signed distance (m) to solid obstacles, negative inside the solid. It must be
 /// 1-Lipschitz (a true distance, or a lower bound of one, as unions and intersections of
