@@ -9,7 +9,7 @@
 //! ascending key order, so the mesh does not depend on how the work was scheduled.
 
 use super::field::{BLOCK_CELLS, BLOCK_POINTS, block_coords, block_key};
-use super::tables::{CASES, CORNERS, EDGE_GRID};
+use super::tables::{CASES, EDGE_GRID};
 use crate::math::Vec3;
 use rayon::prelude::*;
 
@@ -45,31 +45,54 @@ fn edge_id(i: usize, j: usize, k: usize, axis: usize) -> usize {
     ((k * B + j) * B + i) * 3 + axis
 }
 
+/// Bit `i` of a row's mask: point `i` of the row is inside (value `> 0`).
+type RowMask = u32;
+/// A row's mask with all `BLOCK_POINTS` points inside.
+const FULL_ROW: RowMask = (1 << NP) - 1;
+
 /// Polygonises block `key` from its sampled values (`> 0` is inside). `edge_map` is
 /// scratch space of [`OWNED_EDGES`] entries; its contents on entry do not matter.
+///
+/// The inside/outside signs are first packed into one bit mask per row of points along
+/// x, so rows of cubes whose four corner rows are all inside or all outside are skipped
+/// whole, and sign changes along an edge are found with bit operations.
 pub fn polygonise_block(key: u64, values: &[f32], cell_m: f32, edge_map: &mut [u32]) -> BlockMesh {
     let mut mesh = BlockMesh {
         key,
         ..BlockMesh::default()
     };
-    let any_in = values.iter().any(|&v| v > 0.0);
-    let any_out = values.iter().any(|&v| v <= 0.0);
-    if !(any_in && any_out) {
+    let mut masks = [[0 as RowMask; NP]; NP];
+    for (row_masks, plane) in masks.iter_mut().zip(values.chunks_exact(NP * NP)) {
+        for (mask, row) in row_masks.iter_mut().zip(plane.chunks_exact(NP)) {
+            *mask = row
+                .iter()
+                .enumerate()
+                .fold(0, |m, (i, &v)| m | RowMask::from(v > 0.0) << i);
+        }
+    }
+    let flat = masks.as_flattened();
+    if flat.iter().all(|&m| m == FULL_ROW) || flat.iter().all(|&m| m == 0) {
         return mesh;
     }
     let base = block_coords(key).map(|v| (v * BLOCK_CELLS) as f32);
     let strides = [1, NP, NP * NP];
-    // Vertices on owned edges, in ascending edge id.
+    let owned = (1 << B) - 1;
+    // Vertices on owned edges, in ascending edge id (i, then axis, within a row).
     for k in 0..B {
         for j in 0..B {
-            for i in 0..B {
+            let m = masks[k][j];
+            let changes = [m ^ (m >> 1), m ^ masks[k][j + 1], m ^ masks[k + 1][j]];
+            let mut any = (changes[0] | changes[1] | changes[2]) & owned;
+            while any != 0 {
+                let i = any.trailing_zeros() as usize;
+                any &= any - 1;
                 let p = point_index(i, j, k);
                 let va = values[p];
                 for (axis, &stride) in strides.iter().enumerate() {
-                    let vb = values[p + stride];
-                    if (va > 0.0) == (vb > 0.0) {
+                    if changes[axis] >> i & 1 == 0 {
                         continue;
                     }
+                    let vb = values[p + stride];
                     let t = va / (va - vb);
                     let mut g =
                         Vec3::new(base[0] + i as f32, base[1] + j as f32, base[2] + k as f32);
@@ -83,18 +106,31 @@ pub fn polygonise_block(key: u64, values: &[f32], cell_m: f32, edge_map: &mut [u
         }
     }
     // Triangles, cube by cube.
-    let corner_offsets = CORNERS.map(|[x, y, z]| point_index(x as usize, y as usize, z as usize));
     let cases = &*CASES;
     for k in 0..B {
         for j in 0..B {
+            let rows = [
+                masks[k][j],
+                masks[k][j + 1],
+                masks[k + 1][j],
+                masks[k + 1][j + 1],
+            ];
+            if rows.iter().all(|&m| m == FULL_ROW) || rows.iter().all(|&m| m == 0) {
+                continue;
+            }
+            // Bit n of the case index is corner n of `tables::CORNERS` (x, y, z offsets):
+            // rows m_yz, bit i + x.
+            let [m00, m10, m01, m11] = rows;
             for i in 0..B {
-                let p = point_index(i, j, k);
-                let mut index = 0usize;
-                for (n, &off) in corner_offsets.iter().enumerate() {
-                    if values[p + off] > 0.0 {
-                        index |= 1 << n;
-                    }
-                }
+                let bit = |m: RowMask, dx: usize| (m >> (i + dx) & 1) as usize;
+                let index = bit(m00, 0)
+                    | bit(m00, 1) << 1
+                    | bit(m10, 1) << 2
+                    | bit(m10, 0) << 3
+                    | bit(m01, 0) << 4
+                    | bit(m01, 1) << 5
+                    | bit(m11, 1) << 6
+                    | bit(m11, 0) << 7;
                 if index == 0 || index == 255 {
                     continue;
                 }
