@@ -10,6 +10,9 @@
 use super::field::{BLOCK_CELLS, BLOCK_POINTS, ceil_i32, floor_i32, poly6_shape};
 use crate::math::Vec3;
 
+/// Most rows of a block (along y) a particle's kernel reaches: `BLOCK_POINTS`.
+const MAX_ROWS: usize = BLOCK_POINTS;
+
 /// Per-thread buffer of [`super::field::BinnedParticles::sample_block`], sized once for a
 /// cell and support radius and reused for every block.
 pub struct SampleScratch {
@@ -112,23 +115,29 @@ impl<'a, const LANES: usize> BlockSplat<'a, LANES> {
             *d2 = dx * dx;
         }
         let run_start = (i_first - base[0] + self.pad_lo as i32) as usize;
+        // dy² of the rows, at most 2 ⌈h / c⌉ + 1 of them (one more for rounding).
+        let mut dy2_rows = [0.0f32; MAX_ROWS];
+        let rows = (jhi - jlo + 1).clamp(0, MAX_ROWS as i32) as usize;
+        for (r, d2) in dy2_rows[..rows].iter_mut().enumerate() {
+            let dy = (jlo + r as i32) as f32 * c - p.y;
+            *d2 = dy * dy;
+        }
         for k in klo..=khi {
             let dz = k as f32 * c - p.z;
             let dz2 = dz * dz;
-            for j in jlo..=jhi {
-                let dy = j as f32 * c - p.y;
-                let r2 = dy * dy + dz2;
-                if r2 >= h2 {
-                    continue;
-                }
-                let row = ((k - base[2]) as usize * BLOCK_POINTS + (j - base[1]) as usize)
-                    * self.row_len
-                    + run_start;
-                if let Some(run) = self.padded[row..].first_chunk_mut::<LANES>() {
+            let mut row = ((k - base[2]) as usize * BLOCK_POINTS + (jlo - base[1]) as usize)
+                * self.row_len
+                + run_start;
+            for &dy2 in &dy2_rows[..rows] {
+                let r2 = dy2 + dz2;
+                if r2 < h2
+                    && let Some(run) = self.padded[row..].first_chunk_mut::<LANES>()
+                {
                     for l in 0..LANES {
                         run[l] += vol * poly6_shape(dx2_lanes[l] + r2, inv_h2);
                     }
                 }
+                row += self.row_len;
             }
         }
     }
