@@ -457,4 +457,76 @@ mod tests {
         b.sample_block(block_key([0, 0, 0]), &mut scratch, &mut out);
         assert!((out[0] - 1.0).abs() < 1e-6);
     }
+
+    /// A deterministic hash of `i` in [0, 1).
+    fn unit_hash(i: u64) -> f32 {
+        let mut x = i.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        x ^= x >> 31;
+        x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x ^= x >> 29;
+        (x >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// `n` particles scattered in a box of `side_m` (m) with its low corner at `low`.
+    fn scattered(n: usize, low: Vec3, side_m: f32) -> Vec<Vec3> {
+        (0..n as u64)
+            .map(|i| {
+                low + Vec3::new(unit_hash(3 * i), unit_hash(3 * i + 1), unit_hash(3 * i + 2))
+                    * side_m
+            })
+            .collect()
+    }
+
+    /// The volumes and the sampled field equal the sums over all particles, for kernel
+    /// supports of less than one cell up to sixteen cells (runs of 8 to 32 points), on a
+    /// cloud spanning several blocks on both sides of the origin.
+    #[test]
+    fn volumes_and_field_match_brute_force_sums() {
+        for (cell_m, support_m) in [(0.1f32, 0.07f32), (0.1, 0.4), (0.05, 0.275), (0.025, 0.4)] {
+            let block_m = BLOCK_CELLS as f32 * cell_m;
+            let points = scattered(400, Vec3::new(-1.3, -0.4, -0.7) * block_m, 2.5 * block_m);
+            let binned = BinnedParticles::new(&points, cell_m, support_m);
+            let h2 = support_m * support_m;
+            let inv_h2 = 1.0 / h2;
+            for (i, p) in binned.positions.iter().enumerate() {
+                let sum: f32 = binned
+                    .positions
+                    .iter()
+                    .map(|q| (*q - *p).length_squared())
+                    .filter(|&d2| d2 < h2)
+                    .map(|d2| poly6_shape(d2, inv_h2))
+                    .sum();
+                let v = 1.0 / sum.max(1.0);
+                assert!((binned.volumes[i] - v).abs() <= 1e-6 * v, "volume {i}");
+            }
+            let mut scratch = SampleScratch::new(cell_m, support_m);
+            let mut out = vec![0.0; BLOCK_LEN];
+            let blocks = binned.active_blocks();
+            assert!(blocks.len() > 8, "{} blocks", blocks.len());
+            for &key in &blocks {
+                binned.sample_block(key, &mut scratch, &mut out);
+                let base = block_coords(key).map(|v| v * BLOCK_CELLS);
+                for (idx, &value) in out.iter().enumerate() {
+                    let n = BLOCK_POINTS;
+                    let g = [idx % n, (idx / n) % n, idx / (n * n)];
+                    let x = Vec3::new(
+                        (base[0] + g[0] as i32) as f32,
+                        (base[1] + g[1] as i32) as f32,
+                        (base[2] + g[2] as i32) as f32,
+                    ) * cell_m;
+                    let direct: f32 = binned
+                        .positions
+                        .iter()
+                        .zip(&binned.volumes)
+                        .map(|(q, &vol)| vol * poly6_shape((x - *q).length_squared(), inv_h2))
+                        .sum();
+                    assert!(
+                        (value - direct).abs() <= 1e-5,
+                        "cell {cell_m}, support {support_m}, block {:?}, point {g:?}: {value} vs {direct}",
+                        block_coords(key)
+                    );
+                }
+            }
+        }
+    }
 }
