@@ -278,13 +278,11 @@ impl BinnedParticles {
     /// Samples the colour field on the `(BLOCK_CELLS + 1)³` points of block `key` into
     /// `out` (x fastest, then y, then z), using `scratch` (any previous contents).
     ///
-    /// Each particle is splatted onto the rows of points within `h` of it; along x it
-    /// covers a fixed run of [`SampleScratch::lanes`] points (every point closer than `h`
-    /// and some at which the kernel is exactly 0), so the inner loop has a constant
-    /// length the compiler vectorises and needs no square root. The runs land in a
-    /// buffer padded along x, and the block's points are copied out of it. Every point
-    /// sums its particles in the global sorted order, so points on a face shared by two
-    /// blocks get the same bits in both.
+    /// Each particle of the sub-cells within reach is splatted onto the block's points
+    /// closer than `h` to it, in fixed-length runs along x (the `splat` module). Every
+    /// point sums its particles in the global sorted order, so points on a face shared by
+    /// two blocks get the same bits in both, and the values do not depend on which thread
+    /// samples which block.
     pub fn sample_block(&self, key: u64, scratch: &mut SampleScratch, out: &mut [f32]) {
         match scratch.lanes() {
             8 => self.sample_block_lanes::<8>(key, scratch, out),

@@ -2,7 +2,8 @@
 //! (the paper's marching cubes, §4 step ⑦).
 //!
 //! The pipeline, one module each: [`field`] bins the particles into a sparse grid of
-//! blocks and samples the SPH colour field on it → [`marching_cubes`] polygonises each
+//! blocks and samples the SPH colour field on it (splatting each particle's kernel onto
+//! a block's points in runs of fixed length, `splat`) → [`marching_cubes`] polygonises each
 //! block with the consistent 256-case table of [`tables`] and stitches the pieces into
 //! one welded [`TriangleMesh`] ([`mesh`]). Blocks are processed in parallel and joined
 //! in a fixed order, so the mesh is the same, byte for byte, for any number of threads.
