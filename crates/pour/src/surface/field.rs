@@ -161,29 +161,25 @@ impl BinnedParticles {
         let per_block: Vec<Vec<f32>> = (0..self.block_keys.len())
             .into_par_iter()
             .map(|b| {
-                let bc = block_coords(self.block_keys[b]);
                 let first = self.block_starts[b] as usize;
                 let mut out = vec![0.0f32; self.block_starts[b + 1] as usize - first];
                 let mut ranges = Vec::new();
+                let n = self.subcells;
+                let side = (n + 2 * reach) as usize;
+                let mut around = vec![0..0; side * side * side];
+                self.fill_sub_cells_around(b, reach, &mut around);
                 for s in self.block_subs[b] as usize..self.block_subs[b + 1] as usize {
                     let sub = (self.sub_keys[s] & 0xFFF) as i32;
-                    let n = self.subcells;
                     let local = [sub % n, (sub / n) % n, sub / (n * n)];
-                    let g = [0, 1, 2].map(|a| bc[a] * n + local[a]);
                     ranges.clear();
                     for dz in -reach..=reach {
                         for dy in -reach..=reach {
                             for dx in -reach..=reach {
-                                let gg = [g[0] + dx, g[1] + dy, g[2] + dz];
-                                let nb = gg.map(|v| v.div_euclid(n));
-                                let ns = gg.map(|v| v.rem_euclid(n));
-                                let key = (block_key(nb) << 12)
-                                    | ((ns[2] * n + ns[1]) * n + ns[0]) as u64;
-                                if let Ok(k) = self.sub_keys.binary_search(&key) {
-                                    ranges.push(
-                                        self.sub_starts[k] as usize
-                                            ..self.sub_starts[k + 1] as usize,
-                                    );
+                                let t = [local[0] + dx, local[1] + dy, local[2] + dz]
+                                    .map(|v| (v + reach) as usize);
+                                let r = &around[(t[2] * side + t[1]) * side + t[0]];
+                                if !r.is_empty() {
+                                    ranges.push(r.clone());
                                 }
                             }
                         }
@@ -203,6 +199,39 @@ impl BinnedParticles {
             })
             .collect();
         per_block.concat()
+    }
+
+    /// Fills `around` (side `n + 2 reach`, `n` sub-cells per block edge, x fastest) with
+    /// the particle ranges of the sub-cells of block `b` and of those within `reach`
+    /// sub-cells of it (empty where a sub-cell holds no particle), so that the neighbour
+    /// sub-cells of each of `b`'s sub-cells are found without a search each.
+    fn fill_sub_cells_around(&self, b: usize, reach: i32, around: &mut [std::ops::Range<usize>]) {
+        let n = self.subcells;
+        let side = n + 2 * reach;
+        let bc = block_coords(self.block_keys[b]);
+        let block_reach = (reach + n - 1) / n;
+        for dz in -block_reach..=block_reach {
+            for dy in -block_reach..=block_reach {
+                for dx in -block_reach..=block_reach {
+                    let d = [dx, dy, dz];
+                    let nkey = block_key([bc[0] + dx, bc[1] + dy, bc[2] + dz]);
+                    let Ok(nb) = self.block_keys.binary_search(&nkey) else {
+                        continue;
+                    };
+                    for s in self.block_subs[nb] as usize..self.block_subs[nb + 1] as usize {
+                        let sub = (self.sub_keys[s] & 0xFFF) as i32;
+                        let local = [sub % n, (sub / n) % n, sub / (n * n)];
+                        let t = [0, 1, 2].map(|a| d[a] * n + local[a] + reach);
+                        if t.iter().all(|&v| (0..side).contains(&v)) {
+                            let t = t.map(|v| v as usize);
+                            let side = side as usize;
+                            around[(t[2] * side + t[1]) * side + t[0]] =
+                                self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize;
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// `Σ_j W(x_i − x_j)` for the particles `i` of `group` (at most [`VOLUME_GROUP`]),
