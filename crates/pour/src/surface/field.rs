@@ -14,6 +14,7 @@
 //! spacing, and an isolated particle still reaches 1 at its centre) and the poly6 kernel
 //! `W ∝ (1 − q²/h²)³` (Müller 2003 eq. 20; its normalisation cancels).
 
+use super::splat::{BlockSplat, SampleScratch};
 use crate::math::Vec3;
 use rayon::prelude::*;
 
@@ -23,6 +24,9 @@ pub const BLOCK_CELLS: i32 = 16;
 pub const BLOCK_POINTS: usize = BLOCK_CELLS as usize + 1;
 /// Grid points in a block.
 pub const BLOCK_LEN: usize = BLOCK_POINTS * BLOCK_POINTS * BLOCK_POINTS;
+
+/// Particles whose volumes are computed together, one per lane.
+const VOLUME_GROUP: usize = 8;
 
 /// Block coordinates are stored biased by this in 17 bits each.
 const BLOCK_BIAS: i32 = 1 << 16;
@@ -43,7 +47,7 @@ pub fn block_coords(key: u64) -> [i32; 3] {
 
 /// The poly6 kernel's shape `(1 − q²/h²)³`, zero outside the support.
 #[inline(always)]
-fn poly6_shape(q2: f32, inv_h2: f32) -> f32 {
+pub(super) fn poly6_shape(q2: f32, inv_h2: f32) -> f32 {
     let t = (1.0 - q2 * inv_h2).max(0.0);
     t * t * t
 }
@@ -157,52 +161,115 @@ impl BinnedParticles {
         let per_block: Vec<Vec<f32>> = (0..self.block_keys.len())
             .into_par_iter()
             .map(|b| {
-                let bc = block_coords(self.block_keys[b]);
                 let first = self.block_starts[b] as usize;
                 let mut out = vec![0.0f32; self.block_starts[b + 1] as usize - first];
                 let mut ranges = Vec::new();
+                let n = self.subcells;
+                let side = (n + 2 * reach) as usize;
+                let mut around = vec![0..0; side * side * side];
+                self.fill_sub_cells_around(b, reach, &mut around);
                 for s in self.block_subs[b] as usize..self.block_subs[b + 1] as usize {
                     let sub = (self.sub_keys[s] & 0xFFF) as i32;
-                    let n = self.subcells;
                     let local = [sub % n, (sub / n) % n, sub / (n * n)];
-                    let g = [0, 1, 2].map(|a| bc[a] * n + local[a]);
                     ranges.clear();
                     for dz in -reach..=reach {
                         for dy in -reach..=reach {
                             for dx in -reach..=reach {
-                                let gg = [g[0] + dx, g[1] + dy, g[2] + dz];
-                                let nb = gg.map(|v| v.div_euclid(n));
-                                let ns = gg.map(|v| v.rem_euclid(n));
-                                let key = (block_key(nb) << 12)
-                                    | ((ns[2] * n + ns[1]) * n + ns[0]) as u64;
-                                if let Ok(k) = self.sub_keys.binary_search(&key) {
-                                    ranges.push(
-                                        self.sub_starts[k] as usize
-                                            ..self.sub_starts[k + 1] as usize,
-                                    );
+                                let t = [local[0] + dx, local[1] + dy, local[2] + dz]
+                                    .map(|v| (v + reach) as usize);
+                                let r = &around[(t[2] * side + t[1]) * side + t[0]];
+                                if !r.is_empty() {
+                                    ranges.push(r.clone());
                                 }
                             }
                         }
                     }
-                    for i in self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize {
-                        let p = self.positions[i];
-                        let mut sum = 0.0f32;
-                        for r in &ranges {
-                            for q in &self.positions[r.clone()] {
-                                let d2 = (*q - p).length_squared();
-                                if d2 < h2 {
-                                    sum += poly6_shape(d2, inv_h2);
-                                }
-                            }
+                    let members = self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize;
+                    for group in members.step_by(VOLUME_GROUP).map(|start| {
+                        start..(start + VOLUME_GROUP).min(self.sub_starts[s + 1] as usize)
+                    }) {
+                        let sums = self.neighbour_sums(group.clone(), &ranges, h2, inv_h2);
+                        for (i, sum) in group.zip(sums) {
+                            // The particle itself always contributes 1.
+                            out[i - first] = 1.0 / sum.max(1.0);
                         }
-                        // The particle itself always contributes 1.
-                        out[i - first] = 1.0 / sum.max(1.0);
                     }
                 }
                 out
             })
             .collect();
         per_block.concat()
+    }
+
+    /// Fills `around` (side `n + 2 reach`, `n` sub-cells per block edge, x fastest) with
+    /// the particle ranges of the sub-cells of block `b` and of those within `reach`
+    /// sub-cells of it (empty where a sub-cell holds no particle), so that the neighbour
+    /// sub-cells of each of `b`'s sub-cells are found without a search each.
+    fn fill_sub_cells_around(&self, b: usize, reach: i32, around: &mut [std::ops::Range<usize>]) {
+        let n = self.subcells;
+        let side = n + 2 * reach;
+        let bc = block_coords(self.block_keys[b]);
+        let block_reach = (reach + n - 1) / n;
+        for dz in -block_reach..=block_reach {
+            for dy in -block_reach..=block_reach {
+                for dx in -block_reach..=block_reach {
+                    let d = [dx, dy, dz];
+                    let nkey = block_key([bc[0] + dx, bc[1] + dy, bc[2] + dz]);
+                    let Ok(nb) = self.block_keys.binary_search(&nkey) else {
+                        continue;
+                    };
+                    for s in self.block_subs[nb] as usize..self.block_subs[nb + 1] as usize {
+                        let sub = (self.sub_keys[s] & 0xFFF) as i32;
+                        let local = [sub % n, (sub / n) % n, sub / (n * n)];
+                        let t = [0, 1, 2].map(|a| d[a] * n + local[a] + reach);
+                        if t.iter().all(|&v| (0..side).contains(&v)) {
+                            let t = t.map(|v| v as usize);
+                            let side = side as usize;
+                            around[(t[2] * side + t[1]) * side + t[0]] =
+                                self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// `Σ_j W(x_i − x_j)` for the particles `i` of `group` (at most [`VOLUME_GROUP`]),
+    /// `j` running over `ranges` in order: one lane per particle, so each sum adds the
+    /// same terms in the same order as a loop over `j` for that particle alone would
+    /// (particles beyond `h` add exactly 0).
+    fn neighbour_sums(
+        &self,
+        group: std::ops::Range<usize>,
+        ranges: &[std::ops::Range<usize>],
+        h2: f32,
+        inv_h2: f32,
+    ) -> [f32; VOLUME_GROUP] {
+        let mut px = [0.0f32; VOLUME_GROUP];
+        let mut py = [0.0f32; VOLUME_GROUP];
+        let mut pz = [0.0f32; VOLUME_GROUP];
+        // Unused lanes repeat the last particle; their sums are not read.
+        let last = group.end.saturating_sub(1);
+        for l in 0..VOLUME_GROUP {
+            let p = self.positions[(group.start + l).min(last)];
+            (px[l], py[l], pz[l]) = (p.x, p.y, p.z);
+        }
+        let mut sums = [0.0f32; VOLUME_GROUP];
+        for r in ranges {
+            for q in &self.positions[r.clone()] {
+                let mut d2 = [0.0f32; VOLUME_GROUP];
+                for l in 0..VOLUME_GROUP {
+                    let (dx, dy, dz) = (q.x - px[l], q.y - py[l], q.z - pz[l]);
+                    d2[l] = dx * dx + dy * dy + dz * dz;
+                }
+                for l in 0..VOLUME_GROUP {
+                    // Times exactly 1 or 0: no branch, and nothing from beyond h.
+                    let inside = f32::from(u8::from(d2[l] < h2));
+                    sums[l] += poly6_shape(d2[l], inv_h2) * inside;
+                }
+            }
+        }
+        sums
     }
 
     /// Keys of every block that some particle's support reaches, ascending.
@@ -238,80 +305,115 @@ impl BinnedParticles {
     }
 
     /// Samples the colour field on the `(BLOCK_CELLS + 1)³` points of block `key` into
-    /// `out` (x fastest, then y, then z).
-    pub fn sample_block(&self, key: u64, out: &mut [f32]) {
-        out.fill(0.0);
-        let c = self.cell_m;
+    /// `out` (x fastest, then y, then z), using `scratch` (any previous contents).
+    ///
+    /// Each particle of the sub-cells within reach is splatted onto the block's points
+    /// closer than `h` to it, in fixed-length runs along x (the `splat` module). Every
+    /// point sums its particles in the global sorted order, so points on a face shared by
+    /// two blocks get the same bits in both, and the values do not depend on which thread
+    /// samples which block.
+    pub fn sample_block(&self, key: u64, scratch: &mut SampleScratch, out: &mut [f32]) {
+        match scratch.lanes() {
+            8 => self.sample_block_lanes::<8>(key, scratch, out),
+            16 => self.sample_block_lanes::<16>(key, scratch, out),
+            32 => self.sample_block_lanes::<32>(key, scratch, out),
+            64 => self.sample_block_lanes::<64>(key, scratch, out),
+            _ => self.sample_block_lanes::<{ SampleScratch::MAX_LANES }>(key, scratch, out),
+        }
+    }
+
+    /// [`Self::sample_block`] with runs of `LANES` points.
+    fn sample_block_lanes<const LANES: usize>(
+        &self,
+        key: u64,
+        scratch: &mut SampleScratch,
+        out: &mut [f32],
+    ) {
+        let (c, h) = (self.cell_m, self.support_m);
         let inv_c = 1.0 / c;
-        let h = self.support_m;
-        let h2 = h * h;
-        let inv_h2 = 1.0 / h2;
         let b = block_coords(key);
-        let base = b.map(|v| v * BLOCK_CELLS);
-        let top = base.map(|v| v + BLOCK_CELLS);
+        let mut splat = BlockSplat::<LANES>::new(scratch, b, c, h);
+        let (base, top) = (splat.base, splat.top);
+        let (base_f, top_f) = (base.map(|v| v as f32), top.map(|v| v as f32));
         let reach = (h / (BLOCK_CELLS as f32 * c)).floor() as i32 + 1;
-        let np = BLOCK_POINTS;
+        let n = self.subcells;
         for dz in -reach..=reach {
             for dy in -reach..=reach {
                 for dx in -reach..=reach {
-                    let nkey = block_key([b[0] + dx, b[1] + dy, b[2] + dz]);
-                    let Ok(nb) = self.block_keys.binary_search(&nkey) else {
+                    let nbc = [b[0] + dx, b[1] + dy, b[2] + dz];
+                    let Ok(nb) = self.block_keys.binary_search(&block_key(nbc)) else {
                         continue;
                     };
-                    let range = self.block_starts[nb] as usize..self.block_starts[nb + 1] as usize;
-                    for (p, &vol) in self.positions[range.clone()]
-                        .iter()
-                        .zip(&self.volumes[range])
-                    {
-                        let lo = point_range_lo(*p, h, inv_c);
-                        let hi = point_range_hi(*p, h, inv_c);
-                        let klo = lo[2].max(base[2]);
-                        let khi = hi[2].min(top[2]);
-                        let jlo = lo[1].max(base[1]);
-                        let jhi = hi[1].min(top[1]);
-                        if klo > khi || jlo > jhi || lo[0] > top[0] || hi[0] < base[0] {
+                    let wanted = [0, 1, 2].map(|a| self.subcells_reaching(nbc[a], base[a]));
+                    for s in self.block_subs[nb] as usize..self.block_subs[nb + 1] as usize {
+                        let sub = (self.sub_keys[s] & 0xFFF) as i32;
+                        let local = [sub % n, (sub / n) % n, sub / (n * n)];
+                        if (0..3).any(|a| local[a] < wanted[a].0 || local[a] > wanted[a].1) {
                             continue;
                         }
-                        for k in klo..=khi {
-                            let dz = k as f32 * c - p.z;
-                            let dz2 = dz * dz;
-                            for j in jlo..=jhi {
-                                let dy = j as f32 * c - p.y;
-                                let r2 = dy * dy + dz2;
-                                if r2 >= h2 {
-                                    continue;
-                                }
-                                let w = (h2 - r2).sqrt();
-                                let ilo = ceil_i32((p.x - w) * inv_c).max(base[0]);
-                                let ihi = floor_i32((p.x + w) * inv_c).min(top[0]);
-                                let row =
-                                    ((k - base[2]) as usize * np + (j - base[1]) as usize) * np;
-                                for i in ilo..=ihi {
-                                    let dx = i as f32 * c - p.x;
-                                    let q2 = dx * dx + r2;
-                                    out[row + (i - base[0]) as usize] +=
-                                        vol * poly6_shape(q2, inv_h2);
-                                }
+                        let range = self.sub_starts[s] as usize..self.sub_starts[s + 1] as usize;
+                        for (p, &vol) in self.positions[range.clone()]
+                            .iter()
+                            .zip(&self.volumes[range])
+                        {
+                            // Grid indices within h of p: ⌈(p − h) / c⌉ ..= ⌊(p + h) / c⌋.
+                            let (lo, hi) = ((*p - h) * inv_c, (*p + h) * inv_c);
+                            if lo.x > top_f[0]
+                                || hi.x < base_f[0]
+                                || lo.y > top_f[1]
+                                || hi.y < base_f[1]
+                                || lo.z > top_f[2]
+                                || hi.z < base_f[2]
+                            {
+                                continue;
                             }
+                            splat.add(
+                                *p,
+                                vol,
+                                [ceil_i32(lo.y), ceil_i32(lo.z)],
+                                [floor_i32(hi.y), floor_i32(hi.z)],
+                            );
                         }
                     }
                 }
             }
         }
+        splat.copy_points_to(out);
+    }
+
+    /// The range of sub-cell coordinates (along one axis, within a block at block
+    /// coordinate `block`) whose particles can reach the points of the block starting
+    /// at cell `base`: a sub-cell spans `sub_len` cells, its particles reach `h / c`
+    /// cells beyond it, and half a cell more absorbs rounding, so every particle whose
+    /// kernel is non-zero at some point of the block is kept.
+    fn subcells_reaching(&self, block: i32, base: i32) -> (i32, i32) {
+        let n = self.subcells;
+        let sub_len = BLOCK_CELLS / n;
+        let reach = self.support_m / self.cell_m + 0.5;
+        let top = base + BLOCK_CELLS;
+        let first_cell = |s: i32| ((block * n + s) * sub_len) as f32;
+        let lo = (0..n)
+            .find(|&s| first_cell(s + 1) + reach >= base as f32)
+            .unwrap_or(n);
+        let hi = (0..n)
+            .rev()
+            .find(|&s| first_cell(s) - reach <= top as f32)
+            .unwrap_or(-1);
+        (lo, hi)
     }
 }
 
 /// `⌊x⌋` for `|x|` well inside the `i32` range, without a library call (the baseline
 /// x86-64 target has no rounding instruction).
 #[inline(always)]
-fn floor_i32(x: f32) -> i32 {
+pub(super) fn floor_i32(x: f32) -> i32 {
     let i = x as i32;
     if (i as f32) > x { i - 1 } else { i }
 }
 
 /// `⌈x⌉` for `|x|` well inside the `i32` range.
 #[inline(always)]
-fn ceil_i32(x: f32) -> i32 {
+pub(super) fn ceil_i32(x: f32) -> i32 {
     let i = x as i32;
     if (i as f32) < x { i + 1 } else { i }
 }
@@ -378,7 +480,80 @@ mod tests {
         let b = BinnedParticles::new(&[Vec3::new(0.0, 0.0, 0.0)], 0.1, 0.4);
         assert_eq!(b.volumes, vec![1.0]);
         let mut out = vec![0.0; BLOCK_LEN];
-        b.sample_block(block_key([0, 0, 0]), &mut out);
+        let mut scratch = SampleScratch::new(0.1, 0.4);
+        b.sample_block(block_key([0, 0, 0]), &mut scratch, &mut out);
         assert!((out[0] - 1.0).abs() < 1e-6);
+    }
+
+    /// A deterministic hash of `i` in [0, 1).
+    fn unit_hash(i: u64) -> f32 {
+        let mut x = i.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        x ^= x >> 31;
+        x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x ^= x >> 29;
+        (x >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// `n` particles scattered in a box of `side_m` (m) with its low corner at `low`.
+    fn scattered(n: usize, low: Vec3, side_m: f32) -> Vec<Vec3> {
+        (0..n as u64)
+            .map(|i| {
+                low + Vec3::new(unit_hash(3 * i), unit_hash(3 * i + 1), unit_hash(3 * i + 2))
+                    * side_m
+            })
+            .collect()
+    }
+
+    /// The volumes and the sampled field equal the sums over all particles, for kernel
+    /// supports of less than one cell up to sixteen cells (runs of 8 to 32 points), on a
+    /// cloud spanning several blocks on both sides of the origin.
+    #[test]
+    fn volumes_and_field_match_brute_force_sums() {
+        for (cell_m, support_m) in [(0.1f32, 0.07f32), (0.1, 0.4), (0.05, 0.275), (0.025, 0.4)] {
+            let block_m = BLOCK_CELLS as f32 * cell_m;
+            let points = scattered(400, Vec3::new(-1.3, -0.4, -0.7) * block_m, 2.5 * block_m);
+            let binned = BinnedParticles::new(&points, cell_m, support_m);
+            let h2 = support_m * support_m;
+            let inv_h2 = 1.0 / h2;
+            for (i, p) in binned.positions.iter().enumerate() {
+                let sum: f32 = binned
+                    .positions
+                    .iter()
+                    .map(|q| (*q - *p).length_squared())
+                    .filter(|&d2| d2 < h2)
+                    .map(|d2| poly6_shape(d2, inv_h2))
+                    .sum();
+                let v = 1.0 / sum.max(1.0);
+                assert!((binned.volumes[i] - v).abs() <= 1e-6 * v, "volume {i}");
+            }
+            let mut scratch = SampleScratch::new(cell_m, support_m);
+            let mut out = vec![0.0; BLOCK_LEN];
+            let blocks = binned.active_blocks();
+            assert!(blocks.len() > 8, "{} blocks", blocks.len());
+            for &key in &blocks {
+                binned.sample_block(key, &mut scratch, &mut out);
+                let base = block_coords(key).map(|v| v * BLOCK_CELLS);
+                for (idx, &value) in out.iter().enumerate() {
+                    let n = BLOCK_POINTS;
+                    let g = [idx % n, (idx / n) % n, idx / (n * n)];
+                    let x = Vec3::new(
+                        (base[0] + g[0] as i32) as f32,
+                        (base[1] + g[1] as i32) as f32,
+                        (base[2] + g[2] as i32) as f32,
+                    ) * cell_m;
+                    let direct: f32 = binned
+                        .positions
+                        .iter()
+                        .zip(&binned.volumes)
+                        .map(|(q, &vol)| vol * poly6_shape((x - *q).length_squared(), inv_h2))
+                        .sum();
+                    assert!(
+                        (value - direct).abs() <= 1e-5,
+                        "cell {cell_m}, support {support_m}, block {:?}, point {g:?}: {value} vs {direct}",
+                        block_coords(key)
+                    );
+                }
+            }
+        }
     }
 }

@@ -2,7 +2,8 @@
 //! (the paper's marching cubes, §4 step ⑦).
 //!
 //! The pipeline, one module each: [`field`] bins the particles into a sparse grid of
-//! blocks and samples the SPH colour field on it → [`marching_cubes`] polygonises each
+//! blocks and samples the SPH colour field on it (splatting each particle's kernel onto
+//! a block's points in runs of fixed length, `splat`) → [`marching_cubes`] polygonises each
 //! block with the consistent 256-case table of [`tables`] and stitches the pieces into
 //! one welded [`TriangleMesh`] ([`mesh`]). Blocks are processed in parallel and joined
 //! in a fixed order, so the mesh is the same, byte for byte, for any number of threads.
@@ -12,6 +13,7 @@
 pub mod field;
 pub mod marching_cubes;
 pub mod mesh;
+mod splat;
 pub mod tables;
 
 pub use mesh::TriangleMesh;
@@ -21,6 +23,7 @@ use crate::math::Vec3;
 use field::{BLOCK_CELLS, BLOCK_LEN, BinnedParticles, MAX_CELL_COORD, block_coords, solid_colour};
 use marching_cubes::{OWNED_EDGES, polygonise_block};
 use rayon::prelude::*;
+pub use splat::SampleScratch;
 
 /// The signed distance (m) to solid obstacles, negative inside the solid. It must be
 /// 1-Lipschitz (a true distance, or a lower bound of one, as unions and intersections of
@@ -125,9 +128,15 @@ pub fn reconstruct_surface(
     let pieces: Vec<_> = blocks
         .par_iter()
         .map_init(
-            || (vec![0.0f32; BLOCK_LEN], vec![0u32; OWNED_EDGES]),
-            |(values, edge_map), &key| {
-                binned.sample_block(key, values);
+            || {
+                (
+                    SampleScratch::new(c, h),
+                    vec![0.0f32; BLOCK_LEN],
+                    vec![0u32; OWNED_EDGES],
+                )
+            },
+            |(scratch, values, edge_map), &key| {
+                binned.sample_block(key, scratch, values);
                 match obstacle {
                     None => values.iter_mut().for_each(|v| *v -= iso),
                     Some(sdf) => clip_by_obstacle(key, values, c, h, iso, sdf),
