@@ -80,6 +80,48 @@ struct Pair {
     grad: Vec3,
 }
 
+/// The second pass of [`Dfsph::compute_density_and_factor`]: each particle's fluid
+/// pairs into its own CSR range, halves of the particle range in parallel (each writes
+/// only its own slots, so the result does not depend on the thread count).
+struct PairFill<'a> {
+    kernel: &'a CubicSpline,
+    search: &'a NeighborSearch,
+    positions: &'a [Vec3],
+    offsets: &'a [usize],
+    volume: Real,
+}
+
+impl PairFill<'_> {
+    /// Fills the pairs of `particles` into `out`, which starts at their first pair.
+    fn run(&self, particles: std::ops::Range<usize>, out: &mut [Pair]) {
+        if particles.len() <= CHUNK {
+            let base = self.offsets[particles.start];
+            let (k, v) = (self.kernel, self.volume);
+            for i in particles {
+                let mut slot = self.offsets[i] - base;
+                self.search
+                    .for_each_neighbor_of(i, self.positions, |j, r, q2| {
+                        if j != i {
+                            // As in the density pass, so α and the solves see the same ∇W.
+                            out[slot] = Pair {
+                                j: j as u32,
+                                grad: k.gradient(r, q2.sqrt()) * v,
+                            };
+                            slot += 1;
+                        }
+                    });
+            }
+            return;
+        }
+        let mid = particles.start + particles.len() / 2;
+        let (left, right) = out.split_at_mut(self.offsets[mid] - self.offsets[particles.start]);
+        rayon::join(
+            || self.run(particles.start..mid, left),
+            || self.run(mid..particles.end, right),
+        );
+    }
+}
+
 /// The DFSPH solver with its per-particle work arrays.
 #[derive(Clone, Debug)]
 pub struct Dfsph {
@@ -94,12 +136,14 @@ pub struct Dfsph {
     density_hat: Vec<Real>,
     /// Fluid and boundary neighbours, itself included.
     neighbour_count: Vec<u32>,
-    /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, `stride` slots each: the
-    /// solves' iterations read these instead of searching again.
+    /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, particle i's at
+    /// `pair_offset[i]..pair_offset[i + 1]`: the solves' iterations read these instead
+    /// of searching again.
     pairs: Vec<Pair>,
-    /// Fluid neighbours j ≠ i of each particle (how many of its `stride` slots are used).
+    /// Start of each particle's pairs, and the total at the end (n + 1 entries).
+    pair_offset: Vec<usize>,
+    /// Fluid neighbours j ≠ i of each particle.
     pair_count: Vec<u32>,
-    stride: usize,
     /// Σ_b V_b ∇W_ib over the boundary neighbours (1/m).
     boundary_gradient: Vec<Vec3>,
     /// The current iteration's κ̃ = κ Δt² (density) or κ Δt (divergence).
@@ -130,8 +174,8 @@ impl Dfsph {
             density_hat: Vec::new(),
             neighbour_count: Vec::new(),
             pairs: Vec::new(),
+            pair_offset: Vec::new(),
             pair_count: Vec::new(),
-            stride: 48,
             boundary_gradient: Vec::new(),
             kappa_step: Vec::new(),
             kappa_density: Vec::new(),
@@ -171,7 +215,13 @@ impl Dfsph {
     }
 
     /// Densities ρ_i (into `particles.density`) and the factors α_i for the current
-    /// positions; `search` must be updated with them.
+    /// positions, and the fluid pairs with their gradients for the solves; `search` must
+    /// be updated with the positions.
+    ///
+    /// The pairs are stored compactly (CSR: particle i's are `pair_offset[i]..[i + 1]`),
+    /// counted in the density pass and written in a second pass, so memory follows the
+    /// mean neighbour count rather than the largest (a fixed stride took 948 MiB at a
+    /// million particles).
     pub fn compute_density_and_factor(
         &mut self,
         particles: &mut Particles,
@@ -179,29 +229,38 @@ impl Dfsph {
         boundary: &AkinciBoundary,
     ) {
         self.resize(particles.len());
-        loop {
-            let most = self.density_pass(particles, search, boundary);
-            if most <= self.stride {
-                break;
-            }
-            // More neighbours than slots: grow (rarely, and never back) and redo.
-            self.stride = most + 16;
+        self.density_pass(particles, search, boundary);
+        let n = particles.len();
+        self.pair_offset.clear();
+        self.pair_offset.reserve(n + 1);
+        let mut total = 0usize;
+        self.pair_offset.push(0);
+        for &c in &self.pair_count {
+            total += c as usize;
+            self.pair_offset.push(total);
         }
+        if self.pairs.len() < total {
+            // Grows with the neighbour count (rarely once running) and never shrinks.
+            self.pairs.resize(total + total / 8, Pair::default());
+        }
+        let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
+        let fill = PairFill {
+            kernel: &self.kernel,
+            search,
+            positions: &particles.position,
+            offsets: &self.pair_offset,
+            volume: v,
+        };
+        fill.run(0..n, &mut self.pairs[..total]);
     }
 
-    /// One try of [`Self::compute_density_and_factor`] with the current stride; returns
-    /// the most fluid neighbours of any particle.
+    /// The density pass: ρ̂, α, neighbour counts and the boundary gradient sums.
     fn density_pass(
         &mut self,
         particles: &mut Particles,
         search: &NeighborSearch,
         boundary: &AkinciBoundary,
-    ) -> usize {
-        let n = particles.len();
-        let stride = self.stride;
-        if self.pairs.len() < n * stride {
-            self.pairs.resize(n * stride, Pair::default());
-        }
+    ) {
         let k = &self.kernel;
         let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
         let rho0 = self.params.rest_density_kg_m3;
@@ -211,57 +270,44 @@ impl Dfsph {
             .zip(self.density_hat.par_iter_mut())
             .zip(self.neighbour_count.par_iter_mut())
             .zip(particles.density.par_iter_mut())
-            .zip(self.pairs[..n * stride].par_chunks_mut(stride))
             .zip(self.pair_count.par_iter_mut())
             .zip(self.boundary_gradient.par_iter_mut())
             .enumerate()
             .with_min_len(CHUNK)
-            .for_each(
-                |(i, ((((((alpha, rho_hat), count), rho), slots), pairs), b_grad))| {
-                    let x_i = positions[i];
-                    let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
-                    let mut m = 0usize;
-                    search.for_each_neighbor_of(i, positions, |j, r, q2| {
-                        let len = q2.sqrt();
-                        sum += v * k.value(len);
-                        total += 1;
-                        if j != i {
-                            let g = k.gradient(r, len) * v;
-                            grad += g;
-                            grad_sq += g.length_squared();
-                            if m < slots.len() {
-                                slots[m] = Pair {
-                                    j: j as u32,
-                                    grad: g,
-                                };
-                            }
-                            m += 1;
-                        }
-                    });
-                    let mut g_b = Vec3::ZERO;
-                    boundary.for_each_neighbor(x_i, |vb, r, q2| {
-                        let len = q2.sqrt();
-                        sum += vb * k.value(len);
-                        g_b += k.gradient(r, len) * vb;
-                        total += 1;
-                    });
-                    let denominator = (grad + g_b).length_squared() + grad_sq;
-                    *alpha = if denominator > 1.0e-6 {
-                        1.0 / denominator
-                    } else {
-                        0.0
-                    };
-                    *rho_hat = sum;
-                    *count = total;
-                    *rho = rho0 * sum;
-                    *pairs = m as u32;
-                    *b_grad = g_b;
-                },
-            );
-        self.pair_count
-            .par_iter()
-            .map(|&c| c as usize)
-            .reduce(|| 0, usize::max)
+            .for_each(|(i, (((((alpha, rho_hat), count), rho), pairs), b_grad))| {
+                let x_i = positions[i];
+                let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
+                let mut m = 0u32;
+                search.for_each_neighbor_of(i, positions, |j, r, q2| {
+                    let len = q2.sqrt();
+                    sum += v * k.value(len);
+                    total += 1;
+                    if j != i {
+                        let g = k.gradient(r, len) * v;
+                        grad += g;
+                        grad_sq += g.length_squared();
+                        m += 1;
+                    }
+                });
+                let mut g_b = Vec3::ZERO;
+                boundary.for_each_neighbor(x_i, |vb, r, q2| {
+                    let len = q2.sqrt();
+                    sum += vb * k.value(len);
+                    g_b += k.gradient(r, len) * vb;
+                    total += 1;
+                });
+                let denominator = (grad + g_b).length_squared() + grad_sq;
+                *alpha = if denominator > 1.0e-6 {
+                    1.0 / denominator
+                } else {
+                    0.0
+                };
+                *rho_hat = sum;
+                *count = total;
+                *rho = rho0 * sum;
+                *pairs = m;
+                *b_grad = g_b;
+            });
     }
 
     /// The CFL time step λ s/|v|max (2017 §4.4) within the parameters' bounds (s).
@@ -279,10 +325,9 @@ impl Dfsph {
     /// The mean of the sources computed by `source` (each particle's own value), with
     /// κ̃_i = source_i · α_i written for the next velocity pass.
     fn source_pass(&mut self, particles: &Particles, dt: Real, density: bool) -> f64 {
-        let stride = self.stride;
         let velocity = &particles.velocity;
         let (alpha, rho_hat, count) = (&self.alpha, &self.density_hat, &self.neighbour_count);
-        let (pairs, pair_count, b_grad) = (&self.pairs, &self.pair_count, &self.boundary_gradient);
+        let (pairs, offsets, b_grad) = (&self.pairs, &self.pair_offset, &self.boundary_gradient);
         self.kappa_step
             .par_iter_mut()
             .enumerate()
@@ -290,7 +335,7 @@ impl Dfsph {
             .for_each(|(i, kappa)| {
                 let v_i = velocity[i];
                 let mut rate = v_i.dot(b_grad[i]);
-                for p in &pairs[i * stride..i * stride + pair_count[i] as usize] {
+                for p in &pairs[offsets[i]..offsets[i + 1]] {
                     rate += (v_i - velocity[p.j as usize]).dot(p.grad);
                 }
                 let source = if density {
@@ -333,9 +378,8 @@ impl Dfsph {
     /// solve (κ̃ = κΔt²), or without the 1/Δt for the divergence solve (κ̃ = κΔt).
     /// Adds κ̃ to the running sum of the solve (`density` or divergence).
     fn velocity_pass(&mut self, particles: &mut Particles, scale: Real, density: bool) {
-        let stride = self.stride;
         let kappa = &self.kappa_step;
-        let (pairs, pair_count, b_grad) = (&self.pairs, &self.pair_count, &self.boundary_gradient);
+        let (pairs, offsets, b_grad) = (&self.pairs, &self.pair_offset, &self.boundary_gradient);
         let sums = if density {
             &mut self.kappa_density
         } else {
@@ -350,7 +394,7 @@ impl Dfsph {
             .for_each(|(i, (v_i, kappa_sum))| {
                 let k_i = kappa[i];
                 let mut dv = b_grad[i] * k_i;
-                for p in &pairs[i * stride..i * stride + pair_count[i] as usize] {
+                for p in &pairs[offsets[i]..offsets[i + 1]] {
                     dv += p.grad * (k_i + kappa[p.j as usize]);
                 }
                 *v_i -= dv * scale;

@@ -73,8 +73,8 @@ impl Tank {
             stiffness,
             damping,
         );
-        let mut search =
-            NeighborSearch::new(NeighborMethod::Exact, model.support_radius_m()).with_cached_lists();
+        let mut search = NeighborSearch::new(NeighborMethod::Exact, model.support_radius_m())
+            .with_cached_lists();
         if !search.update(&particles.position) {
             return Err(Error::invalid(
                 "<validation>",
