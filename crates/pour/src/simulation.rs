@@ -201,8 +201,14 @@ impl Simulation {
             stiffness,
             damping,
         );
-        let mut search =
-            NeighborSearch::new(scene.neighbors, model.support_radius_m()).with_cached_lists();
+        // `paper` reads each particle's neighbours in two passes: lists cached once per
+        // step pay (8–18 %). DFSPH keeps its own pairs with their gradients and reads
+        // those, so lists of the search would only take memory (≈ 140 MB at 10⁶).
+        let search = NeighborSearch::new(scene.neighbors, model.support_radius_m());
+        let mut search = match model {
+            LiquidModel::Paper(_) => search.with_cached_lists(),
+            LiquidModel::Dfsph(_) => search,
+        };
         search.update(&particles.position);
         let solver = match model {
             LiquidModel::Paper(params) => Solver::Paper(Muller2003::new(params)),

@@ -122,6 +122,26 @@ impl PairFill<'_> {
     }
 }
 
+/// The stored fluid pairs of each particle as a neighbour iteration: `f(j, x_i − x_j,
+/// |x_i − x_j|²)` for each j ≠ i, computed as a search with cached lists computes them.
+struct PairsOf<'a> {
+    pairs: &'a [Pair],
+    offsets: &'a [usize],
+    positions: &'a [Vec3],
+}
+
+impl PairsOf<'_> {
+    #[inline]
+    fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3, Real)) {
+        let x_i = self.positions[i];
+        for p in &self.pairs[self.offsets[i]..self.offsets[i + 1]] {
+            let j = p.j as usize;
+            let r = x_i - self.positions[j];
+            f(j, r, r.length_squared());
+        }
+    }
+}
+
 /// The DFSPH solver with its per-particle work arrays.
 #[derive(Clone, Debug)]
 pub struct Dfsph {
@@ -450,13 +470,11 @@ impl Dfsph {
     }
 
     /// Non-pressure accelerations into `particles.acceleration`: gravity, viscosity,
-    /// surface tension and XSPH (as an acceleration over `dt`); needs current densities.
-    pub fn compute_non_pressure(
-        &mut self,
-        particles: &mut Particles,
-        search: &NeighborSearch,
-        dt: Real,
-    ) {
+    /// surface tension and XSPH (as an acceleration over `dt`). Needs
+    /// [`Self::compute_density_and_factor`] for the current positions: its stored pairs
+    /// are the neighbours here (in the search's order, so the sums are the same as a
+    /// search's), and the search need not keep lists of its own.
+    pub fn compute_non_pressure(&mut self, particles: &mut Particles, dt: Real) {
         let k = &self.kernel;
         let p = &self.params;
         let m = p.particle_mass_kg();
@@ -474,6 +492,11 @@ impl Dfsph {
             ..
         } = particles;
         let (position, velocity, density) = (&*position, &*velocity, &*density);
+        let pairs = PairsOf {
+            pairs: &self.pairs,
+            offsets: &self.pair_offset,
+            positions: position,
+        };
         if st.active() {
             normal
                 .par_iter_mut()
@@ -481,10 +504,8 @@ impl Dfsph {
                 .with_min_len(CHUNK)
                 .for_each(|(i, n_i)| {
                     let mut n = Vec3::ZERO;
-                    search.for_each_neighbor_of(i, position, |j, r, q2| {
-                        if j != i {
-                            n += k.gradient(r, q2.sqrt()) * (m / density[j]);
-                        }
+                    pairs.for_each(i, |j, r, q2| {
+                        n += k.gradient(r, q2.sqrt()) * (m / density[j]);
                     });
                     *n_i = n * h;
                 });
@@ -497,10 +518,7 @@ impl Dfsph {
             .for_each(|(i, acc)| {
                 let (v_i, rho_i) = (velocity[i], density[i]);
                 let mut a = gravity;
-                search.for_each_neighbor_of(i, position, |j, r, q2| {
-                    if j == i {
-                        return;
-                    }
+                pairs.for_each(i, |j, r, q2| {
                     let len = q2.sqrt();
                     let volume_j = m / density[j];
                     let v_ij = v_i - velocity[j];
@@ -527,12 +545,11 @@ impl Dfsph {
     pub fn advance(
         &mut self,
         particles: &mut Particles,
-        search: &NeighborSearch,
         dt: Real,
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> (u32, f64, u64) {
         self.resize(particles.len());
-        self.apply_non_pressure(particles, search, dt);
+        self.apply_non_pressure(particles, dt);
 
         let p = self.params;
         let (inv_dt, dt2) = (1.0 / dt, dt * dt);
@@ -566,8 +583,8 @@ impl Dfsph {
     }
 
     /// v += Δt a with the non-pressure accelerations a of [`Self::compute_non_pressure`].
-    fn apply_non_pressure(&mut self, particles: &mut Particles, search: &NeighborSearch, dt: Real) {
-        self.compute_non_pressure(particles, search, dt);
+    fn apply_non_pressure(&mut self, particles: &mut Particles, dt: Real) {
+        self.compute_non_pressure(particles, dt);
         particles
             .velocity
             .par_iter_mut()
@@ -610,14 +627,13 @@ impl Dfsph {
     pub fn advance_tait(
         &mut self,
         particles: &mut Particles,
-        search: &NeighborSearch,
         dt: Real,
         eos: &TaitEos,
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> (f64, u64) {
         self.resize(particles.len());
         let error = self.source_pass(particles, 0.0, true);
-        self.apply_non_pressure(particles, search, dt);
+        self.apply_non_pressure(particles, dt);
         // κ_i = p_i/(ρ0 ρ̂_i²) makes the velocity pass's Σ_j V (κ_i + κ_j) ∇W_ij
         // + κ_i Σ_b V_b ∇W_ib the Tait pressure acceleration; κ̃ = κ Δt² as there.
         let rho0 = eos.rest_density_kg_m3;
@@ -659,7 +675,7 @@ impl Dfsph {
                 let stable = fixed_dt_s.unwrap_or_else(|| self.cfl_time_step(particles) as f64);
                 let (dt, last) = land_on(stable, remaining_s);
                 let (density_iterations, density_error, guard_corrections) =
-                    self.advance(particles, search, dt as Real, guard);
+                    self.advance(particles, dt as Real, guard);
                 let report = DfsphStepReport {
                     divergence_iterations,
                     density_iterations,
@@ -682,7 +698,7 @@ impl Dfsph {
                 });
                 let (dt, last) = land_on(stable, remaining_s);
                 let (density_error, guard_corrections) =
-                    self.advance_tait(particles, search, dt as Real, &eos, guard);
+                    self.advance_tait(particles, dt as Real, &eos, guard);
                 let report = DfsphStepReport {
                     density_error,
                     guard_corrections,

@@ -73,8 +73,12 @@ impl Tank {
             stiffness,
             damping,
         );
-        let mut search = NeighborSearch::new(NeighborMethod::Exact, model.support_radius_m())
-            .with_cached_lists();
+        // Lists cached for `paper` only, as in the simulation (DFSPH reads its pairs).
+        let search = NeighborSearch::new(NeighborMethod::Exact, model.support_radius_m());
+        let mut search = match model {
+            LiquidModel::Paper(_) => search.with_cached_lists(),
+            LiquidModel::Dfsph(_) => search,
+        };
         if !search.update(&particles.position) {
             return Err(Error::invalid(
                 "<validation>",
