@@ -13,7 +13,7 @@
 use crate::boundary::{AkinciBoundary, PenaltyBoundary};
 use crate::emitter::{StreamEmitter, block_positions};
 use crate::math::{Real, Vec3, deterministic_sum};
-use crate::neighbors::{NeighborSearch, NeighborStats, compare_with_exact};
+use crate::neighbors::{NeighborMethod, NeighborSearch, NeighborStats, compare_with_exact};
 use crate::particles::{Particles, PermuteScratch};
 use crate::preset::LiquidModel;
 use crate::scene::{Scene, Source};
@@ -68,10 +68,11 @@ pub struct SolverStats {
 }
 
 impl SolverStats {
-    /// Adds one step's solves: `density` = (iterations, error after), `divergence` =
-    /// (iterations, error after, 1/s), `limit` the constant-density iteration limit.
-    pub fn record(&mut self, density: (u32, f64), divergence: (u32, f64), limit: u32) {
-        let ((iter, err), (div_iter, div_err)) = (density, divergence);
+    /// Adds one DFSPH or Tait step's report; `limit` is the constant-density iteration
+    /// limit (a step that reached it is counted).
+    pub fn record(&mut self, report: &DfsphStepReport, limit: u32) {
+        let (iter, err) = (report.density_iterations, report.density_error);
+        let div_iter = report.divergence_iterations;
         self.density_iterations_total += iter as u64;
         self.density_iterations_max = self.density_iterations_max.max(iter);
         self.density_iterations_last = iter;
@@ -81,16 +82,7 @@ impl SolverStats {
         self.divergence_iterations_last = div_iter;
         self.last_density_error = err;
         self.max_density_error_after_solve = self.max_density_error_after_solve.max(err);
-        self.last_divergence_error_per_s = div_err;
-    }
-
-    /// Adds one DFSPH or Tait step's report (`limit` as in [`Self::record`]).
-    pub fn record_step(&mut self, report: &DfsphStepReport, limit: u32) {
-        self.record(
-            (report.density_iterations, report.density_error),
-            (report.divergence_iterations, report.divergence_error_per_s),
-            limit,
-        );
+        self.last_divergence_error_per_s = report.divergence_error_per_s;
     }
 
     /// Mean constant-density iterations per step over `steps` steps.
@@ -123,6 +115,54 @@ pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
     let max = (0..n).into_par_iter().map(err).reduce(|| 0.0, f64::max);
     let mean = deterministic_sum(n, err) / n as f64;
     (max, mean)
+}
+
+/// The neighbour search of a run of `model` with `method`. `paper` reads each
+/// particle's neighbours in two passes, so lists cached once per step pay (8–18 %);
+/// DFSPH and Tait keep their own pairs with gradients and read those, so lists of the
+/// search would only take memory (≈ 140 MB at 10⁶ particles).
+pub(crate) fn neighbor_search_for(model: &LiquidModel, method: NeighborMethod) -> NeighborSearch {
+    let search = NeighborSearch::new(method, model.support_radius_m());
+    match model {
+        LiquidModel::Paper(_) => search.with_cached_lists(),
+        LiquidModel::Dfsph(_) => search,
+    }
+}
+
+/// The `paper` step's stable Δt (s): `fixed` if the scene sets one, else the solver's
+/// Courant and force conditions on the current speeds and accelerations.
+pub(crate) fn paper_time_step(solver: &Muller2003, p: &Particles, fixed: Option<Real>) -> f64 {
+    fixed.unwrap_or_else(|| solver.stable_time_step(p.max_speed(), p.max_acceleration())) as f64
+}
+
+/// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) + Δt v(t+½);
+/// v(t) = (v(t−½) + v(t+½))/2; then `confine(x_prev, &mut x, &mut v(t+½))`, the guard.
+/// `previous_position` is scratch. Returns how often the guard acted.
+pub(crate) fn leapfrog(
+    p: &mut Particles,
+    previous_position: &mut Vec<Vec3>,
+    dt: Real,
+    confine: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+) -> u64 {
+    previous_position.clear();
+    previous_position.extend_from_slice(&p.position);
+    p.position
+        .par_iter_mut()
+        .zip(p.velocity.par_iter_mut())
+        .zip(p.velocity_half.par_iter_mut())
+        .zip(p.acceleration.par_iter())
+        .zip(previous_position.par_iter())
+        .with_min_len(2048)
+        .map(|((((x, v), v_half), a), &x_prev)| {
+            let half_new = *v_half + *a * dt;
+            *x += half_new * dt;
+            let mut v_new = half_new;
+            let acted = confine(x_prev, x, &mut v_new);
+            *v = 0.5 * (*v_half + v_new);
+            *v_half = v_new;
+            acted as u64
+        })
+        .sum()
 }
 
 /// Steps between two reorderings of the particles in memory.
@@ -201,14 +241,7 @@ impl Simulation {
             stiffness,
             damping,
         );
-        // `paper` reads each particle's neighbours in two passes: lists cached once per
-        // step pay (8–18 %). DFSPH keeps its own pairs with their gradients and reads
-        // those, so lists of the search would only take memory (≈ 140 MB at 10⁶).
-        let search = NeighborSearch::new(scene.neighbors, model.support_radius_m());
-        let mut search = match model {
-            LiquidModel::Paper(_) => search.with_cached_lists(),
-            LiquidModel::Dfsph(_) => search,
-        };
+        let mut search = neighbor_search_for(&model, scene.neighbors);
         search.update(&particles.position);
         let solver = match model {
             LiquidModel::Paper(params) => Solver::Paper(Muller2003::new(params)),
@@ -398,10 +431,18 @@ impl Simulation {
         }
         let (dt, last) = match &mut self.solver {
             Solver::Paper(solver) => {
-                solver.compute_density_pressure(&mut self.particles, &self.search);
-                solver.compute_accelerations(&mut self.particles, &self.search, &self.boundary);
-                let (dt, last) = self.time_step(t_end);
-                self.integrate(dt as Real);
+                let p = &mut self.particles;
+                solver.compute_density_pressure(p, &self.search);
+                solver.compute_accelerations(p, &self.search, &self.boundary);
+                let stable = paper_time_step(solver, p, self.scene.time_step_s);
+                let (dt, last) = land_on(stable, t_end - self.time_s);
+                let boundary = &self.boundary;
+                self.stats.guard_corrections += leapfrog(
+                    p,
+                    &mut self.previous_position,
+                    dt as Real,
+                    |x_prev, x, v| boundary.confine(x_prev, x, v),
+                );
                 (dt, last)
             }
             Solver::Dfsph(solver, walls) => {
@@ -416,7 +457,7 @@ impl Simulation {
                 );
                 self.stats
                     .solver
-                    .record_step(&report, solver.params.max_iterations);
+                    .record(&report, solver.params.max_iterations);
                 self.stats.guard_corrections += report.guard_corrections;
                 (dt, last)
             }
@@ -428,53 +469,6 @@ impl Simulation {
         self.stats.min_time_step_s = self.stats.min_time_step_s.min(dt);
         self.stats.max_time_step_s = self.stats.max_time_step_s.max(dt);
         self.check_state()
-    }
-
-    /// The stable step, shortened so that `t_end` is met in whole equal steps; and
-    /// whether it is the last one.
-    fn time_step(&self, t_end: f64) -> (f64, bool) {
-        let dt = match self.scene.time_step_s {
-            Some(dt) => dt,
-            None => {
-                let p = &self.particles;
-                let max_speed = p.max_speed();
-                let max_accel = p.max_acceleration();
-                match &self.solver {
-                    Solver::Paper(solver) => solver.stable_time_step(max_speed, max_accel),
-                    Solver::Dfsph(solver, _) => solver.cfl_time_step(p),
-                }
-            }
-        } as f64;
-        land_on(dt, t_end - self.time_s)
-    }
-
-    /// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) +
-    /// Δt v(t+½); v(t) = (v(t−½) + v(t+½))/2. Then the guard.
-    fn integrate(&mut self, dt: Real) {
-        let boundary = &self.boundary;
-        self.previous_position.clear();
-        self.previous_position
-            .extend_from_slice(&self.particles.position);
-        let p = &mut self.particles;
-        let corrections: u64 = p
-            .position
-            .par_iter_mut()
-            .zip(p.velocity.par_iter_mut())
-            .zip(p.velocity_half.par_iter_mut())
-            .zip(p.acceleration.par_iter())
-            .zip(self.previous_position.par_iter())
-            .with_min_len(2048)
-            .map(|((((x, v), v_half), a), &x_prev)| {
-                let half_new = *v_half + *a * dt;
-                *x += half_new * dt;
-                let mut v_new = half_new;
-                let acted = boundary.confine(x_prev, x, &mut v_new);
-                *v = 0.5 * (*v_half + v_new);
-                *v_half = v_new;
-                acted as u64
-            })
-            .sum();
-        self.stats.guard_corrections += corrections;
     }
 
     fn check_state(&mut self) -> Result<()> {

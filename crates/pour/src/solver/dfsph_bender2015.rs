@@ -333,11 +333,7 @@ impl Dfsph {
     /// The CFL time step λ s/|v|max (2017 §4.4) within the parameters' bounds (s).
     pub fn cfl_time_step(&self, particles: &Particles) -> Real {
         let p = &self.params;
-        let max_speed = particles
-            .velocity
-            .par_iter()
-            .map(|v| v.length())
-            .reduce(|| 0.0, Real::max);
+        let max_speed = particles.max_speed();
         (p.courant_number * p.particle_spacing_m / max_speed.max(1.0e-9))
             .clamp(p.min_time_step_s, p.max_time_step_s)
     }

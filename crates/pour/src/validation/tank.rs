@@ -12,7 +12,7 @@ use crate::math::{Aabb, Real, Vec3};
 use crate::neighbors::{NeighborMethod, NeighborSearch};
 use crate::particles::Particles;
 use crate::preset::LiquidModel;
-use crate::simulation::SolverStats;
+use crate::simulation::{SolverStats, leapfrog, neighbor_search_for, paper_time_step};
 use crate::solver::{Dfsph, Muller2003};
 use crate::vessel::{Vessel, VesselShape};
 use crate::{Error, Result};
@@ -73,12 +73,7 @@ impl Tank {
             stiffness,
             damping,
         );
-        // Lists cached for `paper` only, as in the simulation (DFSPH reads its pairs).
-        let search = NeighborSearch::new(NeighborMethod::Exact, model.support_radius_m());
-        let mut search = match model {
-            LiquidModel::Paper(_) => search.with_cached_lists(),
-            LiquidModel::Dfsph(_) => search,
-        };
+        let mut search = neighbor_search_for(&model, NeighborMethod::Exact);
         if !search.update(&particles.position) {
             return Err(Error::invalid(
                 "<validation>",
@@ -186,33 +181,13 @@ impl Tank {
             TankSolver::Paper(solver) => {
                 solver.compute_density_pressure(p, &self.search);
                 solver.compute_accelerations(p, &self.search, walls);
-                let max_speed = p.max_speed();
-                let max_accel = p.max_acceleration();
-                let dt = land(
-                    solver.stable_time_step(max_speed, max_accel) as f64,
-                    remaining,
+                let dt = land(paper_time_step(solver, p, None), remaining);
+                self.guard_corrections += leapfrog(
+                    p,
+                    &mut self.previous_position,
+                    dt as Real,
+                    |x_prev, x, v| walls.confine(x_prev, x, v),
                 );
-                self.previous_position.clear();
-                self.previous_position.extend_from_slice(&p.position);
-                let dtr = dt as Real;
-                let corrections: u64 = p
-                    .position
-                    .par_iter_mut()
-                    .zip(p.velocity.par_iter_mut())
-                    .zip(p.velocity_half.par_iter_mut())
-                    .zip(p.acceleration.par_iter())
-                    .zip(self.previous_position.par_iter())
-                    .map(|((((x, v), v_half), a), &x_prev)| {
-                        let half_new = *v_half + *a * dtr;
-                        *x += half_new * dtr;
-                        let mut v_new = half_new;
-                        let acted = walls.confine(x_prev, x, &mut v_new);
-                        *v = 0.5 * (*v_half + v_new);
-                        *v_half = v_new;
-                        acted as u64
-                    })
-                    .sum();
-                self.guard_corrections += corrections;
                 dt
             }
             TankSolver::Dfsph(solver, boundary) => {
@@ -224,8 +199,7 @@ impl Tank {
                     remaining,
                     |x_prev, x, v| walls.confine(x_prev, x, v),
                 );
-                self.stats
-                    .record_step(&report, solver.params.max_iterations);
+                self.stats.record(&report, solver.params.max_iterations);
                 self.guard_corrections += report.guard_corrections;
                 dt
             }
