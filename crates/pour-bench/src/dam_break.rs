@@ -12,7 +12,7 @@
 //! samples s/2 behind the wall surfaces); salva gets the same samples as a `Boundary`.
 //! The box's top is not sampled: the liquid stays far below it during the run (pour's
 //! geometric guard closes it all the same). The pour contenders run in
-//! [`pour::validation::tank::Tank`], the box tank of pour's validation cases.
+//! [`pour_sph::validation::tank::Tank`], the box tank of pour's validation cases.
 //!
 //! Every repetition runs each contender and thread count once, in a child process of
 //! this program of its own (a fresh heap, and a peak RSS that is that contender's):
@@ -26,12 +26,12 @@ use crate::salva_dam::SalvaDam;
 use crate::stats::{median, peak_rss_bytes, pool, timed};
 use anyhow::Context;
 use glam::Vec3;
-use pour::boundary::AkinciBoundary;
-use pour::kernel::CubicSpline;
-use pour::math::Aabb;
-use pour::preset::{DfsphParams, LiquidModel, PaperParams};
-use pour::validation::dam_break::with_spacing;
-use pour::validation::tank::{Tank, lattice};
+use pour_sph::boundary::AkinciBoundary;
+use pour_sph::kernel::CubicSpline;
+use pour_sph::math::Aabb;
+use pour_sph::preset::{DfsphParams, LiquidModel, PaperParams};
+use pour_sph::validation::dam_break::with_spacing;
+use pour_sph::validation::tank::{Tank, lattice};
 
 /// Options of `pour-bench dam-break`.
 #[derive(clap::Args)]

@@ -17,7 +17,7 @@
 
 use crate::cases::dam_break_column;
 use crate::stats::{median, pool, timed};
-use pour::neighbors::{NeighborList, NeighborMethod, NeighborSearch};
+use pour_sph::neighbors::{NeighborList, NeighborMethod, NeighborSearch};
 use rayon::prelude::*;
 use splashsurf_lib::Aabb3d;
 use splashsurf_lib::nalgebra::Vector3;

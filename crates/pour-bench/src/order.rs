@@ -6,7 +6,7 @@
 
 use crate::paper_step::block_scene;
 use crate::stats::{median, pool, timed};
-use pour::simulation::{ParticleOrder, Simulation};
+use pour_sph::simulation::{ParticleOrder, Simulation};
 
 /// Options of `pour-bench order`.
 #[derive(clap::Args)]
@@ -74,7 +74,7 @@ pub fn run(args: &OrderArgs) -> anyhow::Result<()> {
                     // Step 0 reorders (when the order asks for it); time the next 16.
                     p.install(|| sim.step(f64::INFINITY))?;
                     let (r, secs) = timed(|| {
-                        p.install(|| -> pour::Result<()> {
+                        p.install(|| -> pour_sph::Result<()> {
                             for _ in 0..STEPS_PER_SAMPLE {
                                 sim.step(f64::INFINITY)?;
                             }

@@ -6,9 +6,9 @@
 //! several-fold as it does).
 
 use crate::stats::{median, peak_rss_bytes, pool, timed};
-use pour::preset::PaperParams;
-use pour::scene::Scene;
-use pour::simulation::Simulation;
+use pour_sph::preset::PaperParams;
+use pour_sph::scene::Scene;
+use pour_sph::simulation::Simulation;
 
 /// Options of `pour-bench paper-step`.
 #[derive(clap::Args)]
@@ -88,7 +88,7 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
             }
             for (k, p) in pools.iter().enumerate() {
                 let (r, t) = timed(|| {
-                    p.install(|| -> pour::Result<()> {
+                    p.install(|| -> pour_sph::Result<()> {
                         for _ in 0..steps_per_sample {
                             sim.step(f64::INFINITY)?;
                         }

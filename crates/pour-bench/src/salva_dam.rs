@@ -40,9 +40,9 @@
 use anyhow::{Context, bail};
 use glam::Vec3;
 use nalgebra::Vector3;
-use pour::kernel::CubicSpline;
-use pour::neighbors::{NeighborMethod, NeighborSearch};
-use pour::preset::DfsphParams;
+use pour_sph::kernel::CubicSpline;
+use pour_sph::neighbors::{NeighborMethod, NeighborSearch};
+use pour_sph::preset::DfsphParams;
 use rayon::prelude::*;
 use salva3d::LiquidWorld;
 use salva3d::object::interaction_groups::InteractionGroups;

@@ -4,7 +4,7 @@
 
 use crate::cases::liquid_block;
 use crate::stats::{median, timed};
-use pour::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
+use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use splashsurf_lib::nalgebra::Vector3;
 
 /// Options of `pour-bench surface`.

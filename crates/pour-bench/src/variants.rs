@@ -12,7 +12,7 @@
 use crate::cases::dam_break_column;
 use crate::stats::{median, pool, timed};
 use glam::Vec3;
-use pour::neighbors::{NeighborList, NeighborMethod, NeighborSearch, UniformGrid};
+use pour_sph::neighbors::{NeighborList, NeighborMethod, NeighborSearch, UniformGrid};
 use rayon::prelude::*;
 
 /// Options of `pour-bench variants`.

@@ -3,9 +3,9 @@
 
 use anyhow::Result;
 use clap::Args;
-use pour::neighbors::{NeighborMethod, NeighborSearch};
-use pour::scene::Scene;
-use pour::simulation::Simulation;
+use pour_sph::neighbors::{NeighborMethod, NeighborSearch};
+use pour_sph::scene::Scene;
+use pour_sph::simulation::Simulation;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -23,7 +23,7 @@ pub struct BenchArgs {
 /// A block of `n` particles at rest in an open box just wide enough: the liquid of a
 /// dam break at rest, `paper` preset.
 fn block_scene(n: usize) -> Result<Scene> {
-    let s = pour::preset::PaperParams::default().rest_spacing_m();
+    let s = pour_sph::preset::PaperParams::default().rest_spacing_m();
     let side = (n as f32).cbrt().ceil() * s;
     let width = side + 4.0 * s;
     let text = format!(

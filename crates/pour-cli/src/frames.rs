@@ -3,16 +3,16 @@
 //! simulation) and `pour render` (frames read back from a run's folder).
 
 use anyhow::{Context, Result};
-use pour::io::mesh_io::write_mesh;
-use pour::io::ply::write_particle_frame;
-use pour::math::{Aabb, Vec3};
-use pour::particles::Particles;
-use pour::scene::{CameraConfig, Scene, Source};
-use pour::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use pour_render::{
     ContactSheet, GifWriter, LiquidLook, Mp4Outcome, ParticleStyle, RenderSettings, View,
     contact_sheet_frames, encode_mp4, render_particles, render_surface,
 };
+use pour_sph::io::mesh_io::write_mesh;
+use pour_sph::io::ply::write_particle_frame;
+use pour_sph::math::{Aabb, Vec3};
+use pour_sph::particles::Particles;
+use pour_sph::scene::{CameraConfig, Scene, Source};
+use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::path::{Path, PathBuf};
 
 /// Which outputs to write.

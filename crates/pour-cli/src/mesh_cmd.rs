@@ -1,9 +1,9 @@
 //! `pour mesh`: surface reconstruction of particle files into OBJ/PLY meshes.
 
 use anyhow::{Context, bail};
-use pour::io::mesh_io::write_mesh;
-use pour::io::points_in::read_points;
-use pour::surface::{SurfaceParams, reconstruct_surface};
+use pour_sph::io::mesh_io::write_mesh;
+use pour_sph::io::points_in::read_points;
+use pour_sph::surface::{SurfaceParams, reconstruct_surface};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -4,10 +4,10 @@
 use crate::frames::{FrameData, FrameSink, OutputChoice};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use pour::io::ply::read_particle_frame;
-use pour::math::Vec3;
-use pour::summary::RunSummary;
 use pour_render::View;
+use pour_sph::io::ply::read_particle_frame;
+use pour_sph::math::Vec3;
+use pour_sph::summary::RunSummary;
 use std::path::PathBuf;
 
 /// Options of `pour render`.

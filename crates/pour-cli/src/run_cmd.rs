@@ -4,12 +4,12 @@ use crate::frames::{FrameData, FrameSink, OutputChoice};
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pour::neighbors::NeighborMethod;
-use pour::preset::Preset;
-use pour::scene::{Overrides, Scene};
-use pour::simulation::Simulation;
-use pour::summary::RunSummary;
 use pour_render::View;
+use pour_sph::neighbors::NeighborMethod;
+use pour_sph::preset::Preset;
+use pour_sph::scene::{Overrides, Scene};
+use pour_sph::simulation::Simulation;
+use pour_sph::summary::RunSummary;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -72,7 +72,7 @@ fn parse_neighbors(s: &str) -> Result<NeighborMethod, String> {
 
 /// Loads the scene named or pointed to by `arg`.
 pub fn load_scene(arg: &str, overrides: &Overrides) -> Result<Scene> {
-    let is_built_in = pour::scene::BUILT_IN.iter().any(|(n, _)| *n == arg);
+    let is_built_in = pour_sph::scene::BUILT_IN.iter().any(|(n, _)| *n == arg);
     let path = Path::new(arg);
     if is_built_in && !path.exists() {
         return Ok(Scene::built_in(arg, overrides)?);
@@ -80,7 +80,7 @@ pub fn load_scene(arg: &str, overrides: &Overrides) -> Result<Scene> {
     if !path.exists() {
         anyhow::bail!(
             "scene `{arg}`: no such file, and not a built-in scene ({})",
-            pour::scene::BUILT_IN.map(|(n, _)| n).join(", ")
+            pour_sph::scene::BUILT_IN.map(|(n, _)| n).join(", ")
         );
     }
     Ok(Scene::from_file(path, overrides)?)
@@ -144,7 +144,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
     let json = serde_json::to_string_pretty(&summary)?;
     let summary_path = out.join("summary.json");
-    pour::io::write_atomic(&summary_path, |w| {
+    pour_sph::io::write_atomic(&summary_path, |w| {
         use std::io::Write;
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")

@@ -1,11 +1,11 @@
-//! `pour validate CASE --out DIR`: runs a validation case of [`pour::validation`],
+//! `pour validate CASE --out DIR`: runs a validation case of [`pour_sph::validation`],
 //! writes its figures to `DIR/<case>.json` and a plot to `DIR/<case>.png`.
 
 use crate::plot::{PALETTE, Panel, Series, Style, write_png};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use pour::preset::{LiquidModel, Preset};
-use pour::validation::{dam_break, fill, hydrostatic};
+use pour_sph::preset::{LiquidModel, Preset};
+use pour_sph::validation::{dam_break, fill, hydrostatic};
 use std::path::{Path, PathBuf};
 
 /// The validation cases.

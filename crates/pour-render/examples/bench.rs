@@ -3,9 +3,9 @@
 //! `RAYON_NUM_THREADS=2 cargo run --release -p pour-render --example bench`.
 
 use glam::Vec3;
-use pour::surface::TriangleMesh;
-use pour::vessel::{Vessel, VesselShape};
 use pour_render::{Antialiasing, LiquidLook, RenderSettings, render_surface, rest::liquid_at_rest};
+use pour_sph::surface::TriangleMesh;
+use pour_sph::vessel::{Vessel, VesselShape};
 
 /// Splits every triangle into four at its edge midpoints.
 fn refine(m: &TriangleMesh) -> TriangleMesh {

@@ -2,11 +2,11 @@
 //! `cargo run --release -p pour-render --example samples -- OUT_DIR`.
 
 use glam::Vec3;
-use pour::vessel::{Vessel, VesselShape};
 use pour_render::{
     LiquidLook, ParticleStyle, RenderSettings, render_particles, render_surface,
     rest::liquid_at_rest,
 };
+use pour_sph::vessel::{Vessel, VesselShape};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "samples".into()));

@@ -2,7 +2,7 @@
 //! with the triangle mesh and the particle spheres built on it.
 
 use glam::Vec3;
-use pour::surface::TriangleMesh;
+use pour_sph::surface::TriangleMesh;
 
 /// Most primitives in a leaf.
 const LEAF_SIZE: usize = 4;

@@ -2,8 +2,8 @@
 //! projection of world points to pixels.
 
 use glam::Vec3;
-use pour::math::Aabb;
-use pour::scene::CameraConfig;
+use pour_sph::math::Aabb;
+use pour_sph::scene::CameraConfig;
 
 /// Default image width (pixels).
 pub const DEFAULT_WIDTH_PX: u32 = 960;

@@ -159,11 +159,11 @@ impl Image {
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename (the engine's
-/// [`pour::io::write_atomic`]), so no reader sees half a file.
+/// [`pour_sph::io::write_atomic`]), so no reader sees half a file.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
-    pour::io::write_atomic(path, |w| w.write_all(bytes)).map_err(|e| match e {
-        pour::Error::Io { path, source } => Error::io(path, source),
+    pour_sph::io::write_atomic(path, |w| w.write_all(bytes)).map_err(|e| match e {
+        pour_sph::Error::Io { path, source } => Error::io(path, source),
         other => Error::io(path, std::io::Error::other(other.to_string())),
     })
 }

@@ -16,7 +16,7 @@
 //! positions, so the bytes do not depend on the number of threads.
 //!
 //! ```no_run
-//! use pour::vessel::{Vessel, VesselShape};
+//! use pour_sph::vessel::{Vessel, VesselShape};
 //! use pour_render::{LiquidLook, RenderSettings, render_surface, rest::liquid_at_rest};
 //! let vessel = Vessel {
 //!     shape: VesselShape::Glass { radius_m: 0.25, height_m: 0.6 },
@@ -50,10 +50,10 @@ pub use shading::LiquidLook;
 
 use bvh::{MeshAccel, SphereAccel};
 use glam::Vec3;
-use pour::math::Aabb;
-use pour::scene::CameraConfig;
-use pour::surface::TriangleMesh;
-use pour::vessel::Vessel;
+use pour_sph::math::Aabb;
+use pour_sph::scene::CameraConfig;
+use pour_sph::surface::TriangleMesh;
+use pour_sph::vessel::Vessel;
 use rayon::prelude::*;
 use shading::{Environment, Scene, linear_to_srgb, tonemap};
 use vessel_geometry::WallGeometry;

@@ -2,8 +2,8 @@
 //! volume. It stands in for a reconstructed surface in tests and sample pictures.
 
 use glam::Vec3;
-use pour::surface::TriangleMesh;
-use pour::vessel::{Vessel, VesselShape};
+use pour_sph::surface::TriangleMesh;
+use pour_sph::vessel::{Vessel, VesselShape};
 use std::f32::consts::{FRAC_PI_2, TAU};
 
 /// Gap between the liquid and the wall (m), so that the two surfaces do not coincide.

@@ -10,7 +10,7 @@
 use crate::bvh::{MeshAccel, SphereAccel};
 use crate::vessel_geometry::{Span, WallGeometry};
 use glam::Vec3;
-use pour::vessel::Vessel;
+use pour_sph::vessel::Vessel;
 
 /// How a liquid looks: its absorption, its body colour and its refractive index.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -9,7 +9,7 @@
 //! exact and much cheaper than sphere tracing the vessel's signed distance.
 
 use glam::Vec3;
-use pour::vessel::{Vessel, VesselShape};
+use pour_sph::vessel::{Vessel, VesselShape};
 
 /// Where a ray is inside a solid: from `t0` to `t1` (m along a unit direction), with
 /// the solid's outward unit normals at both ends.

@@ -2,13 +2,13 @@
 //! particle view, robustness to bad input, and determinism across thread counts.
 
 use glam::Vec3;
-use pour::scene::CameraConfig;
-use pour::surface::TriangleMesh;
-use pour::vessel::{Vessel, VesselShape};
 use pour_render::{
     Antialiasing, Camera, Image, LiquidLook, ParticleStyle, RenderSettings, render_particles,
     render_surface, rest::liquid_at_rest,
 };
+use pour_sph::scene::CameraConfig;
+use pour_sph::surface::TriangleMesh;
+use pour_sph::vessel::{Vessel, VesselShape};
 
 fn vessels() -> Vec<Vessel> {
     [

@@ -1,7 +1,7 @@
 //! Surface reconstruction of particle balls: closed, oriented, right size.
 
-use pour::math::Vec3;
-use pour::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
+use pour_sph::math::Vec3;
+use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::f64::consts::PI;
 
 /// A deterministic hash in [-0.5, 0.5), for lattice jitter.

@@ -1,11 +1,11 @@
 //! Mesh files written and read back; particle files of every supported format read,
 //! and malformed ones rejected with an error naming the file.
 
-use pour::Error;
-use pour::io::mesh_io::{write_mesh, write_obj, write_ply};
-use pour::io::points_in::read_points;
-use pour::math::Vec3;
-use pour::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
+use pour_sph::Error;
+use pour_sph::io::mesh_io::{write_mesh, write_obj, write_ply};
+use pour_sph::io::points_in::read_points;
+use pour_sph::math::Vec3;
+use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::path::Path;
 
 fn blob_mesh() -> TriangleMesh {

@@ -1,9 +1,9 @@
 //! Each built-in scene run to rest: particles and mass kept, nothing inside a wall or
 //! below the floor, everything that did not spill in the vessel, motion settled.
 
-use pour::scene::{Overrides, Scene};
-use pour::simulation::Simulation;
-use pour::surface::{SurfaceParams, reconstruct_surface};
+use pour_sph::scene::{Overrides, Scene};
+use pour_sph::simulation::Simulation;
+use pour_sph::surface::{SurfaceParams, reconstruct_surface};
 
 /// How far the enclosed volume of the resting liquid's mesh may be from Σ m/ρ_i. The
 /// paper liquid rests only three or four particles deep, and the poly6 density of its
@@ -13,9 +13,9 @@ const SURFACE_VOLUME_TOLERANCE: f64 = 0.2;
 const REST_S: f64 = 8.0;
 
 /// The surface of the liquid at rest: closed, and enclosing the particles' volume.
-fn check_surface(name: &str, scene: &Scene, p: &pour::particles::Particles) {
+fn check_surface(name: &str, scene: &Scene, p: &pour_sph::particles::Particles) {
     let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
-    let solid = |x: pour::math::Vec3| scene.solid_distance(x);
+    let solid = |x: pour_sph::math::Vec3| scene.solid_distance(x);
     let mesh = reconstruct_surface(&p.position, &params, Some(&solid)).unwrap();
     assert!(
         mesh.is_closed_manifold(),
@@ -165,7 +165,7 @@ fn liquid_rests_against_the_walls_not_off_them() {
 fn paper_block_search_runs_and_reports_its_errors() {
     let overrides = Overrides {
         duration_s: Some(1.0),
-        neighbors: Some(pour::neighbors::NeighborMethod::PaperBlock),
+        neighbors: Some(pour_sph::neighbors::NeighborMethod::PaperBlock),
         ..Default::default()
     };
     let scene = Scene::built_in("cube", &overrides).unwrap();
@@ -194,8 +194,8 @@ fn frames_are_written_by_particle_id_after_reordering() {
     assert!(moved > 0, "the particles were never reordered in memory");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("f.ply");
-    pour::io::ply::write_particle_frame(&path, p).unwrap();
-    let frame = pour::io::ply::read_particle_frame(&path).unwrap();
+    pour_sph::io::ply::write_particle_frame(&path, p).unwrap();
+    let frame = pour_sph::io::ply::read_particle_frame(&path).unwrap();
     for (slot, &id) in p.id.iter().enumerate() {
         assert_eq!(frame.position[id as usize], p.position[slot]);
         assert_eq!(frame.velocity[id as usize], p.velocity[slot]);

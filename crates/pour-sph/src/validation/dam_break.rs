@@ -28,12 +28,11 @@ use serde::{Deserialize, Serialize};
 pub const COLUMN_WIDTH_M: f64 = 0.05715;
 
 /// Martin & Moyce 1952, Table 2 (T, Z), as in `data/martin_moyce_1952_surge_front.csv`.
-pub const SURGE_FRONT_CSV: &str =
-    include_str!("../../../../data/martin_moyce_1952_surge_front.csv");
+pub const SURGE_FRONT_CSV: &str = include_str!("../../data/martin_moyce_1952_surge_front.csv");
 /// Martin & Moyce 1952, Table 6 (τ, η), as in
 /// `data/martin_moyce_1952_residual_height.csv`.
 pub const RESIDUAL_HEIGHT_CSV: &str =
-    include_str!("../../../../data/martin_moyce_1952_residual_height.csv");
+    include_str!("../../data/martin_moyce_1952_residual_height.csv");
 
 /// The range of T over which the front is compared (the 0.84 ≤ T ≤ 3.33).
 pub const FRONT_T_RANGE: (f64, f64) = (0.84, 3.33);

@@ -5,14 +5,14 @@ fn main() {
         .nth(2)
         .map(|s| s.parse().unwrap())
         .unwrap_or(5);
-    let scene = pour::scene::Scene::built_in(&name, &Default::default()).unwrap();
-    let mut sim = pour::simulation::Simulation::new(scene);
+    let scene = pour_sph::scene::Scene::built_in(&name, &Default::default()).unwrap();
+    let mut sim = pour_sph::simulation::Simulation::new(scene);
     let t0 = std::time::Instant::now();
     for f in 1..=secs * 2 {
         sim.advance_to(f as f64 * 0.5).unwrap();
         let p = sim.particles();
         let v = sim.scene().vessel;
-        let (mx, mean) = pour::simulation::density_error(p, 1000.0);
+        let (mx, mean) = pour_sph::simulation::density_error(p, 1000.0);
         let out = p.position.iter().filter(|x| !v.holds(**x)).count();
         let (imax, vmax) = p
             .velocity

@@ -1,8 +1,8 @@
 //! Small, fast versions of the validation cases, with tolerances that a broken solver
 //! (a flipped pressure sign, a missing boundary term) does not meet.
 
-use pour::preset::{LiquidModel, Preset};
-use pour::validation::{dam_break, fill, hydrostatic};
+use pour_sph::preset::{LiquidModel, Preset};
+use pour_sph::validation::{dam_break, fill, hydrostatic};
 
 fn with_spacing(preset: Preset, spacing_m: f32) -> LiquidModel {
     dam_break::with_spacing(preset.defaults(), spacing_m)

@@ -1,10 +1,10 @@
 //! The DFSPH presets: every built-in scene runs with `water`, nothing passes through a
 //! wall, the constant-density solve meets its tolerance, and iteration counts are kept.
 
-use pour::preset::Preset;
-use pour::scene::{Overrides, Scene};
-use pour::simulation::Simulation;
-use pour::summary::RunSummary;
+use pour_sph::preset::Preset;
+use pour_sph::scene::{Overrides, Scene};
+use pour_sph::simulation::Simulation;
+use pour_sph::summary::RunSummary;
 
 fn run(name: &str, preset: Preset, particles: usize, duration_s: f64) -> Simulation {
     let overrides = Overrides {
@@ -105,7 +105,7 @@ fn the_paper_preset_is_unchanged_by_the_new_presets() {
         .params
         .paper()
         .expect("the cube scene is the paper preset");
-    assert_eq!(*p, pour::preset::PaperParams::default());
+    assert_eq!(*p, pour_sph::preset::PaperParams::default());
 }
 
 #[test]

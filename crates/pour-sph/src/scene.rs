@@ -143,10 +143,10 @@ pub struct Overrides {
 
 /// The built-in scenes: name, TOML text.
 pub const BUILT_IN: [(&str, &str); 4] = [
-    ("glass", include_str!("../../../scenes/glass.toml")),
-    ("bowl", include_str!("../../../scenes/bowl.toml")),
-    ("cube", include_str!("../../../scenes/cube.toml")),
-    ("trapezoid", include_str!("../../../scenes/trapezoid.toml")),
+    ("glass", include_str!("../scenes/glass.toml")),
+    ("bowl", include_str!("../scenes/bowl.toml")),
+    ("cube", include_str!("../scenes/cube.toml")),
+    ("trapezoid", include_str!("../scenes/trapezoid.toml")),
 ];
 
 impl Scene {
