@@ -2,25 +2,76 @@
 //! the end the animation and the contact sheet. Shared by `pour run` (frames from the
 //! simulation) and `pour render` (frames read back from a run's folder).
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use pour_render::{
     ContactSheet, GifWriter, LiquidLook, Mp4Outcome, ParticleStyle, RenderSettings, View,
     contact_sheet_frames, encode_mp4, render_particles, render_surface,
 };
-use pour_sph::io::mesh_io::write_mesh;
-use pour_sph::io::ply::write_particle_frame;
+use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
+use pour_sph::io::vtu::{TimeStep, write_pvd, write_series};
+use pour_sph::io::{ParticleFormat, ParticleFrame};
 use pour_sph::math::{Aabb, Vec3};
 use pour_sph::particles::Particles;
 use pour_sph::scene::{CameraConfig, Scene, Source};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::path::{Path, PathBuf};
 
+/// A file format of `pour run --formats`: each applies to the outputs that have it.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// VTK XML (`.vtu`, with `.pvd` time collections): particles, surfaces, solids.
+    Vtu,
+    /// Binary PLY: particles, surfaces, solids.
+    Ply,
+    /// Wavefront OBJ: surfaces, solids.
+    Obj,
+    /// Houdini classic BGEO: particles.
+    Bgeo,
+}
+
+impl Format {
+    /// The particle format this is, if particles can be written in it.
+    pub fn particles(self) -> Option<ParticleFormat> {
+        match self {
+            Format::Vtu => Some(ParticleFormat::Vtu),
+            Format::Ply => Some(ParticleFormat::Ply),
+            Format::Bgeo => Some(ParticleFormat::Bgeo),
+            Format::Obj => None,
+        }
+    }
+
+    /// The mesh format this is, if meshes can be written in it.
+    pub fn mesh(self) -> Option<MeshFormat> {
+        match self {
+            Format::Vtu => Some(MeshFormat::Vtu),
+            Format::Ply => Some(MeshFormat::Ply),
+            Format::Obj => Some(MeshFormat::Obj),
+            Format::Bgeo => None,
+        }
+    }
+}
+
+/// The particle and mesh formats of a `--formats` list; an error if it names no
+/// particle format (the particle frames are what `pour render` reads back).
+pub fn split_formats(formats: &[Format]) -> Result<(Vec<ParticleFormat>, Vec<MeshFormat>)> {
+    let mut particles: Vec<ParticleFormat> = formats.iter().filter_map(|f| f.particles()).collect();
+    let mut meshes: Vec<MeshFormat> = formats.iter().filter_map(|f| f.mesh()).collect();
+    particles.dedup();
+    meshes.dedup();
+    if particles.is_empty() {
+        bail!("--formats: name at least one particle format (vtu, ply or bgeo)");
+    }
+    Ok((particles, meshes))
+}
+
 /// Which outputs to write.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct OutputChoice {
-    /// `particles/frame_NNNNN.ply`.
-    pub particles: bool,
-    /// `surface/frame_NNNNN.obj` and `.ply`.
+    /// `particles/frame_NNNNN.EXT` in these formats (none: no particle files).
+    pub particles: Vec<ParticleFormat>,
+    /// `surface/frame_NNNNN.EXT` and `solids/` in these formats (none: no meshes).
+    pub meshes: Vec<MeshFormat>,
+    /// Whether to reconstruct and write surfaces.
     pub surface: bool,
     /// `render/frame_NNNNN.png`, `pour.gif`, `contact_sheet.png`, `pour.mp4`.
     pub render: bool,
@@ -30,6 +81,8 @@ pub struct OutputChoice {
 
 /// One frame's particle data.
 pub struct FrameData<'a> {
+    /// Simulated time (s).
+    pub time_s: f64,
     /// Positions (m).
     pub position: &'a [Vec3],
     /// Velocities (m/s).
@@ -48,6 +101,23 @@ pub struct FrameSink {
     gif: Option<GifWriter>,
     sheet: ContactSheet,
     sheet_frames: Vec<usize>,
+    /// The VTU frames written so far, for the `.pvd` collections.
+    particle_steps: Vec<TimeStep>,
+    surface_steps: Vec<TimeStep>,
+    solid_steps: Vec<TimeStep>,
+    /// The solids' poses per frame so far.
+    poses: Vec<FramePose>,
+}
+
+/// A solid's pose at one frame: the rigid motion from its mesh file's coordinates.
+#[derive(Clone, Copy, Debug)]
+struct FramePose {
+    frame: usize,
+    time_s: f64,
+    /// Translation (m).
+    position_m: [f32; 3],
+    /// Rotation as a unit quaternion, scalar last (x, y, z, w).
+    quaternion_xyzw: [f32; 4],
 }
 
 /// Side of a contact-sheet panel and of a GIF frame, relative to the full picture.
@@ -66,10 +136,12 @@ impl FrameSink {
         // A new run (it writes particles) clears every output of an earlier run, so that
         // no picture or mesh is left that does not belong to it; a re-render clears what
         // it rewrites.
-        let new_run = choice.particles;
+        let new_run = !choice.particles.is_empty();
+        let meshes_on = choice.surface && !choice.meshes.is_empty();
         for (dir, on) in [
-            ("particles", choice.particles),
-            ("surface", choice.surface),
+            ("particles", new_run),
+            ("surface", meshes_on),
+            ("solids", new_run && !choice.meshes.is_empty()),
             ("render", choice.render),
         ] {
             let dir = out.join(dir);
@@ -83,7 +155,19 @@ impl FrameSink {
             }
         }
         if new_run || choice.render {
-            for file in ["pour.gif", "contact_sheet.png", "pour.mp4"] {
+            let collections = [
+                "particles.pvd",
+                "particles.vtu.series",
+                "surface.pvd",
+                "solids.pvd",
+            ];
+            let pictures = ["pour.gif", "contact_sheet.png", "pour.mp4"];
+            let stale: Vec<&str> = match (new_run, meshes_on) {
+                (true, _) => collections.iter().chain(&pictures).copied().collect(),
+                (false, true) => ["surface.pvd"].iter().chain(&pictures).copied().collect(),
+                (false, false) => pictures.to_vec(),
+            };
+            for file in stale {
                 let path = out.join(file);
                 if path.is_file() {
                     std::fs::remove_file(&path)
@@ -111,6 +195,16 @@ impl FrameSink {
             None
         };
         let panel_h = (SHEET_PANEL_W as u64 * h as u64 / w as u64).max(2) as u32;
+        if new_run {
+            // The vessel's wall, once: it does not move (its pose per frame is identity).
+            let wall = scene.vessel.wall_mesh(96);
+            for format in &choice.meshes {
+                let path = out
+                    .join("solids")
+                    .join(format!("vessel.{}", format.extension()));
+                write_mesh_at(&path, &wall, None)?;
+            }
+        }
         Ok(Self {
             out: out.to_path_buf(),
             choice,
@@ -122,6 +216,10 @@ impl FrameSink {
             sheet: ContactSheet::new(SHEET_PANEL_W, panel_h),
             sheet_frames: contact_sheet_frames(frames + 1, 6),
             scene: scene.clone(),
+            particle_steps: Vec::new(),
+            surface_steps: Vec::new(),
+            solid_steps: Vec::new(),
+            poses: Vec::new(),
         })
     }
 
@@ -133,20 +231,42 @@ impl FrameSink {
         particles: Option<&Particles>,
     ) -> Result<()> {
         let name = format!("frame_{index:05}");
-        if let (true, Some(p)) = (self.choice.particles, particles) {
-            write_particle_frame(&self.out.join("particles").join(format!("{name}.ply")), p)?;
+        let t = data.time_s;
+        if let (false, Some(p)) = (self.choice.particles.is_empty(), particles) {
+            let frame = ParticleFrame::of(p);
+            for format in &self.choice.particles {
+                let file = format!("particles/{name}.{}", format.extension());
+                frame.write(&self.out.join(&file), t)?;
+                if *format == ParticleFormat::Vtu {
+                    self.particle_steps.push(TimeStep { file, time_s: t });
+                }
+            }
+            if self.choice.particles.contains(&ParticleFormat::Vtu) {
+                write_pvd(&self.out.join("particles.pvd"), &self.particle_steps)?;
+                write_series(&self.out.join("particles.vtu.series"), &self.particle_steps)?;
+            }
+            if !self.choice.meshes.is_empty() {
+                self.record_solids(index, t)?;
+            }
         }
-        let needs_mesh =
-            self.choice.surface || (self.choice.render && self.choice.view == View::Surface);
+        let write_surface = self.choice.surface && !self.choice.meshes.is_empty();
+        let needs_mesh = write_surface || (self.choice.render && self.choice.view == View::Surface);
         let mesh = if needs_mesh {
             Some(self.mesh(data.position)?)
         } else {
             None
         };
-        if let (true, Some(mesh)) = (self.choice.surface, &mesh) {
-            let dir = self.out.join("surface");
-            write_mesh(&dir.join(format!("{name}.obj")), mesh)?;
-            write_mesh(&dir.join(format!("{name}.ply")), mesh)?;
+        if let (true, Some(mesh)) = (write_surface, &mesh) {
+            for format in &self.choice.meshes {
+                let file = format!("surface/{name}.{}", format.extension());
+                write_mesh_at(&self.out.join(&file), mesh, Some(t))?;
+                if *format == MeshFormat::Vtu {
+                    self.surface_steps.push(TimeStep { file, time_s: t });
+                }
+            }
+            if self.choice.meshes.contains(&MeshFormat::Vtu) {
+                write_pvd(&self.out.join("surface.pvd"), &self.surface_steps)?;
+            }
         }
         if self.choice.render {
             let vessel = &self.scene.vessel;
@@ -173,6 +293,57 @@ impl FrameSink {
             }
         }
         Ok(())
+    }
+
+    /// Adds frame `index` to the solids' poses (`solids/poses.json`) and, with VTU, to
+    /// `solids.pvd`.
+    fn record_solids(&mut self, index: usize, time_s: f64) -> Result<()> {
+        self.poses.push(FramePose {
+            frame: index,
+            time_s,
+            position_m: [0.0; 3],
+            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
+        });
+        let files: Vec<String> = self
+            .choice
+            .meshes
+            .iter()
+            .map(|f| format!("solids/vessel.{}", f.extension()))
+            .collect();
+        let doc = serde_json::json!({
+            "about": "each solid's mesh file (metres, z up, at the pose of frame 0) and, per frame, the rigid motion from the file's coordinates: x' = R x + position_m",
+            "solids": [{
+                "name": "vessel",
+                "shape": self.scene.vessel.shape.name(),
+                "role": "container",
+                "meshes": files,
+                "frames": self.poses.iter().map(|p| serde_json::json!({
+                    "frame": p.frame,
+                    "time_s": p.time_s,
+                    "position_m": p.position_m,
+                    "quaternion_xyzw": p.quaternion_xyzw,
+                })).collect::<Vec<_>>(),
+            }],
+        });
+        let text = serde_json::to_string_pretty(&doc)?;
+        pour_sph::io::write_atomic(&self.out.join("solids").join("poses.json"), |w| {
+            use std::io::Write;
+            writeln!(w, "{text}")
+        })?;
+        if self.choice.meshes.contains(&MeshFormat::Vtu) {
+            self.solid_steps.push(TimeStep {
+                file: "solids/vessel.vtu".into(),
+                time_s,
+            });
+            write_pvd(&self.out.join("solids.pvd"), &self.solid_steps)?;
+        }
+        Ok(())
+    }
+
+    /// The camera of the pictures: the scene's, with what it leaves out chosen to frame
+    /// the vessel and the pour.
+    pub fn camera(&self) -> pour_render::Camera {
+        self.settings.camera_for(&self.scene.vessel)
     }
 
     /// The liquid's surface for `positions`, kept off the vessel's wall and the floor.
@@ -237,6 +408,18 @@ fn pour_box(scene: &Scene) -> Aabb {
         b = b.grow(p);
     }
     b
+}
+
+/// What summary.json records of the pictures' camera.
+pub fn camera_record(c: &pour_render::Camera) -> pour_sph::summary::CameraRecord {
+    pour_sph::summary::CameraRecord {
+        position_m: c.eye_m.to_array(),
+        target_m: (c.eye_m + c.forward).to_array(),
+        up: c.up.to_array(),
+        fov_deg: 2.0 * c.tan_half_fov.atan().to_degrees(),
+        width_px: c.width_px,
+        height_px: c.height_px,
+    }
 }
 
 /// Removes `frame_NNNNN.*` files of an earlier run, so a shorter run leaves no old frames.

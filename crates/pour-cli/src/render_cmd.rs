@@ -5,7 +5,7 @@ use crate::frames::{FrameData, FrameSink, OutputChoice};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use pour_render::View;
-use pour_sph::io::ply::read_particle_frame;
+use pour_sph::io::{ParticleFormat, read_particle_frame};
 use pour_sph::math::Vec3;
 use pour_sph::summary::RunSummary;
 use std::path::PathBuf;
@@ -72,30 +72,50 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         bail!("--fov: expected 1 to 170 degrees");
     }
     let frames = scene.frame_count();
+    // The particle files of frame `i`, in whichever format the run wrote.
+    let frame_path = |i: usize| {
+        let dir = args.dir.join("particles");
+        [
+            ParticleFormat::Ply,
+            ParticleFormat::Vtu,
+            ParticleFormat::Bgeo,
+        ]
+        .iter()
+        .map(|f| dir.join(format!("frame_{i:05}.{}", f.extension())))
+        .find(|p| p.is_file())
+    };
     for i in 0..=frames {
-        let path = args.dir.join("particles").join(format!("frame_{i:05}.ply"));
-        if !path.exists() {
+        let Some(path) = frame_path(i) else {
             bail!(
-                "{}: missing; the run wrote {} frames",
-                path.display(),
+                "{}: frame {i} is missing (no .ply, .vtu or .bgeo); the scene has {} frames",
+                args.dir.join("particles").display(),
                 frames + 1
             );
-        }
+        };
         // Every frame is read before anything is replaced, so a damaged run folder
         // keeps its old pictures.
         read_particle_frame(&path)?;
     }
+    let mesh_formats: Vec<pour_sph::io::mesh_io::MeshFormat> =
+        pour_sph::io::mesh_io::MeshFormat::ALL
+            .into_iter()
+            .filter(|f| {
+                summary.formats.is_empty() || summary.formats.iter().any(|n| n == f.extension())
+            })
+            .collect();
     let choice = OutputChoice {
-        particles: false,
+        particles: Vec::new(),
+        meshes: mesh_formats,
         surface: args.surface,
         render: true,
         view: args.view,
     };
     let mut sink = FrameSink::new(&args.dir, &scene, choice, camera)?;
     for i in 0..=frames {
-        let frame =
-            read_particle_frame(&args.dir.join("particles").join(format!("frame_{i:05}.ply")))?;
+        let path = frame_path(i).with_context(|| format!("frame {i} disappeared"))?;
+        let frame = read_particle_frame(&path)?;
         let data = FrameData {
+            time_s: i as f64 / scene.fps,
             position: &frame.position,
             velocity: &frame.velocity,
         };

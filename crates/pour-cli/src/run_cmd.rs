@@ -1,6 +1,6 @@
 //! `pour run`: simulate a scene and write its frames and summary.
 
-use crate::frames::{FrameData, FrameSink, OutputChoice};
+use crate::frames::{Format, FrameData, FrameSink, OutputChoice, camera_record, split_formats};
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -38,6 +38,11 @@ pub struct RunArgs {
     /// Liquid preset, replacing the scene's: `paper`, `water`, `wine` or `water-wcsph`.
     #[arg(long, value_parser = parse_preset)]
     pub preset: Option<Preset>,
+    /// File formats of the frames, comma-separated; each applies where it can:
+    /// particles in `vtu`, `ply`, `bgeo`; surfaces and solids in `vtu`, `ply`, `obj`.
+    /// `vtu` also writes `.pvd` collections whose times are the simulated seconds.
+    #[arg(long, value_delimiter = ',', default_value = "vtu,ply")]
+    pub formats: Vec<Format>,
     /// Do not reconstruct surfaces (`surface/`).
     #[arg(long)]
     pub no_surface: bool,
@@ -100,8 +105,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scene.name));
+    let (particle_formats, mesh_formats) = split_formats(&args.formats)?;
     let choice = OutputChoice {
-        particles: true,
+        particles: particle_formats,
+        meshes: mesh_formats,
         surface: !args.no_surface,
         render: !args.no_render,
         view: args.view,
@@ -133,6 +140,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         let p = sim.particles();
         let data = FrameData {
+            time_s: t,
             position: &p.position,
             velocity: &p.velocity,
         };
@@ -141,7 +149,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     let wall = started.elapsed().as_secs_f64();
     log.finish();
-    let summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
+    let mut summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
+    summary.camera = Some(camera_record(&sink.camera()));
+    summary.formats = format_names(&args.formats);
     let json = serde_json::to_string_pretty(&summary)?;
     let summary_path = out.join("summary.json");
     pour_sph::io::write_atomic(&summary_path, |w| {
@@ -162,6 +172,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         summary_path.display()
     ));
     Ok(())
+}
+
+/// The names of `formats`, as `--formats` takes them.
+fn format_names(formats: &[Format]) -> Vec<String> {
+    use clap::ValueEnum;
+    formats
+        .iter()
+        .filter_map(|f| f.to_possible_value().map(|v| v.get_name().to_owned()))
+        .collect()
 }
 
 /// A progress bar on a terminal, plain log lines otherwise.

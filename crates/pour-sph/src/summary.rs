@@ -51,6 +51,30 @@ pub struct RunSummary {
     pub blocked_emissions: u64,
     /// The neighbour search of the run compared with the exact one, at the end.
     pub neighbor_search: NeighborStats,
+    /// The camera of the run's pictures, every field resolved (set by the program that
+    /// renders; `None` when nothing was rendered and no camera was chosen).
+    #[serde(default)]
+    pub camera: Option<CameraRecord>,
+    /// The file formats the run wrote its frames in (`vtu`, `ply`, `obj`, `bgeo`).
+    #[serde(default)]
+    pub formats: Vec<String>,
+}
+
+/// A camera as a file records it: where it is, what it looks at, its field of view.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraRecord {
+    /// Eye position (m).
+    pub position_m: [f32; 3],
+    /// A point it looks at (m).
+    pub target_m: [f32; 3],
+    /// The image's up direction (unit).
+    pub up: [f32; 3],
+    /// Vertical field of view (degrees).
+    pub fov_deg: f32,
+    /// Image width (pixels).
+    pub width_px: u32,
+    /// Image height (pixels).
+    pub height_px: u32,
 }
 
 impl RunSummary {
@@ -100,6 +124,8 @@ impl RunSummary {
             blocked_emissions: sim.blocked_emissions(),
             neighbor_search,
             scene,
+            camera: None,
+            formats: Vec::new(),
         }
     }
 }

@@ -194,8 +194,8 @@ fn frames_are_written_by_particle_id_after_reordering() {
     assert!(moved > 0, "the particles were never reordered in memory");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("f.ply");
-    pour_sph::io::ply::write_particle_frame(&path, p).unwrap();
-    let frame = pour_sph::io::ply::read_particle_frame(&path).unwrap();
+    pour_sph::io::write_particle_frame(&path, p, 0.0).unwrap();
+    let frame = pour_sph::io::read_particle_frame(&path).unwrap();
     for (slot, &id) in p.id.iter().enumerate() {
         assert_eq!(frame.position[id as usize], p.position[slot]);
         assert_eq!(frame.velocity[id as usize], p.velocity[slot]);

@@ -1,8 +1,44 @@
-//! Reading and writing files: particle frames, meshes, and atomic file writes.
+//! Reading and writing files: particle frames (VTU, PLY, BGEO), meshes (VTU, PLY, OBJ),
+//! time collections (PVD, `.series`), point files of other programs, and atomic writes.
 
 pub mod atomic;
+pub mod bgeo;
+pub mod frame;
 pub mod mesh_io;
 pub mod ply;
 pub mod points_in;
+pub mod vtu;
 
 pub use atomic::write_atomic;
+pub use frame::{ParticleFormat, ParticleFrame, read_particle_frame, write_particle_frame};
+
+use crate::error::{Error, Result};
+use std::io::Read;
+use std::path::Path;
+
+/// The largest input file read (bytes): 4 GiB, far above any particle file this
+/// program writes (10⁷ particles are 0.4 GB of PLY), so that a device such as
+/// `/dev/zero` or a runaway file is refused instead of filling the memory.
+pub const MAX_INPUT_BYTES: u64 = 4 << 30;
+
+/// Reads `path` whole, refusing files larger than [`MAX_INPUT_BYTES`] (checked while
+/// reading, so devices and growing files are caught too).
+pub fn read_limited(path: &Path) -> Result<Vec<u8>> {
+    read_limited_to(path, MAX_INPUT_BYTES)
+}
+
+/// Reads `path` whole, refusing more than `limit` bytes.
+pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::Parse {
+            file: path.display().to_string(),
+            message: format!("larger than {limit} bytes: not read (is it a particle file?)"),
+        });
+    }
+    Ok(bytes)
+}

@@ -1,36 +1,91 @@
-//! Reading particle positions from PLY and legacy VTK files.
+//! Reading particle positions from the files of other programs: what splashsurf reads.
 //!
+//! - VTU (VTK XML unstructured grid or poly data; see [`super::vtu`]).
+//! - BGEO, Houdini's classic binary geometry, plain or gzip (see [`super::bgeo`]).
+//! - XYZ: raw little-endian float32 triplets `x y z`, no header (splashsurf's `.xyz`),
+//!   recognised by the `.xyz` extension since it has no magic bytes.
+//! - JSON: an array of `[x, y, z]` arrays.
 //! - PLY (ascii, binary little- or big-endian): the `x y z` properties of the `vertex`
 //!   element, of any scalar type, wherever they sit among the other properties. Our own
 //!   particle frames (`x y z vx vy vz density pressure`, float) are one such file.
 //! - Legacy VTK (ASCII, or BINARY big-endian), `DATASET POLYDATA` or
 //!   `UNSTRUCTURED_GRID`: the `POINTS` section.
 //!
-//! The format is recognised by the file's first bytes, not its name. A malformed file
-//! gives an [`Error::Parse`] naming the file and what is wrong; nothing here panics.
+//! Every format but XYZ is recognised by the file's first bytes, not its name. A
+//! malformed file gives an [`Error::Parse`] naming the file and what is wrong; nothing
+//! here panics. Files larger than [`super::MAX_INPUT_BYTES`] are refused.
 
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use std::path::Path;
 
-/// Reads the particle positions (m) stored in a PLY or legacy VTK file.
+/// The extensions of the point files [`read_points`] reads (lower case).
+pub const POINT_EXTENSIONS: [&str; 6] = ["ply", "vtk", "vtu", "bgeo", "xyz", "json"];
+
+/// Reads the particle positions (m) stored in a PLY, legacy VTK, VTU, BGEO, XYZ or JSON
+/// file.
 pub fn read_points(path: &Path) -> Result<Vec<Vec3>> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    parse_points(&bytes).map_err(|message| Error::Parse {
+    let bytes = super::read_limited(path)?;
+    let xyz = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("xyz"));
+    let parsed = if xyz {
+        parse_xyz(&bytes)
+    } else {
+        parse_points(&bytes)
+    };
+    parsed.map_err(|message| Error::Parse {
         file: path.display().to_string(),
         message,
     })
 }
 
-/// Parses positions from the bytes of a PLY or legacy VTK file.
+/// Parses positions from the bytes of a PLY, legacy VTK, VTU, BGEO or JSON file.
 pub fn parse_points(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace()).copied();
     if bytes.starts_with(b"ply") {
         parse_ply(bytes)
     } else if bytes.starts_with(b"# vtk DataFile") {
         parse_vtk(bytes)
+    } else if super::frame::looks_like_xml(bytes) {
+        super::vtu::parse_vtu(bytes).map(|v| v.points)
+    } else if bytes.starts_with(b"Bgeo")
+        || bytes.starts_with(b"\x7fNSJ")
+        || bytes.starts_with(&[0x1f, 0x8b])
+    {
+        super::bgeo::parse_bgeo(bytes).map(|b| b.points)
+    } else if first == Some(b'[') {
+        parse_json(bytes)
     } else {
-        Err("neither a PLY file (no `ply` magic) nor a legacy VTK file".to_owned())
+        Err("not a point file this program reads (PLY, legacy VTK, VTU, BGEO, JSON; XYZ files must end in .xyz)".to_owned())
     }
+}
+
+/// Raw little-endian float32 triplets.
+pub fn parse_xyz(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
+    if !bytes.len().is_multiple_of(12) {
+        return Err(format!(
+            "{} bytes is not a whole number of x y z float32 triplets (12 bytes each)",
+            bytes.len()
+        ));
+    }
+    Ok(bytes
+        .chunks_exact(12)
+        .map(|c| {
+            let f = |k: usize| f32::from_le_bytes([c[k], c[k + 1], c[k + 2], c[k + 3]]);
+            Vec3::new(f(0), f(4), f(8))
+        })
+        .collect())
+}
+
+/// A JSON array of `[x, y, z]` arrays.
+fn parse_json(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
+    let points: Vec<[f64; 3]> = serde_json::from_slice(bytes)
+        .map_err(|e| format!("expected a JSON array of [x, y, z] arrays of numbers: {e}"))?;
+    Ok(points
+        .into_iter()
+        .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+        .collect())
 }
 
 /// A PLY scalar type.

@@ -14,6 +14,7 @@ mod bowl;
 mod cube;
 mod glass;
 mod trapezoid;
+mod wall_mesh;
 
 use crate::math::{Aabb, Real, Vec3};
 use serde::{Deserialize, Serialize};
