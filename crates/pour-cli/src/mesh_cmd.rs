@@ -1,8 +1,9 @@
-//! `pour mesh`: surface reconstruction of particle files into OBJ/PLY meshes.
+//! `pour mesh`: surface reconstruction of particle files (PLY, legacy VTK, VTU, BGEO,
+//! XYZ, JSON: what splashsurf reads) into VTU/PLY/OBJ meshes.
 
 use anyhow::{Context, bail};
 use pour_sph::io::mesh_io::write_mesh;
-use pour_sph::io::points_in::read_points;
+use pour_sph::io::points_in::{POINT_EXTENSIONS, read_points};
 use pour_sph::surface::{SurfaceParams, reconstruct_surface};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -10,10 +11,12 @@ use std::path::{Path, PathBuf};
 /// Options of `pour mesh`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MeshArgs {
-    /// A particle file (PLY or legacy VTK), or a folder of them (frames).
+    /// A particle file (PLY, legacy VTK, VTU, BGEO, XYZ or JSON), or a folder of them
+    /// (frames).
     pub input: PathBuf,
-    /// Output: a mesh file (`.obj` or `.ply`) for one input file, or a folder, which
-    /// receives `NAME.obj` and/or `NAME.ply` per input file (see `--formats`).
+    /// Output: a mesh file (`.vtu`, `.ply` or `.obj`) for one input file, or a folder
+    /// (a name without an extension), which receives `NAME.EXT` per input file in each
+    /// of `--formats`. Never the input itself or the input's folder.
     #[arg(long = "out", short = 'o', value_name = "OUTPUT")]
     pub output: PathBuf,
     /// Particle radius (m): half the particle spacing.
@@ -29,14 +32,16 @@ pub struct MeshArgs {
     #[arg(long, value_name = "M")]
     pub support: Option<f32>,
     /// Mesh formats written into an output folder.
-    #[arg(long, value_delimiter = ',', default_value = "obj,ply")]
+    #[arg(long, value_delimiter = ',', default_value = "vtu,ply")]
     pub formats: Vec<MeshFormat>,
 }
 
 /// A mesh file format.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MeshFormat {
-    /// Wavefront OBJ.
+    /// VTK XML unstructured grid.
+    Vtu,
+    /// Wavefront OBJ (z up).
     Obj,
     /// Binary little-endian PLY.
     Ply,
@@ -45,9 +50,26 @@ pub enum MeshFormat {
 impl MeshFormat {
     fn extension(self) -> &'static str {
         match self {
+            MeshFormat::Vtu => "vtu",
             MeshFormat::Obj => "obj",
             MeshFormat::Ply => "ply",
         }
+    }
+}
+
+/// `path` made absolute with its folder resolved (the file itself need not exist), to
+/// compare an output with an input.
+fn resolved(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let base = parent
+        .map(|p| p.canonicalize().unwrap_or_else(|_| p.to_path_buf()))
+        .unwrap_or_else(|| std::env::current_dir().unwrap_or_default());
+    match path.file_name() {
+        Some(name) => base.join(name),
+        None => base,
     }
 }
 
@@ -81,7 +103,23 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
     if args.input.is_dir() {
         let frames = particle_files(&args.input)?;
         if frames.is_empty() {
-            bail!("{}: no .ply or .vtk files", args.input.display());
+            bail!(
+                "{}: no particle files ({})",
+                args.input.display(),
+                POINT_EXTENSIONS.map(|e| format!(".{e}")).join(", ")
+            );
+        }
+        if resolved(&args.output) == resolved(&args.input) {
+            bail!(
+                "--out {}: is the input folder; the meshes would replace the particle files (choose another folder)",
+                args.output.display()
+            );
+        }
+        if args.output.is_file() {
+            bail!(
+                "--out {}: is a file; a folder of frames needs an output folder",
+                args.output.display()
+            );
         }
         std::fs::create_dir_all(&args.output)
             .with_context(|| format!("cannot create {}", args.output.display()))?;
@@ -95,9 +133,22 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
         .output
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if resolved(&args.output) == resolved(&args.input) {
+        bail!(
+            "--out {}: is the input file; choose another name",
+            args.output.display()
+        );
+    }
     match ext.as_deref() {
-        Some("obj" | "ply") => mesh_file(&args.input, &args.output, &params),
-        _ => {
+        Some("obj" | "ply" | "vtu") => mesh_file(&args.input, &args.output, &params),
+        Some(other) => bail!(
+            "--out {}: unknown extension `.{other}`: a mesh file ends in .vtu, .ply or .obj, and an output folder has no extension",
+            args.output.display()
+        ),
+        None => {
+            if args.output.is_file() {
+                bail!("--out {}: is a file, not a folder", args.output.display());
+            }
             std::fs::create_dir_all(&args.output)
                 .with_context(|| format!("cannot create {}", args.output.display()))?;
             mesh_into_folder(&args.input, &args.output, &args.formats, &params)
@@ -105,7 +156,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
     }
 }
 
-/// The `.ply` and `.vtk` files directly in `dir`, sorted by name.
+/// The particle files directly in `dir` (by extension), sorted by name.
 fn particle_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for entry in std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
@@ -115,7 +166,11 @@ fn particle_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase());
-        if path.is_file() && matches!(ext.as_deref(), Some("ply" | "vtk")) {
+        if path.is_file()
+            && ext
+                .as_deref()
+                .is_some_and(|e| POINT_EXTENSIONS.contains(&e))
+        {
             files.push(path);
         }
     }
@@ -137,18 +192,26 @@ fn mesh_into_folder(
     formats: &[MeshFormat],
     params: &SurfaceParams,
 ) -> anyhow::Result<()> {
-    let positions = read_points(input)?;
-    let mesh = reconstruct_surface(&positions, params, None)
-        .with_context(|| format!("reconstructing {}", input.display()))?;
     let stem = input
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "mesh".to_owned());
-    for format in formats {
-        write_mesh(
-            &folder.join(format!("{stem}.{}", format.extension())),
-            &mesh,
-        )?;
+    let targets: Vec<PathBuf> = formats
+        .iter()
+        .map(|f| folder.join(format!("{stem}.{}", f.extension())))
+        .collect();
+    // Checked before anything is written, so a refusal leaves no file behind.
+    if targets.iter().any(|t| resolved(t) == resolved(input)) {
+        bail!(
+            "{}: the mesh would replace this input file; choose another output folder or format",
+            input.display()
+        );
+    }
+    let positions = read_points(input)?;
+    let mesh = reconstruct_surface(&positions, params, None)
+        .with_context(|| format!("reconstructing {}", input.display()))?;
+    for target in &targets {
+        write_mesh(target, &mesh)?;
     }
     Ok(())
 }
@@ -186,7 +249,7 @@ mod tests {
             cell: None,
             iso: None,
             support: None,
-            formats: vec![MeshFormat::Obj, MeshFormat::Ply],
+            formats: vec![MeshFormat::Obj, MeshFormat::Ply, MeshFormat::Vtu],
         }
     }
 
@@ -234,5 +297,97 @@ mod tests {
         .expect("write");
         let err = run(&args(bad, dir.path().join("x.obj"))).expect_err("must fail");
         assert!(format!("{err:#}").contains("bad.ply"), "{err:#}");
+    }
+
+    /// A 4×4×4 lattice of particles 0.025 m apart.
+    fn blob() -> Vec<[f32; 3]> {
+        let mut blob = Vec::new();
+        for k in 0..4 {
+            for j in 0..4 {
+                for i in 0..4 {
+                    blob.push([i as f32 * 0.025, j as f32 * 0.025, k as f32 * 0.025]);
+                }
+            }
+        }
+        blob
+    }
+
+    #[test]
+    fn reads_what_splashsurf_reads_and_gives_the_same_mesh() {
+        use pour_sph::io::{bgeo, vtu};
+        use pour_sph::math::Vec3;
+        let dir = tempfile::tempdir().expect("tempdir");
+        let points: Vec<Vec3> = blob().iter().map(|p| Vec3::from_array(*p)).collect();
+        write_frame(&dir.path().join("a.ply"), &blob());
+        let mut vtu_bytes = Vec::new();
+        vtu::write_vtu(&mut vtu_bytes, &points, &[], vtu::Cells::Vertices, None).expect("vtu");
+        std::fs::write(dir.path().join("a.vtu"), vtu_bytes).expect("write");
+        let mut bgeo_bytes = Vec::new();
+        bgeo::write_bgeo(&mut bgeo_bytes, &points, &[]).expect("bgeo");
+        std::fs::write(dir.path().join("a.bgeo"), bgeo_bytes).expect("write");
+        let xyz: Vec<u8> = blob()
+            .iter()
+            .flat_map(|p| p.iter().flat_map(|c| c.to_le_bytes()))
+            .collect();
+        std::fs::write(dir.path().join("a.xyz"), xyz).expect("write");
+        let json = serde_json::to_string(&blob()).expect("json");
+        std::fs::write(dir.path().join("a.json"), json).expect("write");
+        let mut meshes = Vec::new();
+        for ext in ["ply", "vtu", "bgeo", "xyz", "json"] {
+            let out = dir.path().join(format!("mesh_{ext}.obj"));
+            run(&args(dir.path().join(format!("a.{ext}")), out.clone())).expect(ext);
+            meshes.push(std::fs::read_to_string(out).expect("read"));
+        }
+        assert!(meshes[0].lines().any(|l| l.starts_with("f ")));
+        assert!(
+            meshes.iter().all(|m| *m == meshes[0]),
+            "the formats disagree"
+        );
+    }
+
+    #[test]
+    fn refuses_unknown_extensions_and_writing_over_its_input() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let frames = dir.path().join("frames");
+        std::fs::create_dir(&frames).expect("mkdir");
+        let input = frames.join("frame_00000.ply");
+        write_frame(&input, &blob());
+        let before = std::fs::read(&input).expect("read");
+        let stl = dir.path().join("mesh.stl");
+        let e = format!(
+            "{:#}",
+            run(&args(input.clone(), stl.clone())).expect_err("stl")
+        );
+        assert!(e.contains(".stl") && e.contains(".vtu"), "{e}");
+        assert!(!stl.exists(), "a folder named mesh.stl was made");
+        for out in [
+            input.clone(),
+            frames.clone(),
+            frames.join("."),
+            frames.clone().join("..").join("frames"),
+        ] {
+            let source = if out.is_dir() {
+                frames.clone()
+            } else {
+                input.clone()
+            };
+            let e = format!("{:#}", run(&args(source, out.clone())).expect_err("self"));
+            assert!(e.contains("input"), "{}: {e}", out.display());
+        }
+        // One file into its own folder: the .ply mesh would replace it.
+        let mut one = args(input.clone(), frames.clone());
+        one.formats = vec![MeshFormat::Ply];
+        assert!(run(&one).is_err());
+        one.formats = vec![MeshFormat::Obj, MeshFormat::Ply];
+        assert!(run(&one).is_err());
+        assert!(
+            !frames.join("frame_00000.obj").exists(),
+            "half an output was written"
+        );
+        assert_eq!(
+            std::fs::read(&input).expect("read"),
+            before,
+            "the input was changed"
+        );
     }
 }
