@@ -1,8 +1,10 @@
 """Checks that a `pour run` output folder opens as it is in Python's common readers.
 
 Usage: python3 tests/check_outputs.py OUT_DIR
-Reads the particle frames with plyfile and meshio, the surface meshes with trimesh and
-meshio, and checks counts against summary.json and that the last mesh is watertight.
+Reads the particle frames with plyfile and meshio, the surface meshes (and the vessel's
+wall) with trimesh and meshio, and checks counts against summary.json and that the last
+mesh and the wall are watertight. VTU/PVD are checked by test_paraview.py, Blender by
+test_blender_import.py.
 """
 import json
 import pathlib
@@ -22,15 +24,17 @@ last = frames[-1]
 ply = plyfile.PlyData.read(str(last))
 v = ply["vertex"]
 names = [p.name for p in v.properties]
-assert names == ["x", "y", "z", "vx", "vy", "vz", "density", "pressure"], names
+assert names == ["x", "y", "z", "vx", "vy", "vz", "density", "pressure", "id"], names
+assert sorted(v["id"]) == list(range(len(v)))
 assert len(v) == summary["particle_count"]
 points = meshio.read(str(last)).points
 assert points.shape == (summary["particle_count"], 3)
 assert np.isfinite(points).all()
 
-meshes = sorted((out / "surface").glob("frame_*.obj"))
+meshes = sorted((out / "surface").glob("frame_*.ply"))
 assert len(meshes) == summary["frames"]
-for path in [meshes[-1], meshes[-1].with_suffix(".ply")]:
+last_meshes = [meshes[-1]] + [p for p in [meshes[-1].with_suffix(".obj")] if p.exists()]
+for path in last_meshes + [out / "solids" / "vessel.ply"]:
     mesh = trimesh.load(str(path), force="mesh", process=False)
     assert len(mesh.faces) > 0, path
     # Welded meshes: trimesh's own merge must not change the vertex count.

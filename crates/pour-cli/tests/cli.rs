@@ -69,7 +69,8 @@ fn run_writes_frames_and_summary() {
         for prop in ["x", "y", "z", "vx", "vy", "vz", "density", "pressure"] {
             assert!(header.contains(&format!("property float {prop}\n")));
         }
-        assert_eq!(bytes.len() - header_end, 300 * 8 * 4);
+        assert!(header.contains("property uint id\n"));
+        assert_eq!(bytes.len() - header_end, 300 * 9 * 4);
     }
     assert!(!out.join("particles/frame_00005.ply").exists());
     let summary: serde_json::Value =
@@ -255,13 +256,13 @@ fn a_diverging_run_stops_and_says_where() {
     // Frames written before the failure are whole; no partial file is left anywhere.
     for (name, bytes) in tree(&out) {
         assert!(!name.contains("partial"), "left {name}");
-        if name.starts_with("particles/") {
+        if name.starts_with("particles/") && name.ends_with(".ply") {
             let header_end = bytes
                 .windows(11)
                 .position(|w| w == b"end_header\n")
                 .unwrap()
                 + 11;
-            assert_eq!((bytes.len() - header_end) % 32, 0);
+            assert_eq!((bytes.len() - header_end) % 36, 0);
         }
     }
 }

@@ -64,14 +64,19 @@ fn run_writes_every_output_and_render_redoes_the_pictures() {
         out.to_str().unwrap(),
         "--particles",
         "500",
+        "--formats",
+        "vtu,ply,obj,bgeo",
     ]);
     let log = String::from_utf8_lossy(&o.stderr);
     let frames = 8; // 0.5 s at 14 fps: frames 0..=7
     for f in 0..frames {
         for file in [
             format!("particles/frame_{f:05}.ply"),
+            format!("particles/frame_{f:05}.vtu"),
+            format!("particles/frame_{f:05}.bgeo"),
             format!("surface/frame_{f:05}.obj"),
             format!("surface/frame_{f:05}.ply"),
+            format!("surface/frame_{f:05}.vtu"),
         ] {
             assert!(out.join(&file).exists(), "missing {file}");
         }
@@ -87,6 +92,18 @@ fn run_writes_every_output_and_render_redoes_the_pictures() {
         w >= 6 * 320 && h >= 240 && w > 4 * h,
         "contact sheet {w}x{h}"
     );
+    for file in [
+        "particles.pvd",
+        "particles.vtu.series",
+        "surface.pvd",
+        "solids.pvd",
+        "solids/poses.json",
+        "solids/vessel.vtu",
+        "solids/vessel.ply",
+        "solids/vessel.obj",
+    ] {
+        assert!(out.join(file).is_file(), "missing {file}");
+    }
     // ffmpeg is optional and the log says which way it went.
     assert!(log.contains("pour.mp4"), "{log}");
     // A mesh file opens as OBJ: vertices, normals and faces.
