@@ -67,7 +67,7 @@ pub fn run(args: &OrderArgs) -> anyhow::Result<()> {
         for _ in 0..args.reps {
             for (t, p) in pools.iter().enumerate() {
                 for (o, &(_, order)) in orders.iter().enumerate() {
-                    let mut sim = Simulation::new(scene.clone());
+                    let mut sim = Simulation::new(scene.clone()).expect("a checked scene");
                     particles = sim.particles().len();
                     anyhow::ensure!(sim.permute_particles(&shuffled(particles)));
                     sim.set_particle_order(order);

@@ -82,7 +82,7 @@ pub fn run(args: &PaperStepArgs) -> anyhow::Result<()> {
             // (the block falls and compresses, which changes the cost of a step). The
             // last one is dropped first, so that the peak RSS is that of one simulation.
             slot = None;
-            let sim = slot.insert(Simulation::new(scene.clone()));
+            let sim = slot.insert(Simulation::new(scene.clone()).expect("a checked scene"));
             for _ in 0..WARM_UP_STEPS {
                 pools[pools.len() - 1].install(|| sim.step(f64::INFINITY))?;
             }

@@ -59,7 +59,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     for &n in &args.sizes {
         let scene = block_scene(n)?;
         let h = scene.liquid.params.support_radius_m();
-        let mut sim = Simulation::new(scene);
+        let mut sim = Simulation::new(scene)?;
         // Let the block start to settle so the neighbourhoods are not a perfect lattice.
         for _ in 0..5 {
             sim.step(f64::INFINITY)?;

@@ -127,7 +127,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         out.display()
     ));
     let fps = scene.fps;
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene)?;
     let started = Instant::now();
     let mut sim_wall = 0.0;
     for frame in 0..=frames {

@@ -6,7 +6,7 @@ fn main() {
         .map(|s| s.parse().unwrap())
         .unwrap_or(5);
     let scene = pour_sph::scene::Scene::built_in(&name, &Default::default()).unwrap();
-    let mut sim = pour_sph::simulation::Simulation::new(scene);
+    let mut sim = pour_sph::simulation::Simulation::new(scene).unwrap();
     let t0 = std::time::Instant::now();
     for f in 1..=secs * 2 {
         sim.advance_to(f as f64 * 0.5).unwrap();

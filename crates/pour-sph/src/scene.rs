@@ -6,6 +6,7 @@
 //! returns a [`Scene`] in which every default is filled in and every value checked, so a
 //! scene that loads can run.
 
+mod check_built;
 mod liquid;
 mod raw;
 mod validate;

@@ -202,8 +202,30 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Sets up `scene`: blocks placed, emitters ready, walls lined, time zero.
-    pub fn new(scene: Scene) -> Self {
+    /// Sets up `scene`: blocks placed, emitters ready, walls lined, time zero. The scene
+    /// is checked first ([`Scene::validate`]): a scene built or changed in code that a
+    /// scene file could not hold is refused with the field that is wrong.
+    ///
+    /// ```
+    /// use pour_sph::scene::{Overrides, Scene};
+    /// use pour_sph::simulation::Simulation;
+    ///
+    /// let overrides = Overrides { particles: Some(300), ..Default::default() };
+    /// let mut sim = Simulation::new(Scene::built_in("cube", &overrides)?)?;
+    /// sim.advance_to(0.05)?;
+    /// let p = sim.particles();
+    /// assert_eq!(p.len(), 300);
+    /// // The liquid falls: every particle is below where the block started.
+    /// assert!(p.velocity.iter().all(|v| v.z < 0.0));
+    /// # Ok::<(), pour_sph::Error>(())
+    /// ```
+    pub fn new(scene: Scene) -> Result<Self> {
+        scene.validate()?;
+        Ok(Self::new_checked(scene))
+    }
+
+    /// [`Self::new`] for a scene known to be checked.
+    fn new_checked(scene: Scene) -> Self {
         let model = scene.liquid.params;
         let rho0 = model.rest_density_kg_m3();
         let mut particles = Particles::new(model.particle_mass_kg());

@@ -15,7 +15,7 @@ fn run(name: &str, preset: Preset, particles: usize, duration_s: f64) -> Simulat
     };
     let scene = Scene::built_in(name, &overrides).unwrap();
     let vessel = scene.vessel;
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene).unwrap();
     for frame in 1..=(duration_s * 25.0).round() as usize {
         sim.advance_to(frame as f64 / 25.0)
             .unwrap_or_else(|e| panic!("{name}: {e}"));

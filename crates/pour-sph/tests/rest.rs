@@ -58,7 +58,7 @@ fn run_to_rest(name: &str) {
     let scene = Scene::built_in(name, &overrides).unwrap();
     let vessel = scene.vessel;
     let n = scene.particle_count();
-    let mut sim = Simulation::new(scene.clone());
+    let mut sim = Simulation::new(scene.clone()).unwrap();
     let mut peak_ke: f64 = 0.0;
     // Containment is checked at every frame, not only at the end.
     for frame in 1..=(REST_S as usize * 25) {
@@ -146,7 +146,7 @@ fn liquid_rests_against_the_walls_not_off_them() {
     let scene = Scene::built_in("cube", &overrides).unwrap();
     let vessel = scene.vessel;
     let r = scene.liquid.params.particle_radius_m();
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene).unwrap();
     sim.advance_to(3.0).unwrap();
     let lowest = sim
         .particles()
@@ -169,7 +169,7 @@ fn paper_block_search_runs_and_reports_its_errors() {
         ..Default::default()
     };
     let scene = Scene::built_in("cube", &overrides).unwrap();
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene).unwrap();
     sim.advance_to(1.0).unwrap();
     let stats = sim.neighbor_stats();
     assert!(stats.missed_pairs > 0 && stats.exact_pairs > stats.missed_pairs);
@@ -183,7 +183,7 @@ fn frames_are_written_by_particle_id_after_reordering() {
         ..Default::default()
     };
     let scene = Scene::built_in("cube", &overrides).unwrap();
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene).unwrap();
     sim.advance_to(0.2).unwrap();
     let p = sim.particles();
     let moved =

@@ -336,7 +336,7 @@ fn paper_steps_are_bit_identical_across_thread_counts() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut sim = crate::simulation::Simulation::new(scene.clone());
+            let mut sim = crate::simulation::Simulation::new(scene.clone()).unwrap();
             for _ in 0..3 {
                 sim.step(f64::INFINITY).unwrap();
             }

@@ -94,7 +94,7 @@ pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
     let vessel = scene.vessel;
     let model = scene.liquid.params;
     let started = std::time::Instant::now();
-    let mut sim = Simulation::new(scene);
+    let mut sim = Simulation::new(scene)?;
     sim.advance_to(config.duration_s)?;
     sim.refresh_density()?;
     let wall_time_s = started.elapsed().as_secs_f64();
