@@ -177,7 +177,12 @@ impl Scene {
 
     /// Reads a scene file.
     pub fn from_file(path: &std::path::Path, overrides: &Overrides) -> crate::Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| crate::Error::io(path, e))?;
+        // A scene is a few kilobytes: 16 MiB is far beyond any, and stops `/dev/zero`.
+        let bytes = crate::io::read_limited_to(path, 16 << 20)?;
+        let text = String::from_utf8(bytes).map_err(|e| crate::Error::Parse {
+            file: path.display().to_string(),
+            message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        })?;
         Scene::from_toml(&text, &path.display().to_string(), overrides)
     }
 

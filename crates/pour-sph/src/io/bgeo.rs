@@ -1,7 +1,7 @@
 //! Houdini's classic binary geometry (`.bgeo`, version 5), for point clouds, as Houdini,
 //! partio and splashsurf read and write it.
 //!
-//! Big-endian throughout. A 45-byte header (`Bgeo`, `V`, version 5, then the counts of
+//! Big-endian throughout. A 41-byte header (`Bgeo`, `V`, version 5, then the counts of
 //! points, primitives, point groups, primitive groups, point, vertex, primitive and
 //! detail attributes), the point attribute definitions (u16 name length, name, u16
 //! components, i32 type: 0 float, 1 int, 5 vector; then default values), the points
@@ -232,8 +232,8 @@ mod tests {
 
     #[test]
     fn matches_the_byte_layout_of_houdini_classic_bgeo() {
-        // Two points with one float attribute `density`: 106 bytes, the layout partio and
-        // splashsurf read.
+        // Two points with one float attribute `density`: a 41-byte header, a 19-byte
+        // definition, two 20-byte points and the end bytes, as splashsurf writes it.
         let points = [Vec3::new(1.0, 2.0, 3.0), Vec3::new(-0.5, 0.25, 4.5)];
         let mut bytes = Vec::new();
         write_bgeo(
@@ -246,9 +246,9 @@ mod tests {
             }],
         )
         .unwrap();
-        assert_eq!(bytes.len(), 106);
+        assert_eq!(bytes.len(), 102);
         assert_eq!(&bytes[..9], b"BgeoV\0\0\0\x05");
-        assert_eq!(&bytes[0x2d..0x36], b"\0\x07density");
+        assert_eq!(&bytes[41..50], b"\0\x07density");
         assert_eq!(&bytes[bytes.len() - 2..], &[0x00, 0xff]);
         let back = parse_bgeo(&bytes).unwrap();
         assert_eq!(back.points, points);
@@ -258,7 +258,7 @@ mod tests {
         gz.write_all(&bytes).unwrap();
         let back = parse_bgeo(&gz.finish().unwrap()).unwrap();
         assert_eq!(back.points, points);
-        for cut in [3, 20, 60, 100] {
+        for cut in [3, 20, 60, 90] {
             assert!(parse_bgeo(&bytes[..cut]).is_err(), "cut at {cut}");
         }
     }

@@ -27,9 +27,28 @@ pub fn read_limited(path: &Path) -> Result<Vec<u8>> {
     read_limited_to(path, MAX_INPUT_BYTES)
 }
 
-/// Reads `path` whole, refusing more than `limit` bytes.
+/// Reads `path` whole, refusing more than `limit` bytes, and anything that is not a
+/// regular file (a device such as `/dev/zero` never ends; a folder is not an input).
 pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    let refuse = |message: String| Error::Parse {
+        file: path.display().to_string(),
+        message,
+    };
+    if !meta.is_file() {
+        return Err(refuse(if meta.is_dir() {
+            "is a folder, not a file".into()
+        } else {
+            "is not a regular file (a device or a pipe): not read".into()
+        }));
+    }
+    if meta.len() > limit {
+        return Err(refuse(format!(
+            "{} bytes, more than the {limit} read at most: not read",
+            meta.len()
+        )));
+    }
     let mut bytes = Vec::new();
     file.take(limit + 1)
         .read_to_end(&mut bytes)
@@ -41,4 +60,27 @@ pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
         });
     }
     Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn devices_folders_and_oversized_files_are_refused_without_reading_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = read_limited(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("folder"), "{e}");
+        if Path::new("/dev/zero").exists() {
+            let e = read_limited(Path::new("/dev/zero"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("/dev/zero") && e.contains("regular"), "{e}");
+        }
+        let big = dir.path().join("big.ply");
+        std::fs::write(&big, vec![b'x'; 100]).unwrap();
+        let e = read_limited_to(&big, 99).unwrap_err().to_string();
+        assert!(e.contains("big.ply") && e.contains("100 bytes"), "{e}");
+        assert_eq!(read_limited_to(&big, 100).unwrap().len(), 100);
+    }
 }

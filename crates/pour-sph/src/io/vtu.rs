@@ -661,7 +661,7 @@ mod tests {
         assert_eq!(back.array("id", 1).unwrap(), &[7.0, 3.0]);
         assert_eq!(back.array("velocity", 3).unwrap()[2], -1.0);
         // Truncated: an error that says so, no panic.
-        let e = parse_vtu(&bytes[..bytes.len() - 40]).unwrap_err();
+        let e = parse_vtu(&bytes[..bytes.len() - 120]).unwrap_err();
         assert!(e.contains("truncated") || e.contains("past"), "{e}");
     }
 

@@ -97,6 +97,30 @@ impl SurfaceParams {
 ///
 /// No particles give an empty mesh. Fails if a parameter is invalid, a position is not
 /// finite, or the particles lie too far from the origin for the grid's integer keys.
+///
+/// ```
+/// use pour_sph::math::Vec3;
+/// use pour_sph::surface::{SurfaceParams, reconstruct_surface};
+///
+/// // A ball of particles 2 cm apart, 10 cm across, from any program.
+/// let s = 0.02;
+/// let mut points = Vec::new();
+/// for i in -3..=3 {
+///     for j in -3..=3 {
+///         for k in -3..=3 {
+///             let p = Vec3::new(i as f32, j as f32, k as f32) * s;
+///             if p.length() <= 0.05 {
+///                 points.push(p);
+///             }
+///         }
+///     }
+/// }
+/// let mesh = reconstruct_surface(&points, &SurfaceParams::new(0.5 * s), None)?;
+/// // Closed, facing out, about as big as the particles' volume.
+/// let volume = points.len() as f64 * (s as f64).powi(3);
+/// assert!((mesh.volume() - volume).abs() < 0.3 * volume, "{} vs {volume}", mesh.volume());
+/// # Ok::<(), pour_sph::Error>(())
+/// ```
 pub fn reconstruct_surface(
     positions: &[Vec3],
     params: &SurfaceParams,
