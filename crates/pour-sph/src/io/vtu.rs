@@ -2,9 +2,9 @@
 //! as ParaView, VTK/PyVista and meshio read them.
 //!
 //! Written: little-endian, `header_type="UInt64"`, every array in one raw appended block
-//! (the smallest and fastest form VTK reads), a `TimeValue` field with the simulated
-//! time, and cells (one vertex per particle, or the mesh's triangles) so that every
-//! reader shows the points without a filter.
+//! (the smallest and fastest form VTK reads), Int32 cell indices where they fit, a
+//! `TimeValue` field with the simulated time, and cells (one vertex per particle, or the
+//! mesh's triangles) so that every reader shows the points without a filter.
 //!
 //! Read ([`parse_vtu`]): one piece's `Points` and named point arrays, stored `ascii`,
 //! `binary` (base64, UInt32 or UInt64 headers) or `appended` (raw or base64), Float32 or
@@ -66,9 +66,13 @@ pub fn write_vtu(
             PointArray::U32 { values, .. } => 4 * values.len(),
         })
         .collect();
+    // Int32 indices where they fit (half the bytes of Int64; VTK reads either).
+    let wide = n_cells.saturating_mul(cell_len) > i32::MAX as usize;
+    let index_bytes = if wide { 8 } else { 4 };
+    let index_type = if wide { "Int64" } else { "Int32" };
     sizes.push(12 * n);
-    sizes.push(8 * n_cells * cell_len);
-    sizes.push(8 * n_cells);
+    sizes.push(index_bytes * n_cells * cell_len);
+    sizes.push(index_bytes * n_cells);
     sizes.push(n_cells);
     let mut offsets = Vec::with_capacity(sizes.len());
     let mut at = 0usize;
@@ -137,7 +141,7 @@ pub fn write_vtu(
     )?;
     writeln!(
         w,
-        "      <Cells>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{}\"/>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{}\"/>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{}\"/>\n      </Cells>",
+        "      <Cells>\n        <DataArray type=\"{index_type}\" Name=\"connectivity\" format=\"appended\" offset=\"{}\"/>\n        <DataArray type=\"{index_type}\" Name=\"offsets\" format=\"appended\" offset=\"{}\"/>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{}\"/>\n      </Cells>",
         offsets[k + 1],
         offsets[k + 2],
         offsets[k + 3]
@@ -166,23 +170,37 @@ pub fn write_vtu(
         }
     }
     w.write_all(&(sizes[k + 1] as u64).to_le_bytes())?;
+    let mut index = |i: i64| {
+        if wide {
+            w.write_all(&i.to_le_bytes())
+        } else {
+            w.write_all(&(i as i32).to_le_bytes())
+        }
+    };
     match cells {
         Cells::Vertices => {
             for i in 0..n as i64 {
-                w.write_all(&i.to_le_bytes())?;
+                index(i)?;
             }
         }
         Cells::Triangles(t) => {
             for tri in t {
                 for &i in tri {
-                    w.write_all(&(i as i64).to_le_bytes())?;
+                    index(i as i64)?;
                 }
             }
         }
     }
     w.write_all(&(sizes[k + 2] as u64).to_le_bytes())?;
+    let mut index = |i: i64| {
+        if wide {
+            w.write_all(&i.to_le_bytes())
+        } else {
+            w.write_all(&(i as i32).to_le_bytes())
+        }
+    };
     for c in 1..=n_cells as i64 {
-        w.write_all(&(c * cell_len as i64).to_le_bytes())?;
+        index(c * cell_len as i64)?;
     }
     w.write_all(&(sizes[k + 3] as u64).to_le_bytes())?;
     let cell_type: u8 = match cells {
