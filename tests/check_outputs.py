@@ -34,6 +34,7 @@ assert np.isfinite(points).all()
 meshes = sorted((out / "surface").glob("frame_*.ply"))
 assert len(meshes) == summary["frames"]
 last_meshes = [meshes[-1]] + [p for p in [meshes[-1].with_suffix(".obj")] if p.exists()]
+surface_faces = None
 for path in last_meshes + [out / "solids" / "vessel.ply"]:
     mesh = trimesh.load(str(path), force="mesh", process=False)
     assert len(mesh.faces) > 0, path
@@ -46,4 +47,7 @@ for path in last_meshes + [out / "solids" / "vessel.ply"]:
     assert mesh.volume > 0, f"{path} is inside out"
     m = meshio.read(str(path))
     assert m.cells_dict["triangle"].shape == (len(mesh.faces), 3)
-print(f"python readers: ok ({len(frames)} frames, last mesh {len(mesh.faces)} triangles, volume {mesh.volume:.4f} m^3)")
+    if surface_faces is None:
+        surface_faces, surface_volume = len(mesh.faces), mesh.volume
+print(f"python readers: ok ({len(frames)} frames, last surface {surface_faces} triangles, "
+      f"volume {surface_volume:.4f} m^3; vessel wall closed)")
