@@ -213,8 +213,11 @@ def import_run(run_dir, clear=False):
     for k in range(frames):
         path = mesh_file(surface, f"frame_{k:05}")
         if path is None:
+            if k == 0 and (surface / "frame_00000.vtu").is_file():
+                raise PourImportError(
+                    f"{surface}: only VTU surfaces; run with --formats including ply (or obj)")
             if k == 0:
-                break  # the run wrote no surfaces (or only VTU): nothing to animate
+                break  # the run wrote no surfaces (--no-surface): nothing to animate
             raise PourImportError(f"{surface}/frame_{k:05}.ply: missing (the run has {frames} frames)")
         verts, tris = read_mesh(path)
         obj = make_mesh_object(f"liquid_{k:05}", verts, tris, liquid_col)
