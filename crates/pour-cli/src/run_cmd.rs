@@ -75,13 +75,18 @@ fn parse_neighbors(s: &str) -> Result<NeighborMethod, String> {
     }
 }
 
-/// Loads the scene named or pointed to by `arg`.
+/// Loads the scene named or pointed to by `arg`. A built-in name wins over a file or
+/// folder of that name in the working directory, unless `arg` looks like a path (has a
+/// `/`, or ends in `.toml`): `pour run cube` is the built-in, `pour run ./cube` the file.
 pub fn load_scene(arg: &str, overrides: &Overrides) -> Result<Scene> {
     let is_built_in = pour_sph::scene::BUILT_IN.iter().any(|(n, _)| *n == arg);
-    let path = Path::new(arg);
-    if is_built_in && !path.exists() {
+    let looks_like_path = arg.contains('/')
+        || arg.contains(std::path::MAIN_SEPARATOR)
+        || arg.to_ascii_lowercase().ends_with(".toml");
+    if is_built_in && !looks_like_path {
         return Ok(Scene::built_in(arg, overrides)?);
     }
+    let path = Path::new(arg);
     if !path.exists() {
         anyhow::bail!(
             "scene `{arg}`: no such file, and not a built-in scene ({})",

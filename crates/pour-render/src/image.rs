@@ -163,7 +163,7 @@ impl Image {
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
     pour_sph::io::write_atomic(path, |w| w.write_all(bytes)).map_err(|e| match e {
-        pour_sph::Error::Io { path, source } => Error::io(path, source),
+        pour_sph::Error::Io { path, error } => Error::io(path, error),
         other => Error::io(path, std::io::Error::other(other.to_string())),
     })
 }

@@ -106,6 +106,19 @@ impl StreamEmitter {
         self.emitted
     }
 
+    /// What changes as it emits (emitted count, next layer's time, blocked slots), for
+    /// checkpoints.
+    pub(crate) fn progress(&self) -> (usize, f64, u64) {
+        (self.emitted, self.next_layer_s, self.blocked)
+    }
+
+    /// Restores [`Self::progress`].
+    pub(crate) fn set_progress(&mut self, (emitted, next_layer_s, blocked): (usize, f64, u64)) {
+        self.emitted = emitted;
+        self.next_layer_s = next_layer_s;
+        self.blocked = blocked;
+    }
+
     /// Whether every particle has been emitted.
     pub fn done(&self) -> bool {
         self.emitted >= self.total

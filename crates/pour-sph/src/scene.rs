@@ -7,6 +7,7 @@
 //! scene that loads can run.
 
 mod check_built;
+mod de;
 mod liquid;
 mod raw;
 mod validate;
@@ -20,6 +21,7 @@ use crate::vessel::Vessel;
 use serde::{Deserialize, Serialize};
 
 pub use raw::RawScene;
+pub use validate::{rounded, user_number};
 
 /// The camera of rendered pictures; every field is optional and the renderer frames the
 /// vessel and the pour when a field is not given.
@@ -27,8 +29,10 @@ pub use raw::RawScene;
 #[serde(deny_unknown_fields)]
 pub struct CameraConfig {
     /// Eye position (m).
+    #[serde(default, deserialize_with = "de::vec3_opt")]
     pub position_m: Option<Vec3>,
     /// Point looked at (m).
+    #[serde(default, deserialize_with = "de::vec3_opt")]
     pub target_m: Option<Vec3>,
     /// Vertical field of view (degrees).
     pub fov_deg: Option<f32>,
@@ -153,9 +157,31 @@ pub const BUILT_IN: [(&str, &str); 4] = [
 impl Scene {
     /// Parses and checks the TOML text of a scene; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str, overrides: &Overrides) -> crate::Result<Scene> {
-        let raw: RawScene = toml::from_str(text).map_err(|e| crate::Error::Parse {
+        let syntax = |e: toml::de::Error| crate::Error::Parse {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
+        };
+        let document = toml::Deserializer::parse(text).map_err(syntax)?;
+        // The path of the value that failed (`source[0].count`), in the user's words.
+        let raw: RawScene = serde_path_to_error::deserialize(document).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let line = inner.span().map(|s| {
+                1 + text.as_bytes()[..s.start.min(text.len())]
+                    .iter()
+                    .filter(|&&b| b == b'\n')
+                    .count()
+            });
+            let message = de::humanise(inner.message().trim_end());
+            let at = line.map(|l| format!(" (line {l})")).unwrap_or_default();
+            if path.is_empty() || path == "." {
+                crate::Error::Parse {
+                    file: file.to_string(),
+                    message: format!("{message}{at}"),
+                }
+            } else {
+                crate::Error::invalid(file, path, format!("{message}{at}"))
+            }
         })?;
         validate::resolve(raw, file, overrides)
     }

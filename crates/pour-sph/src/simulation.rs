@@ -22,6 +22,8 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+mod checkpoint;
+
 /// Figures gathered while running.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -199,6 +201,46 @@ pub struct Simulation {
     particle_order: ParticleOrder,
     time_s: f64,
     stats: RunStats,
+    watchdog: Watchdog,
+}
+
+/// What a stable run of a scene can do, to stop one that is not (instead of writing
+/// frames of particles kilometres away and saying "done").
+#[derive(Clone, Copy, Debug)]
+struct Watchdog {
+    /// No particle of a stable run moves faster (m/s): four times the speed of a fall
+    /// from the domain's top plus the fastest source, and 1 m/s.
+    max_speed_m_s: Real,
+    /// No particle leaves this box (the domain grown by a support radius).
+    bounds: crate::math::Aabb,
+}
+
+impl Watchdog {
+    fn of(scene: &Scene) -> Self {
+        let model = &scene.liquid.params;
+        let g = match model {
+            LiquidModel::Paper(p) => p.gravity_m_s2,
+            LiquidModel::Dfsph(p) => p.gravity_m_s2,
+        };
+        let b = scene.domain.bounds;
+        let fall = (2.0 * g * (b.max.z - b.min.z)).max(0.0).sqrt();
+        let source = scene
+            .sources
+            .iter()
+            .map(|s| match s {
+                Source::Block { velocity_m_s, .. } => velocity_m_s.length(),
+                Source::Stream(spec) => spec.speed_m_s,
+            })
+            .fold(0.0, Real::max);
+        let h = Vec3::splat(model.support_radius_m());
+        Self {
+            max_speed_m_s: 4.0 * (fall + source) + 1.0,
+            bounds: crate::math::Aabb {
+                min: b.min - h,
+                max: b.max + h,
+            },
+        }
+    }
 }
 
 impl Simulation {
@@ -286,6 +328,7 @@ impl Simulation {
             reorder_order: Vec::with_capacity(scene.particle_count()),
             morton_keys: Vec::new(),
             particle_order: ParticleOrder::default(),
+            watchdog: Watchdog::of(&scene),
             scene,
             particles,
             search,
@@ -390,6 +433,67 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+
+    /// The parameter most likely to blame for an unstable run, in words: an explicit
+    /// viscosity or pressure term whose stability limit the time steps exceeded.
+    fn likely_cause(&self) -> String {
+        let dt = self.stats.max_time_step_s.max(0.0);
+        let fixed = self.scene.time_step_s.is_some();
+        let step_hint = if fixed {
+            "lower time_step_s"
+        } else {
+            "lower liquid.params.max_time_step_s"
+        };
+        let n = |x: f64| crate::scene::user_number(x);
+        let r = |x: f64| crate::scene::rounded(x);
+        match &self.scene.liquid.params {
+            LiquidModel::Paper(p) => {
+                let h = p.support_radius_m as f64;
+                // Explicit viscosity: Δt < h² ρ0 / (8 μ).
+                let visc = h * h * p.rest_density_kg_m3 as f64
+                    / (8.0 * p.viscosity_pa_s.max(1e-12) as f64);
+                // Pressure waves: Δt < 0.4 h / c with c = √K.
+                let sound = 0.4 * h / (p.gas_stiffness.max(1e-12) as f64).sqrt();
+                if dt > visc {
+                    format!(
+                        "Likely cause: liquid.params.viscosity_pa_s = {} needs steps below {} s for the explicit viscosity, and the steps were up to {} s: lower the viscosity or {step_hint}",
+                        n(p.viscosity_pa_s as f64),
+                        r(visc),
+                        r(dt)
+                    )
+                } else if dt > sound {
+                    format!(
+                        "Likely cause: liquid.params.gas_stiffness = {} needs steps below {} s (sound speed √K), and the steps were up to {} s: lower the stiffness or {step_hint}",
+                        n(p.gas_stiffness as f64),
+                        r(sound),
+                        r(dt)
+                    )
+                } else {
+                    format!(
+                        "Likely cause: the time step ({} s) is too large for the forces: {step_hint}",
+                        r(dt)
+                    )
+                }
+            }
+            LiquidModel::Dfsph(p) => {
+                let h = p.support_radius_m() as f64;
+                let visc = h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64);
+                if dt > visc {
+                    format!(
+                        "Likely cause: liquid.params.kinematic_viscosity_m2_s = {} needs steps below {} s for the explicit viscosity, and the steps were up to {} s: lower the viscosity or {step_hint}",
+                        n(p.kinematic_viscosity_m2_s as f64),
+                        r(visc),
+                        r(dt)
+                    )
+                } else {
+                    format!(
+                        "Likely cause: the time step ({} s) is too large for the forces: {step_hint}",
+                        r(dt)
+                    )
+                }
+            }
+        }
     }
 
     fn diverged(&self, message: impl Into<String>) -> Error {
@@ -504,6 +608,33 @@ impl Simulation {
             return Err(self.diverged(format!(
                 "particle {i} has a non-finite state (x = {:?}, v = {:?}, ρ = {}): the time step is too large for the forces",
                 p.position[i], p.velocity_half[i], p.density[i]
+            )));
+        }
+        let dog = self.watchdog;
+        let limit2 = dog.max_speed_m_s * dog.max_speed_m_s;
+        let wild = (0..p.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .find_first(|&i| {
+                let x = p.position[i];
+                p.velocity_half[i].length_squared() > limit2
+                    || x.cmplt(dog.bounds.min).any()
+                    || x.cmpgt(dog.bounds.max).any()
+            });
+        if let Some(i) = wild {
+            let (x, v) = (p.position[i], p.velocity_half[i].length());
+            let what = if v * v > limit2 {
+                format!(
+                    "particle {i} moves at {} m/s, far above the {} m/s this scene can produce (four times a fall from the domain's top plus the sources' speed)",
+                    crate::scene::user_number(v as f64),
+                    crate::scene::user_number(dog.max_speed_m_s as f64)
+                )
+            } else {
+                format!("particle {i} left the domain (at {x:.3} m)")
+            };
+            return Err(self.diverged(format!(
+                "{what}: the run is unstable. {}",
+                self.likely_cause()
             )));
         }
         // The max only: a mean would need a deterministic (allocating) sum every step.

@@ -50,17 +50,19 @@ fn overlay<T: Serialize + DeserializeOwned>(
             table.insert(key.clone(), value.clone());
         }
     }
-    toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            let field = overrides
-                .into_iter()
-                .flat_map(|o| o.keys())
-                .find(|k| e.message().contains(k.as_str()))
-                .map(|k| format!("liquid.params.{k}"))
-                .unwrap_or_else(|| "liquid.params".to_string());
-            Error::invalid(c.file, field, e.message().trim_end().to_string())
-        })
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path.is_empty() || path == "." {
+            "liquid.params".to_string()
+        } else {
+            format!("liquid.params.{path}")
+        };
+        Error::invalid(
+            c.file,
+            field,
+            super::de::humanise(e.inner().message().trim_end()),
+        )
+    })
 }
 
 fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {

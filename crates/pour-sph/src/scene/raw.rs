@@ -50,15 +50,7 @@ pub struct RawLiquid {
     pub params: Option<toml::Table>,
 }
 
-/// A colour by name or by value.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
-pub enum RawColour {
-    /// `red-wine` or `water`.
-    Named(String),
-    /// Linear RGB, each in 0..1.
-    Rgb([f32; 3]),
-}
+pub use super::de::RawColour;
 
 /// `[vessel]`.
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -79,6 +71,7 @@ pub struct RawVessel {
     /// Wall thickness; default 0.03 m.
     pub wall_thickness_m: Option<f32>,
     /// Centre of the outside bottom; default the origin.
+    #[serde(default, deserialize_with = "super::de::exact3_opt")]
     pub position_m: Option<[f32; 3]>,
     /// Fixed-particle spacing; default 0.012 m.
     pub fixed_particle_spacing_m: Option<f32>,
@@ -86,9 +79,8 @@ pub struct RawVessel {
     pub fixed_particle_radius_m: Option<f32>,
 }
 
-/// `[[source]]`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+/// `[[source]]`: a block or a stream, by `kind`.
+#[derive(Clone, Debug)]
 pub enum RawSource {
     /// A block at rest.
     Block {
@@ -118,6 +110,96 @@ pub enum RawSource {
         /// Particles in all; default 2000.
         count: Option<usize>,
     },
+}
+
+/// Every field a `[[source]]` table may have, read as one flat table so that a wrong
+/// value is reported with its own path (`source[0].count`), then sorted by `kind`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SourceFields {
+    kind: Option<String>,
+    #[serde(default, deserialize_with = "super::de::exact3_opt")]
+    center_m: Option<[f32; 3]>,
+    count: Option<usize>,
+    spacing_m: Option<f32>,
+    #[serde(default, deserialize_with = "super::de::exact3_opt")]
+    velocity_m_s: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "super::de::exact3_opt")]
+    position_m: Option<[f32; 3]>,
+    #[serde(default, deserialize_with = "super::de::exact3_opt")]
+    direction: Option<[f32; 3]>,
+    speed_m_s: Option<f32>,
+    radius_m: Option<f32>,
+    rate_per_s: Option<f32>,
+    start_s: Option<f32>,
+}
+
+impl<'de> Deserialize<'de> for RawSource {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let f = SourceFields::deserialize(d)?;
+        let stray = |names: &[(&str, bool)], kind: &str| -> Result<(), D::Error> {
+            match names.iter().find(|(_, set)| *set) {
+                Some((name, _)) => Err(D::Error::custom(format!(
+                    "`{name}` is not a field of a {kind} source"
+                ))),
+                None => Ok(()),
+            }
+        };
+        let need = |v: Option<f32>, name: &str| {
+            v.ok_or_else(|| D::Error::custom(format!("missing field `{name}` (a stream needs it)")))
+        };
+        match f.kind.as_deref() {
+            Some("block") => {
+                stray(
+                    &[
+                        ("position_m", f.position_m.is_some()),
+                        ("direction", f.direction.is_some()),
+                        ("speed_m_s", f.speed_m_s.is_some()),
+                        ("radius_m", f.radius_m.is_some()),
+                        ("rate_per_s", f.rate_per_s.is_some()),
+                        ("start_s", f.start_s.is_some()),
+                    ],
+                    "block",
+                )?;
+                Ok(RawSource::Block {
+                    center_m: f.center_m.ok_or_else(|| {
+                        D::Error::custom("missing field `center_m` (a block needs it)")
+                    })?,
+                    count: f.count,
+                    spacing_m: f.spacing_m,
+                    velocity_m_s: f.velocity_m_s,
+                })
+            }
+            Some("stream") => {
+                stray(
+                    &[
+                        ("center_m", f.center_m.is_some()),
+                        ("spacing_m", f.spacing_m.is_some()),
+                        ("velocity_m_s", f.velocity_m_s.is_some()),
+                    ],
+                    "stream",
+                )?;
+                Ok(RawSource::Stream {
+                    position_m: f.position_m.ok_or_else(|| {
+                        D::Error::custom("missing field `position_m` (a stream needs it)")
+                    })?,
+                    direction: f.direction,
+                    speed_m_s: need(f.speed_m_s, "speed_m_s")?,
+                    radius_m: need(f.radius_m, "radius_m")?,
+                    rate_per_s: f.rate_per_s,
+                    start_s: f.start_s,
+                    count: f.count,
+                })
+            }
+            Some(other) => Err(D::Error::custom(format!(
+                "unknown kind `{other}`: expected \"block\" or \"stream\""
+            ))),
+            None => Err(D::Error::custom(
+                "missing field `kind`: expected \"block\" or \"stream\"",
+            )),
+        }
+    }
 }
 
 /// `[domain]`.

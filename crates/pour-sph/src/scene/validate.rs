@@ -10,6 +10,10 @@ use crate::preset::{LiquidModel, PaperParams, PressureSolver};
 use crate::vessel::{Vessel, VesselShape};
 use crate::{Error, Result};
 
+/// A fixed time step that needs more steps than this for the run is refused: it would
+/// take days, and is almost always a typo.
+pub const MAX_FIXED_STEPS: f64 = 1.0e7;
+
 /// More particles than this are refused (memory and sense).
 pub const MAX_PARTICLES: usize = 50_000_000;
 
@@ -22,7 +26,8 @@ impl Checker<'_> {
         Error::invalid(self.file, field, message)
     }
 
-    /// A finite value in `[lo, hi]`.
+    /// A finite value in `[lo, hi]`. A bound is met within f32 rounding, so that the
+    /// documented bounds can be entered (`1e-4` as f32 is 9.99999975e-5).
     pub(super) fn range<T: Into<f64> + Copy>(
         &self,
         field: &str,
@@ -32,10 +37,15 @@ impl Checker<'_> {
         unit: &str,
     ) -> Result<T> {
         let x: f64 = v.into();
-        if !x.is_finite() || x < lo || x > hi {
+        if !x.is_finite() || x < lo - slack(lo) || x > hi + slack(hi) {
             return Err(self.err(
                 field,
-                format!("{x} is out of range: expected a value from {lo} to {hi} {unit}"),
+                format!(
+                    "{} is out of range: expected a value from {} to {} {unit}",
+                    user_number(x),
+                    rounded(lo),
+                    rounded(hi)
+                ),
             ));
         }
         Ok(v)
@@ -50,10 +60,14 @@ impl Checker<'_> {
         unit: &str,
     ) -> Result<T> {
         let x: f64 = v.into();
-        if !x.is_finite() || x <= 0.0 || x > hi {
+        if !x.is_finite() || x <= 0.0 || x > hi + slack(hi) {
             return Err(self.err(
                 field,
-                format!("{x} is not allowed: expected a value above 0 and at most {hi} {unit}"),
+                format!(
+                    "{} is not allowed: expected a value above 0 and at most {} {unit}",
+                    user_number(x),
+                    rounded(hi)
+                ),
             ));
         }
         Ok(v)
@@ -71,6 +85,36 @@ impl Checker<'_> {
     }
 }
 
+/// How far past a bound an f32 value may lie from rounding alone.
+fn slack(bound: f64) -> f64 {
+    bound.abs() * 1.2e-7
+}
+
+/// A value as the user wrote it: an f32 read from a file prints as its shortest form
+/// (`0.03`, not 0.029999999329447746).
+pub fn user_number(x: f64) -> String {
+    let f = x as f32;
+    if f as f64 == x && f.is_finite() {
+        format!("{f}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// A computed bound to four significant digits (`0.05429`, `10000`).
+pub fn rounded(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Fills in defaults, applies `overrides`, and checks everything.
 pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene> {
     let c = Checker { file };
@@ -81,14 +125,26 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
     }
     let spacing = params.rest_spacing_m();
 
-    let duration_s = c.positive(
-        "duration_s",
+    // A value from the command line is blamed on its flag.
+    let cli = Checker {
+        file: "<command line>",
+    };
+    let (dc, dfield) = match overrides.duration_s {
+        Some(_) => (&cli, "--duration"),
+        None => (&c, "duration_s"),
+    };
+    let duration_s = dc.positive(
+        dfield,
         overrides.duration_s.or(raw.duration_s).unwrap_or(5.0),
         86_400.0,
         "s",
     )?;
-    let fps = c.positive(
-        "fps",
+    let (fc, ffield) = match overrides.fps {
+        Some(_) => (&cli, "--fps"),
+        None => (&c, "fps"),
+    };
+    let fps = fc.positive(
+        ffield,
         overrides.fps.or(raw.fps).unwrap_or(25.0),
         1000.0,
         "frames per second",
@@ -193,6 +249,35 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         };
         assigned += count;
         sources.push(resolve_source(&c, k, s, count, spacing)?);
+    }
+    for (k, s) in sources.iter().enumerate() {
+        if let Source::Stream(spec) = s
+            && spec.start_s as f64 >= duration_s
+        {
+            return Err(c.err(
+                &format!("source[{k}].start_s"),
+                format!(
+                    "{} s is not before the end of the run ({} s): the stream would never open",
+                    user_number(spec.start_s as f64),
+                    user_number(duration_s)
+                ),
+            ));
+        }
+    }
+    if let Some(dt) = time_step_s {
+        // In the user's decimal value of the step, not its f32 rounding.
+        let dt_user = user_number(dt as f64).parse::<f64>().unwrap_or(dt as f64);
+        let steps = (duration_s / dt_user).ceil();
+        if steps > MAX_FIXED_STEPS {
+            return Err(c.err(
+                "time_step_s",
+                format!(
+                    "{} s over {} s is {steps:.0} steps, more than {MAX_FIXED_STEPS:.0}: choose a larger step, or leave it out for the adaptive one",
+                    user_number(dt as f64),
+                    user_number(duration_s)
+                ),
+            ));
+        }
     }
     let total = sources.iter().map(Source::count).sum::<usize>();
     let count_field = if overrides.particles.is_some() {
@@ -537,7 +622,7 @@ fn resolve_source(
                 return Err(c.err(&f("direction"), "expected a non-zero vector"));
             }
             let speed = c.positive(&f("speed_m_s"), *speed_m_s, 100.0, "m/s")?;
-            let radius = c.range(&f("radius_m"), *radius_m, 0.0, 10.0, "m")?;
+            let radius = c.positive(&f("radius_m"), *radius_m, 10.0, "m")?;
             let start = c.range(&f("start_s"), start_s.unwrap_or(0.0), 0.0, 86_400.0, "s")?;
             let spec = StreamSpec {
                 position_m: c.vec(&f("position_m"), *position_m, 1.0e4)?,

@@ -221,6 +221,17 @@ impl Dfsph {
         }
     }
 
+    /// The state one step hands to the next (the warm starts of both solves), for
+    /// checkpoints: everything else is recomputed from the particles every step.
+    pub(crate) fn warm_starts_mut(&mut self) -> [&mut Vec<Real>; 2] {
+        [&mut self.kappa_density, &mut self.kappa_divergence]
+    }
+
+    /// [`Self::warm_starts_mut`], to read.
+    pub(crate) fn warm_starts(&self) -> [&Vec<Real>; 2] {
+        [&self.kappa_density, &self.kappa_divergence]
+    }
+
     fn resize(&mut self, n: usize) {
         if self.alpha.len() != n {
             self.alpha.resize(n, 0.0);

@@ -1,0 +1,244 @@
+//! Checkpoints: the whole state a run carries from one step to the next, written so that
+//! a run resumed from it continues bit for bit as if it had never stopped.
+//!
+//! What is saved: the particles (every array, in memory order, since sums run in that
+//! order), the simulated time and the run's figures (the step count sets the memory
+//! reordering's cadence), each stream emitter's progress, and the DFSPH warm starts.
+//! Everything else (neighbour grids, densities, factors, pairs) is recomputed from these
+//! at the start of every step. The scene is stored too, and a checkpoint only loads into
+//! the same scene.
+//!
+//! Layout: the line `pour checkpoint 1`, one line of JSON (the small state and the
+//! array lengths), then the arrays as little-endian f32 (vectors as x y z) and u32.
+
+use super::{Simulation, Solver};
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+
+const MAGIC: &[u8] = b"pour checkpoint 1\n";
+
+#[derive(Serialize, Deserialize)]
+struct Header {
+    scene: Scene,
+    time_s: f64,
+    stats: super::RunStats,
+    emitters: Vec<(usize, f64, u64)>,
+    particles: usize,
+    mass_kg: f32,
+    warm_starts: [usize; 2],
+}
+
+fn put_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
+    for x in v {
+        for c in x.to_array() {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+}
+
+fn put_f32(out: &mut Vec<u8>, v: &[f32]) {
+    for x in v {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+}
+
+/// Reads arrays back in order, failing on a short file.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> std::result::Result<&[u8], String> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
+        let end = end.ok_or("the file ends early (truncated checkpoint)")?;
+        let s = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+
+    fn f32s(&mut self, n: usize) -> std::result::Result<Vec<f32>, String> {
+        let b = self.take(n.checked_mul(4).ok_or("too many values")?)?;
+        Ok(b.chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
+    }
+
+    fn vec3s(&mut self, n: usize) -> std::result::Result<Vec<Vec3>, String> {
+        let v = self.f32s(n.checked_mul(3).ok_or("too many values")?)?;
+        Ok(v.chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect())
+    }
+
+    fn u32s(&mut self, n: usize) -> std::result::Result<Vec<u32>, String> {
+        let b = self.take(n.checked_mul(4).ok_or("too many values")?)?;
+        Ok(b.chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
+    }
+}
+
+impl Simulation {
+    /// The state of the run as checkpoint bytes (see the module documentation).
+    pub fn checkpoint(&self) -> Vec<u8> {
+        let p = &self.particles;
+        let warm: [&[f32]; 2] = match &self.solver {
+            Solver::Dfsph(d, _) => {
+                let [a, b] = d.warm_starts();
+                [a.as_slice(), b.as_slice()]
+            }
+            Solver::Paper(_) => [&[], &[]],
+        };
+        let header = Header {
+            scene: self.scene.clone(),
+            time_s: self.time_s,
+            stats: self.stats,
+            emitters: self.emitters.iter().map(|e| e.progress()).collect(),
+            particles: p.len(),
+            mass_kg: p.mass_kg,
+            warm_starts: [warm[0].len(), warm[1].len()],
+        };
+        let mut out = MAGIC.to_vec();
+        // Serialising plain data to a Vec cannot fail.
+        out.extend(serde_json::to_vec(&header).unwrap_or_default());
+        out.push(b'\n');
+        for v in [
+            &p.position,
+            &p.velocity,
+            &p.velocity_half,
+            &p.acceleration,
+            &p.normal,
+        ] {
+            put_vec3(&mut out, v);
+        }
+        put_f32(&mut out, &p.density);
+        put_f32(&mut out, &p.pressure);
+        for id in &p.id {
+            out.extend_from_slice(&id.to_le_bytes());
+        }
+        put_f32(&mut out, warm[0]);
+        put_f32(&mut out, warm[1]);
+        out
+    }
+
+    /// The simulation of `scene` in the state of `bytes` (from [`Self::checkpoint`] of a
+    /// run of the same scene); `file` names the checkpoint in errors.
+    pub fn from_checkpoint(scene: Scene, bytes: &[u8], file: &str) -> Result<Simulation> {
+        let bad = |message: String| Error::Parse {
+            file: file.to_string(),
+            message,
+        };
+        let rest = bytes
+            .strip_prefix(MAGIC)
+            .ok_or_else(|| bad("not a pour checkpoint".into()))?;
+        let line_end = rest
+            .iter()
+            .position(|&b| b == b'\n')
+            .ok_or_else(|| bad("the header is not complete (truncated checkpoint)".into()))?;
+        let header: Header = serde_json::from_slice(&rest[..line_end])
+            .map_err(|e| bad(format!("the header is damaged: {e}")))?;
+        if header.scene != scene {
+            return Err(bad(
+                "it belongs to another scene than the run's (the scene changed since)".into(),
+            ));
+        }
+        let mut sim = Simulation::new(scene)?;
+        if header.emitters.len() != sim.emitters.len() {
+            return Err(bad("its emitters do not match the scene's".into()));
+        }
+        let n = header.particles;
+        let mut r = Reader {
+            bytes: &rest[line_end + 1..],
+            at: 0,
+        };
+        let read = |r: &mut Reader| -> std::result::Result<_, String> {
+            let vectors = [
+                r.vec3s(n)?,
+                r.vec3s(n)?,
+                r.vec3s(n)?,
+                r.vec3s(n)?,
+                r.vec3s(n)?,
+            ];
+            let scalars = [r.f32s(n)?, r.f32s(n)?];
+            let id = r.u32s(n)?;
+            let warm = [
+                r.f32s(header.warm_starts[0])?,
+                r.f32s(header.warm_starts[1])?,
+            ];
+            Ok((vectors, scalars, id, warm))
+        };
+        let (vectors, scalars, id, warm) = read(&mut r).map_err(bad)?;
+        if r.at != r.bytes.len() {
+            return Err(bad("it has bytes after its last array".into()));
+        }
+        let p = &mut sim.particles;
+        let [position, velocity, velocity_half, acceleration, normal] = vectors;
+        let [density, pressure] = scalars;
+        p.mass_kg = header.mass_kg;
+        (p.position, p.velocity, p.velocity_half) = (position, velocity, velocity_half);
+        (p.acceleration, p.normal) = (acceleration, normal);
+        (p.density, p.pressure, p.id) = (density, pressure, id);
+        for (e, progress) in sim.emitters.iter_mut().zip(&header.emitters) {
+            e.set_progress(*progress);
+        }
+        if let Solver::Dfsph(d, _) = &mut sim.solver {
+            let [a, b] = d.warm_starts_mut();
+            let [wa, wb] = warm;
+            (*a, *b) = (wa, wb);
+        }
+        sim.time_s = header.time_s;
+        sim.stats = header.stats;
+        if !sim.search.update(&sim.particles.position) {
+            return Err(bad("its positions are not finite".into()));
+        }
+        Ok(sim)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Overrides;
+
+    /// A run stopped at 0.2 s, checkpointed and restored, then run to 0.4 s, ends with
+    /// the same bytes as the run that never stopped, for the paper preset and DFSPH with
+    /// a stream (emitters and warm starts in flight).
+    #[test]
+    fn a_restored_run_continues_bit_for_bit() {
+        for (name, preset) in [
+            ("glass", crate::preset::Preset::Paper),
+            ("glass", crate::preset::Preset::Water),
+            ("cube", crate::preset::Preset::Water),
+        ] {
+            let o = Overrides {
+                particles: Some(400),
+                preset: Some(preset),
+                ..Default::default()
+            };
+            let scene = Scene::built_in(name, &o).unwrap();
+            // Runs advance frame by frame, so the straight run stops at 0.2 s too.
+            let mut straight = Simulation::new(scene.clone()).unwrap();
+            straight.advance_to(0.2).unwrap();
+            straight.advance_to(0.4).unwrap();
+            let mut first = Simulation::new(scene.clone()).unwrap();
+            first.advance_to(0.2).unwrap();
+            let bytes = first.checkpoint();
+            drop(first);
+            let mut resumed = Simulation::from_checkpoint(scene.clone(), &bytes, "ck").unwrap();
+            resumed.advance_to(0.4).unwrap();
+            assert!(resumed.particles().len() > 0);
+            let same = resumed.checkpoint() == straight.checkpoint();
+            assert!(same, "{name} {preset:?}: the resumed run differs");
+            // A damaged or foreign checkpoint is an error, not a panic.
+            for cut in [0, 10, bytes.len() / 2, bytes.len() - 1] {
+                assert!(Simulation::from_checkpoint(scene.clone(), &bytes[..cut], "ck").is_err());
+            }
+            let mut other = scene.clone();
+            other.duration_s += 1.0;
+            assert!(Simulation::from_checkpoint(other, &bytes, "ck").is_err());
+        }
+    }
+}
