@@ -229,7 +229,7 @@ mod tests {
             drop(first);
             let mut resumed = Simulation::from_checkpoint(scene.clone(), &bytes, "ck").unwrap();
             resumed.advance_to(0.4).unwrap();
-            assert!(resumed.particles().len() > 0);
+            assert!(!resumed.particles().is_empty());
             let same = resumed.checkpoint() == straight.checkpoint();
             assert!(same, "{name} {preset:?}: the resumed run differs");
             // A damaged or foreign checkpoint is an error, not a panic.
