@@ -7,6 +7,9 @@
 //! owned by a neighbouring block refers to it by (neighbour direction, edge id), and the
 //! reference is resolved once every block's vertices are numbered. Blocks are numbered in
 //! ascending key order, so the mesh does not depend on how the work was scheduled.
+//!
+//! A vertex is kept at least [`EDGE_T_MIN`] of its edge away from the edge's ends, so no
+//! two vertices coincide, even where the field is exactly zero on grid points (on a wall).
 
 use super::field::{BLOCK_CELLS, BLOCK_POINTS, block_coords, block_key};
 use super::tables::{CASES, EDGE_GRID};
@@ -17,6 +20,17 @@ const B: usize = BLOCK_CELLS as usize;
 const NP: usize = BLOCK_POINTS;
 /// Number of edges a block owns (three per owned point).
 pub const OWNED_EDGES: usize = 3 * B * B * B;
+/// Nearest a vertex comes to either end of its edge, as a fraction of the edge.
+///
+/// A value at or next to 0 (exactly 0 on grid points on a wall, where the field is
+/// clipped to `sdf / h`) would put the vertices of every crossed edge at that grid point
+/// on the point itself: several vertices at one position and triangles of zero area
+/// between them. Kept this far inside its edge, every vertex has a position of its own
+/// (vertices on different edges are at least this fraction of a cell apart) and no
+/// triangle is flat (three points inside three edges of a cube that are not all on one
+/// face are never collinear, and the table has no triangle on one face), so nothing needs
+/// welding. The vertex moves by at most 1/256 of a cell.
+pub const EDGE_T_MIN: f32 = 1.0 / 256.0;
 /// Marks a triangle corner that refers to a neighbour block's edge.
 const FOREIGN: u32 = 1 << 31;
 
@@ -93,7 +107,7 @@ pub fn polygonise_block(key: u64, values: &[f32], cell_m: f32, edge_map: &mut [u
                         continue;
                     }
                     let vb = values[p + stride];
-                    let t = va / (va - vb);
+                    let t = (va / (va - vb)).clamp(EDGE_T_MIN, 1.0 - EDGE_T_MIN);
                     let mut g =
                         Vec3::new(base[0] + i as f32, base[1] + j as f32, base[2] + k as f32);
                     g[axis] += t;

@@ -93,7 +93,12 @@ impl SurfaceParams {
 /// solid, [`field::solid_colour`]) in proportion to the liquid present, much as boundary
 /// particles count towards the fluid's kernel sums in Akinci et al. 2012 ("Versatile
 /// rigid-fluid coupling for incompressible SPH"). Liquid resting on a wall then meets it
-/// flush, without the bumps of the particles nearest the wall, and never enters it.
+/// flush (to within [`marching_cubes::EDGE_T_MIN`] of a cell), without the bumps of the
+/// particles nearest the wall, and never enters it.
+///
+/// The mesh is closed: every edge is shared by exactly two triangles running along it in
+/// opposite directions, no two vertices share a position and no triangle has zero area,
+/// with or without an obstacle.
 ///
 /// No particles give an empty mesh. Fails if a parameter is invalid, a position is not
 /// finite, or the particles lie too far from the origin for the grid's integer keys.

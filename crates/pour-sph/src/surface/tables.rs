@@ -118,11 +118,33 @@ fn edge_between(a: u8, b: u8) -> u8 {
         .unwrap_or(u8::MAX)
 }
 
+/// Whether cube edges `a` and `b` both lie on one face of the cube.
+fn on_one_face(a: u8, b: u8) -> bool {
+    let has = |face: &[u8; 4], e: u8| {
+        let [p, q] = EDGE_CORNERS[e as usize];
+        face.contains(&p) && face.contains(&q)
+    };
+    FACES.iter().any(|f| has(f, a) && has(f, b))
+}
+
 /// Builds one case: on every face, each run of inside corners (walking the face
 /// counter-clockwise from outside) gives a directed segment from the edge where the walk
 /// enters the run to the edge where it leaves it. Every crossed edge then has exactly one
 /// outgoing segment, the segments form closed loops, and each loop is fanned from its
-/// lowest edge.
+/// first crossing (starting at its lowest edge) whose fan has no diagonal between two
+/// crossings on one face.
+///
+/// That last condition keeps the surface manifold. A loop that passes twice through an
+/// ambiguous face (its inside corners kept apart on the face but joined through the
+/// cube) has all four of that face's edges among its crossings; a fan from one of them
+/// may then hold a triangle whose three corners lie on that face, i.e. flat in the grid
+/// plane. The cube on the other side of the face can make the same triangle, wound the
+/// other way, when its own loop also passes twice through the face: the mesh then holds
+/// the pair, and the edges of the pair are shared by four triangles. Only diagonals
+/// between crossings on one face can be shared with a neighbouring cube (segments on a
+/// face are the loop's own edges, which each neighbour uses once), so a triangulation
+/// without them can meet its neighbours only along the segments. In 20 of the 256
+/// cases the lowest edge is a bad apex; another crossing of the same loop always serves.
 fn derive_case(index: u8) -> McCase {
     let inside = |c: u8| index & (1 << c) != 0;
     let mut next = [u8::MAX; 12];
@@ -156,9 +178,18 @@ fn derive_case(index: u8) -> McCase {
             loop_edges.push(e);
             e = next[e as usize];
         }
-        for k in 1..loop_edges.len().saturating_sub(1) {
+        // Fan from the first crossing whose fan puts no diagonal in a cube face.
+        let len = loop_edges.len();
+        let apex = (0..len)
+            .find(|&a| {
+                (2..len.saturating_sub(1))
+                    .all(|k| !on_one_face(loop_edges[a], loop_edges[(a + k) % len]))
+            })
+            .expect("every loop has a fan apex with no diagonal in a face");
+        for k in 1..len.saturating_sub(1) {
             let n = case.count as usize;
-            case.triangles[n] = [loop_edges[0], loop_edges[k], loop_edges[k + 1]];
+            let at = |k: usize| loop_edges[(apex + k) % len];
+            case.triangles[n] = [at(0), at(k), at(k + 1)];
             case.count += 1;
         }
     }
@@ -239,6 +270,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// No case has a triangle edge between two crossings on one face other than the
+    /// face's own segments (the edges without a twin in the case), so no triangle lies
+    /// flat in a face and two cubes sharing a face share only its segments. 20 cases
+    /// need a fan apex other than the loop's lowest edge for that.
+    #[test]
+    fn no_diagonal_lies_in_a_face() {
+        let mut moved_apex = 0;
+        for index in 0..=255u8 {
+            let tris = CASES[index as usize].triangles();
+            let mut directed = Vec::new();
+            for t in tris {
+                let flat = FACES.iter().any(|f| {
+                    t.iter().all(|&e| {
+                        let [p, q] = EDGE_CORNERS[e as usize];
+                        f.contains(&p) && f.contains(&q)
+                    })
+                });
+                assert!(!flat, "case {index}: triangle {t:?} lies in a face");
+                directed.extend((0..3).map(|k| (t[k], t[(k + 1) % 3])));
+            }
+            for &(a, b) in &directed {
+                if directed.contains(&(b, a)) {
+                    assert!(
+                        !on_one_face(a, b),
+                        "case {index}: diagonal {a}-{b} in a face"
+                    );
+                }
+            }
+            // Loops share no crossing, so a loop's triangles are those with its apex.
+            moved_apex += usize::from(tris.iter().any(|t| {
+                let lowest = tris.iter().filter(|u| u[0] == t[0]).flatten().min();
+                lowest != Some(&t[0])
+            }));
+        }
+        assert_eq!(moved_apex, 20);
     }
 
     #[test]
