@@ -2,6 +2,7 @@
 //! the end the animation and the contact sheet. Shared by `pour run` (frames from the
 //! simulation) and `pour render` (frames read back from a run's folder).
 
+use crate::run_folder::RunFolder;
 use anyhow::{Context, Result, bail};
 use pour_render::{
     ContactSheet, GifWriter, LiquidLook, Mp4Outcome, ParticleStyle, RenderSettings, View,
@@ -14,7 +15,7 @@ use pour_sph::math::{Aabb, Vec3};
 use pour_sph::particles::Particles;
 use pour_sph::scene::{CameraConfig, Scene, Source};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A file format of `pour run --formats`: each applies to the outputs that have it.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -91,7 +92,13 @@ pub struct FrameData<'a> {
 
 /// Writes the outputs of one run, frame by frame; memory does not grow with the frames.
 pub struct FrameSink {
-    out: PathBuf,
+    /// The run's folder (locked) and its manifest.
+    folder: RunFolder,
+    /// Where files are written: the folder, or (re-renders) a staging folder in it whose
+    /// files replace the old ones only when all are written.
+    root: PathBuf,
+    /// Files written under `root` (relative), in staging mode.
+    staged: Vec<String>,
     choice: OutputChoice,
     scene: Scene,
     surface_params: SurfaceParams,
@@ -125,56 +132,29 @@ const GIF_SCALE: u32 = 2;
 const SHEET_PANEL_W: u32 = 320;
 
 impl FrameSink {
-    /// Prepares `out` for `frames + 1` frames of `scene`, removing frames of an earlier run.
+    /// Prepares to write `frames` frames (0..frames) of `scene` into `folder`: a new
+    /// run (the choice has particle formats) writes into the folder itself, a re-render
+    /// into a staging folder that replaces the old files at [`Self::finish`]. With
+    /// `resume_after`, frames up to that one are already written (a resumed run): the
+    /// collections, poses, animation and contact sheet are rebuilt from them.
     pub fn new(
-        out: &Path,
+        folder: RunFolder,
         scene: &Scene,
         choice: OutputChoice,
         camera: CameraConfig,
+        frames: usize,
+        resume_after: Option<usize>,
     ) -> Result<Self> {
-        let frames = scene.frame_count();
-        // A new run (it writes particles) clears every output of an earlier run, so that
-        // no picture or mesh is left that does not belong to it; a re-render clears what
-        // it rewrites.
         let new_run = !choice.particles.is_empty();
-        let meshes_on = choice.surface && !choice.meshes.is_empty();
-        for (dir, on) in [
-            ("particles", new_run),
-            ("surface", meshes_on),
-            ("solids", new_run && !choice.meshes.is_empty()),
-            ("render", choice.render),
-        ] {
-            let dir = out.join(dir);
-            if on {
-                std::fs::create_dir_all(&dir).with_context(|| {
-                    format!("cannot create the output folder {}", dir.display())
-                })?;
-            }
-            if (on || new_run) && dir.is_dir() {
-                remove_stale_frames(&dir)?;
-            }
-        }
-        if new_run || choice.render {
-            let collections = [
-                "particles.pvd",
-                "particles.vtu.series",
-                "surface.pvd",
-                "solids.pvd",
-            ];
-            let pictures = ["pour.gif", "contact_sheet.png", "pour.mp4"];
-            let stale: Vec<&str> = match (new_run, meshes_on) {
-                (true, _) => collections.iter().chain(&pictures).copied().collect(),
-                (false, true) => ["surface.pvd"].iter().chain(&pictures).copied().collect(),
-                (false, false) => pictures.to_vec(),
-            };
-            for file in stale {
-                let path = out.join(file);
-                if path.is_file() {
-                    std::fs::remove_file(&path)
-                        .with_context(|| format!("cannot remove {}", path.display()))?;
-                }
-            }
-        }
+        let root = if new_run {
+            folder.dir().to_path_buf()
+        } else {
+            folder
+                .dir()
+                .join(format!(".pour-render-{}", std::process::id()))
+        };
+        std::fs::create_dir_all(&root)
+            .with_context(|| format!("cannot create {}", root.display()))?;
         let settings = RenderSettings {
             camera,
             frame_box_m: Some(pour_box(scene)),
@@ -185,8 +165,10 @@ impl FrameSink {
             camera.height_px.unwrap_or(720).max(2),
         );
         let gif = if choice.render {
+            std::fs::create_dir_all(root.join("render"))
+                .with_context(|| format!("cannot create {}", root.join("render").display()))?;
             Some(GifWriter::create(
-                out.join("pour.gif"),
+                root.join("pour.gif"),
                 (w / GIF_SCALE).max(2),
                 (h / GIF_SCALE).max(2),
                 scene.fps as f32,
@@ -195,18 +177,10 @@ impl FrameSink {
             None
         };
         let panel_h = (SHEET_PANEL_W as u64 * h as u64 / w as u64).max(2) as u32;
-        if new_run {
-            // The vessel's wall, once: it does not move (its pose per frame is identity).
-            let wall = scene.vessel.wall_mesh(96);
-            for format in &choice.meshes {
-                let path = out
-                    .join("solids")
-                    .join(format!("vessel.{}", format.extension()));
-                write_mesh_at(&path, &wall, None)?;
-            }
-        }
-        Ok(Self {
-            out: out.to_path_buf(),
+        let mut sink = Self {
+            folder,
+            root,
+            staged: Vec::new(),
             choice,
             surface_params: SurfaceParams::new(scene.liquid.params.particle_radius_m()),
             look: liquid_look(scene),
@@ -214,13 +188,87 @@ impl FrameSink {
             fps: scene.fps,
             gif,
             sheet: ContactSheet::new(SHEET_PANEL_W, panel_h),
-            sheet_frames: contact_sheet_frames(frames + 1, 6),
+            sheet_frames: contact_sheet_frames(frames, 6),
             scene: scene.clone(),
             particle_steps: Vec::new(),
             surface_steps: Vec::new(),
             solid_steps: Vec::new(),
             poses: Vec::new(),
-        })
+        };
+        if new_run && resume_after.is_none() {
+            // The vessel's wall, once: it does not move (its pose per frame is identity).
+            let wall = scene.vessel.wall_mesh(96);
+            for format in sink.choice.meshes.clone() {
+                let path = sink.target(&format!("solids/vessel.{}", format.extension()))?;
+                write_mesh_at(&path, &wall, None)?;
+            }
+        }
+        if let Some(last) = resume_after {
+            sink.replay(last)?;
+        }
+        Ok(sink)
+    }
+
+    /// The path to write `rel` (relative to the run folder) at, its folder made; the
+    /// file is recorded in the manifest (or staged).
+    fn target(&mut self, rel: &str) -> Result<PathBuf> {
+        let path = self.root.join(rel);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("cannot create {}", parent.display()))?;
+        }
+        if self.choice.particles.is_empty() {
+            self.staged.push(rel.to_string());
+        } else {
+            self.folder.add(rel);
+        }
+        Ok(path)
+    }
+
+    /// For a resumed run: what frames `0..=last` contributed to the collections, the
+    /// poses, the animation and the contact sheet, rebuilt from the files on disk.
+    fn replay(&mut self, last: usize) -> Result<()> {
+        for index in 0..=last {
+            let name = format!("frame_{index:05}");
+            let t = index as f64 / self.fps;
+            if self.choice.particles.contains(&ParticleFormat::Vtu) {
+                self.particle_steps.push(TimeStep {
+                    file: format!("particles/{name}.vtu"),
+                    time_s: t,
+                });
+            }
+            if self.choice.surface && self.choice.meshes.contains(&MeshFormat::Vtu) {
+                self.surface_steps.push(TimeStep {
+                    file: format!("surface/{name}.vtu"),
+                    time_s: t,
+                });
+            }
+            if !self.choice.meshes.is_empty() {
+                self.push_pose(index, t);
+            }
+            if self.choice.render {
+                let png = self.root.join("render").join(format!("{name}.png"));
+                if !png.is_file() {
+                    bail!(
+                        "{}: missing, so the animation cannot be rebuilt; resume with the pictures of the earlier frames in place (or run `pour render` afterwards)",
+                        png.display()
+                    );
+                }
+                let image = pour_render::Image::read_png(&png)?;
+                if let Some(gif) = &mut self.gif {
+                    gif.add(&image)?;
+                }
+                if self.sheet_frames.contains(&index) {
+                    self.sheet.add(&image, &format!("t = {t:.2} s"))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The folder's manifest, to record in.
+    pub fn folder_mut(&mut self) -> &mut RunFolder {
+        &mut self.folder
     }
 
     /// Writes frame `index` (time `index / fps`).
@@ -234,16 +282,16 @@ impl FrameSink {
         let t = data.time_s;
         if let (false, Some(p)) = (self.choice.particles.is_empty(), particles) {
             let frame = ParticleFrame::of(p);
-            for format in &self.choice.particles {
+            for format in self.choice.particles.clone() {
                 let file = format!("particles/{name}.{}", format.extension());
-                frame.write(&self.out.join(&file), t)?;
-                if *format == ParticleFormat::Vtu {
+                frame.write(&self.target(&file)?, t)?;
+                if format == ParticleFormat::Vtu {
                     self.particle_steps.push(TimeStep { file, time_s: t });
                 }
             }
             if self.choice.particles.contains(&ParticleFormat::Vtu) {
-                write_pvd(&self.out.join("particles.pvd"), &self.particle_steps)?;
-                write_series(&self.out.join("particles.vtu.series"), &self.particle_steps)?;
+                write_pvd(&self.target("particles.pvd")?, &self.particle_steps)?;
+                write_series(&self.target("particles.vtu.series")?, &self.particle_steps)?;
             }
             if !self.choice.meshes.is_empty() {
                 self.record_solids(index, t)?;
@@ -257,15 +305,15 @@ impl FrameSink {
             None
         };
         if let (true, Some(mesh)) = (write_surface, &mesh) {
-            for format in &self.choice.meshes {
+            for format in self.choice.meshes.clone() {
                 let file = format!("surface/{name}.{}", format.extension());
-                write_mesh_at(&self.out.join(&file), mesh, Some(t))?;
-                if *format == MeshFormat::Vtu {
+                write_mesh_at(&self.target(&file)?, mesh, Some(t))?;
+                if format == MeshFormat::Vtu {
                     self.surface_steps.push(TimeStep { file, time_s: t });
                 }
             }
             if self.choice.meshes.contains(&MeshFormat::Vtu) {
-                write_pvd(&self.out.join("surface.pvd"), &self.surface_steps)?;
+                write_pvd(&self.target("surface.pvd")?, &self.surface_steps)?;
             }
         }
         if self.choice.render {
@@ -283,7 +331,7 @@ impl FrameSink {
                     render_particles(vessel, data.position, &style, &self.settings)
                 }
             };
-            image.write_png(self.out.join("render").join(format!("{name}.png")))?;
+            image.write_png(self.target(&format!("render/{name}.png"))?)?;
             if let Some(gif) = &mut self.gif {
                 gif.add(&image)?;
             }
@@ -292,18 +340,18 @@ impl FrameSink {
                 self.sheet.add(&image, &format!("t = {t:.2} s"))?;
             }
         }
+        if !self.choice.particles.is_empty() {
+            // The frame is whole: say so, so that an interrupted run keeps it.
+            self.folder.manifest.frames_written = index + 1;
+            self.folder.save()?;
+        }
         Ok(())
     }
 
     /// Adds frame `index` to the solids' poses (`solids/poses.json`) and, with VTU, to
     /// `solids.pvd`.
     fn record_solids(&mut self, index: usize, time_s: f64) -> Result<()> {
-        self.poses.push(FramePose {
-            frame: index,
-            time_s,
-            position_m: [0.0; 3],
-            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
-        });
+        self.push_pose(index, time_s);
         let files: Vec<String> = self
             .choice
             .meshes
@@ -326,18 +374,30 @@ impl FrameSink {
             }],
         });
         let text = serde_json::to_string_pretty(&doc)?;
-        pour_sph::io::write_atomic(&self.out.join("solids").join("poses.json"), |w| {
+        pour_sph::io::write_atomic(&self.target("solids/poses.json")?, |w| {
             use std::io::Write;
             writeln!(w, "{text}")
         })?;
+        if self.choice.meshes.contains(&MeshFormat::Vtu) {
+            write_pvd(&self.target("solids.pvd")?, &self.solid_steps)?;
+        }
+        Ok(())
+    }
+
+    /// Frame `index`'s pose of the solids (identity: the vessel does not move).
+    fn push_pose(&mut self, index: usize, time_s: f64) {
+        self.poses.push(FramePose {
+            frame: index,
+            time_s,
+            position_m: [0.0; 3],
+            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
+        });
         if self.choice.meshes.contains(&MeshFormat::Vtu) {
             self.solid_steps.push(TimeStep {
                 file: "solids/vessel.vtu".into(),
                 time_s,
             });
-            write_pvd(&self.out.join("solids.pvd"), &self.solid_steps)?;
         }
-        Ok(())
     }
 
     /// The camera of the pictures: the scene's, with what it leaves out chosen to frame
@@ -357,20 +417,35 @@ impl FrameSink {
         )?)
     }
 
-    /// Closes the animation and writes the contact sheet and, with ffmpeg, `pour.mp4`.
-    /// Returns lines to tell the user.
-    pub fn finish(self) -> Result<Vec<String>> {
+    /// Closes the animation and writes the contact sheet and, with ffmpeg, `pour.mp4`;
+    /// a re-render's staged files then replace the old ones. Returns lines to tell the
+    /// user, and the folder.
+    pub fn finish(mut self) -> Result<(Vec<String>, RunFolder)> {
         let mut notes = Vec::new();
-        if let Some(gif) = self.gif {
-            let path = gif.finish()?;
-            notes.push(format!("animation: {}", path.display()));
-            let sheet = self.out.join("contact_sheet.png");
+        if let Some(gif) = self.gif.take() {
+            self.target("pour.gif")?;
+            gif.finish()?;
+            notes.push(format!(
+                "animation: {}",
+                self.folder.dir().join("pour.gif").display()
+            ));
+            let sheet = self.target("contact_sheet.png")?;
             self.sheet.write(&sheet)?;
-            notes.push(format!("contact sheet: {}", sheet.display()));
-            let pattern = self.out.join("render").join("frame_%05d.png");
+            notes.push(format!(
+                "contact sheet: {}",
+                self.folder.dir().join("contact_sheet.png").display()
+            ));
+            let pattern = self.root.join("render").join("frame_%05d.png");
             // The frames and the GIF are written; a failing ffmpeg is reported, not fatal.
-            match encode_mp4(&pattern, self.fps as f32, &self.out.join("pour.mp4")) {
-                Ok(Mp4Outcome::Written(p)) => notes.push(format!("video: {}", p.display())),
+            let mp4 = self.root.join("pour.mp4");
+            match encode_mp4(&pattern, self.fps as f32, &mp4) {
+                Ok(Mp4Outcome::Written(_)) => {
+                    self.target("pour.mp4")?;
+                    notes.push(format!(
+                        "video: {}",
+                        self.folder.dir().join("pour.mp4").display()
+                    ))
+                }
                 Ok(Mp4Outcome::FfmpegNotFound) => notes.push(
                     "video: ffmpeg is not on PATH, so pour.mp4 was not written (pour.gif was)"
                         .into(),
@@ -380,7 +455,52 @@ impl FrameSink {
                 )),
             }
         }
-        Ok(notes)
+        if self.choice.particles.is_empty() {
+            self.commit_staged()?;
+        }
+        Ok((notes, self.folder))
+    }
+
+    /// Moves a re-render's staged files into the folder, after removing the earlier
+    /// files of the same outputs (pictures, and surfaces if they were redone).
+    fn commit_staged(&mut self) -> Result<()> {
+        let dir = self.folder.dir().to_path_buf();
+        let redone_surface = self.staged.iter().any(|r| r.starts_with("surface/"));
+        let replaced = |rel: &str| {
+            rel.starts_with("render/")
+                || ["pour.gif", "contact_sheet.png", "pour.mp4"].contains(&rel)
+                || (redone_surface && (rel.starts_with("surface/") || rel == "surface.pvd"))
+        };
+        let old: Vec<String> = self
+            .folder
+            .manifest
+            .files
+            .iter()
+            .filter(|r| replaced(r))
+            .cloned()
+            .collect();
+        for rel in old {
+            let path = dir.join(&rel);
+            if path.is_file() {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("cannot remove {}", path.display()))?;
+            }
+            self.folder.forget(&rel);
+        }
+        for rel in std::mem::take(&mut self.staged) {
+            let (from, to) = (self.root.join(&rel), dir.join(&rel));
+            if let Some(parent) = to.parent() {
+                std::fs::create_dir_all(parent)
+                    .with_context(|| format!("cannot create {}", parent.display()))?;
+            }
+            if from.is_file() {
+                std::fs::rename(&from, &to)
+                    .with_context(|| format!("cannot move {} into place", to.display()))?;
+                self.folder.add(&rel);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&self.root);
+        self.folder.save()
     }
 }
 
@@ -420,19 +540,4 @@ pub fn camera_record(c: &pour_render::Camera) -> pour_sph::summary::CameraRecord
         width_px: c.width_px,
         height_px: c.height_px,
     }
-}
-
-/// Removes `frame_NNNNN.*` files of an earlier run, so a shorter run leaves no old frames.
-pub fn remove_stale_frames(dir: &Path) -> Result<()> {
-    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let path = entry?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let stem = name.split('.').next().unwrap_or("");
-        let digits = stem.strip_prefix("frame_").unwrap_or("");
-        if digits.len() >= 5 && digits.bytes().all(|b| b.is_ascii_digit()) {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("cannot remove {}", path.display()))?;
-        }
-    }
-    Ok(())
 }

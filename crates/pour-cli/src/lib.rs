@@ -13,10 +13,12 @@ macro_rules! outln {
 
 mod bench_cmd;
 mod frames;
+mod interrupt;
 mod mesh_cmd;
 mod plot;
 mod render_cmd;
 mod run_cmd;
+mod run_folder;
 mod validate_cmd;
 
 use anyhow::Result;
@@ -87,6 +89,18 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
     }
 }
 
+/// A command stopped by Ctrl-C: what was kept, and how to go on. Exit code 130.
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
 /// [`run`], with errors printed as `pour: error: ...` and a non-zero exit code.
 pub fn main_with_args(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     match run(args) {
@@ -99,6 +113,10 @@ pub fn main_with_args(args: impl IntoIterator<Item = OsString>) -> ExitCode {
                 } else {
                     ExitCode::SUCCESS
                 };
+            }
+            if let Some(stop) = e.downcast_ref::<Interrupted>() {
+                eprintln!("pour: {stop}");
+                return ExitCode::from(130);
             }
             eprintln!("pour: error: {e:#}");
             ExitCode::FAILURE

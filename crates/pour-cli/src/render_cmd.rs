@@ -2,18 +2,19 @@
 //! files, with another camera, resolution or view.
 
 use crate::frames::{FrameData, FrameSink, OutputChoice};
+use crate::run_folder::{RunFolder, RunState};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use pour_render::View;
+use pour_sph::io::mesh_io::MeshFormat;
 use pour_sph::io::{ParticleFormat, read_particle_frame};
 use pour_sph::math::Vec3;
-use pour_sph::summary::RunSummary;
 use std::path::PathBuf;
 
 /// Options of `pour render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The output folder of a `pour run` (it holds summary.json and particles/).
+    /// The output folder of a `pour run` (it holds pour-run.json and particles/).
     pub dir: PathBuf,
     /// What the pictures show: `surface` or `particles`.
     #[arg(long, default_value = "surface")]
@@ -51,12 +52,35 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 
 /// Runs `pour render`.
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let summary_path = args.dir.join("summary.json");
-    let text = std::fs::read_to_string(&summary_path)
-        .with_context(|| format!("{}: cannot read the run's summary", summary_path.display()))?;
-    let summary: RunSummary = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a pour summary", summary_path.display()))?;
-    let scene = summary.scene;
+    crate::interrupt::install();
+    let folder = RunFolder::open_existing(&args.dir)?;
+    let m = &folder.manifest;
+    let scene = m.scene.clone();
+    // A run that did not complete is rendered as far as its frames are whole.
+    let frames = match m.state {
+        RunState::Complete => m.frames_planned,
+        _ => m.frames_written,
+    };
+    if frames == 0 {
+        bail!(
+            "{}: the run wrote no complete frame ({:?}: {})",
+            args.dir.display(),
+            m.state,
+            m.message.as_deref().unwrap_or("no message")
+        );
+    }
+    if m.state != RunState::Complete {
+        eprintln!(
+            "pour: the run in {} is {} ({}): rendering its {frames} complete frames of {}",
+            args.dir.display(),
+            match m.state {
+                RunState::Failed => "failed",
+                _ => "interrupted",
+            },
+            m.message.as_deref().unwrap_or("no message"),
+            m.frames_planned
+        );
+    }
     let mut camera = scene.camera;
     camera.width_px = args.width.or(camera.width_px);
     camera.height_px = args.height.or(camera.height_px);
@@ -71,7 +95,6 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if matches!(camera.fov_deg, Some(f) if !(f.is_finite() && f > 1.0 && f < 170.0)) {
         bail!("--fov: expected 1 to 170 degrees");
     }
-    let frames = scene.frame_count();
     // The particle files of frame `i`, in whichever format the run wrote.
     let frame_path = |i: usize| {
         let dir = args.dir.join("particles");
@@ -84,25 +107,21 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .map(|f| dir.join(format!("frame_{i:05}.{}", f.extension())))
         .find(|p| p.is_file())
     };
-    for i in 0..=frames {
+    for i in 0..frames {
         let Some(path) = frame_path(i) else {
             bail!(
-                "{}: frame {i} is missing (no .ply, .vtu or .bgeo); the scene has {} frames",
+                "{}: frame {i} is missing (no .ply, .vtu or .bgeo), though the run's manifest lists {frames} frames",
                 args.dir.join("particles").display(),
-                frames + 1
             );
         };
-        // Every frame is read before anything is replaced, so a damaged run folder
+        // Every frame is read before anything is written, so a damaged run folder
         // keeps its old pictures.
         read_particle_frame(&path)?;
     }
-    let mesh_formats: Vec<pour_sph::io::mesh_io::MeshFormat> =
-        pour_sph::io::mesh_io::MeshFormat::ALL
-            .into_iter()
-            .filter(|f| {
-                summary.formats.is_empty() || summary.formats.iter().any(|n| n == f.extension())
-            })
-            .collect();
+    let mesh_formats: Vec<MeshFormat> = MeshFormat::ALL
+        .into_iter()
+        .filter(|f| m.formats.iter().any(|n| n == f.extension()))
+        .collect();
     let choice = OutputChoice {
         particles: Vec::new(),
         meshes: mesh_formats,
@@ -110,8 +129,16 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         render: true,
         view: args.view,
     };
-    let mut sink = FrameSink::new(&args.dir, &scene, choice, camera)?;
-    for i in 0..=frames {
+    let mut sink = FrameSink::new(folder, &scene, choice, camera, frames, None)?;
+    for i in 0..frames {
+        // Stopped here, the old pictures stay: the new ones are still staged.
+        if crate::interrupt::requested() {
+            return Err(crate::Interrupted(format!(
+                "interrupted at frame {i}: the pictures in {} are those of before",
+                args.dir.display()
+            ))
+            .into());
+        }
         let path = frame_path(i).with_context(|| format!("frame {i} disappeared"))?;
         let frame = read_particle_frame(&path)?;
         let data = FrameData {
@@ -121,7 +148,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         };
         sink.frame(i, &data, None)?;
     }
-    for note in sink.finish()? {
+    let (notes, _folder) = sink.finish()?;
+    for note in notes {
         eprintln!("pour: {note}");
     }
     Ok(())

@@ -1,8 +1,11 @@
 //! `pour run`: simulate a scene and write its frames and summary.
 
 use crate::frames::{Format, FrameData, FrameSink, OutputChoice, camera_record, split_formats};
+use crate::run_folder::{CHECKPOINT, MANIFEST, Outputs, RunFolder, RunState};
 use anyhow::Result;
+use anyhow::bail;
 use clap::Args;
+use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use pour_render::View;
 use pour_sph::neighbors::NeighborMethod;
@@ -55,6 +58,14 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    /// Write a checkpoint every N frames (0: never), from which `--resume` continues.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub checkpoint_every: usize,
+    /// Continue the interrupted or killed run in DIR from its last checkpoint (the scene,
+    /// formats and folder are the run's own); the frames it writes are byte for byte
+    /// those of a run that never stopped.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "particles", "duration", "fps", "neighbors", "preset", "formats", "no_surface", "no_render", "view"])]
+    pub resume: Option<PathBuf>,
 }
 
 fn parse_preset(s: &str) -> Result<Preset, String> {
@@ -96,31 +107,92 @@ pub fn load_scene(arg: &str, overrides: &Overrides) -> Result<Scene> {
     Ok(Scene::from_file(path, overrides)?)
 }
 
-/// Runs `pour run`.
+/// Runs `pour run` (or, with `--resume`, continues an interrupted one).
 pub fn run(args: &RunArgs) -> Result<()> {
-    let overrides = Overrides {
-        particles: args.particles,
-        duration_s: args.duration,
-        fps: args.fps,
-        neighbors: args.neighbors,
-        preset: args.preset,
+    crate::interrupt::install();
+    let mut log = Log::new(args.quiet);
+    let (folder, scene, formats, resume_after) = match &args.resume {
+        Some(dir) => {
+            let folder = RunFolder::open_existing(dir)?;
+            let m = &folder.manifest;
+            if m.state == RunState::Complete {
+                bail!("{}: the run is complete: nothing to resume", dir.display());
+            }
+            let formats = m
+                .formats
+                .iter()
+                .map(|f| {
+                    Format::from_str(f, true).map_err(|_| {
+                        anyhow::anyhow!("{}: unknown format `{f}` in {MANIFEST}", dir.display())
+                    })
+                })
+                .collect::<Result<Vec<Format>>>()?;
+            let (scene, resume) = (m.scene.clone(), m.checkpoint_frame);
+            match resume {
+                Some(k) => log.line(&format!(
+                    "pour: resuming {} after frame {k} (its last checkpoint; {} of {} frames were written)",
+                    dir.display(),
+                    m.frames_written,
+                    m.frames_planned
+                )),
+                None => log.line(&format!(
+                    "pour: {} has no checkpoint yet: running it again from the start",
+                    dir.display()
+                )),
+            }
+            (folder, scene, formats, resume)
+        }
+        None => {
+            let overrides = Overrides {
+                particles: args.particles,
+                duration_s: args.duration,
+                fps: args.fps,
+                neighbors: args.neighbors,
+                preset: args.preset,
+            };
+            let scene = load_scene(&args.scene, &overrides)?;
+            let out = args
+                .out
+                .clone()
+                .unwrap_or_else(|| Path::new("out").join(&scene.name));
+            split_formats(&args.formats)?;
+            let outputs = Outputs {
+                surface: !args.no_surface,
+                render: !args.no_render,
+                view: match args.view {
+                    View::Surface => "surface".into(),
+                    View::Particles => "particles".into(),
+                },
+            };
+            let (folder, note) =
+                RunFolder::start_run(&out, &scene, format_names(&args.formats), outputs)?;
+            if let Some(note) = note {
+                log.line(&format!("pour: {note}"));
+            }
+            (folder, scene, args.formats.clone(), None)
+        }
     };
-    let scene = load_scene(&args.scene, &overrides)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scene.name));
-    let (particle_formats, mesh_formats) = split_formats(&args.formats)?;
+    let dir = folder.dir().to_path_buf();
+    let (particle_formats, mesh_formats) = split_formats(&formats)?;
+    // A resumed run writes what the run wrote.
+    let m = &folder.manifest;
     let choice = OutputChoice {
         particles: particle_formats,
         meshes: mesh_formats,
-        surface: !args.no_surface,
-        render: !args.no_render,
-        view: args.view,
+        surface: m.surface,
+        render: m.render,
+        view: m.view.parse::<View>().unwrap_or(args.view),
     };
-    let mut sink = FrameSink::new(&out, &scene, choice, scene.camera)?;
     let frames = scene.frame_count();
-    let log = Log::new(frames as u64 + 1, args.quiet);
+    let mut sink = FrameSink::new(
+        folder,
+        &scene,
+        choice,
+        scene.camera,
+        frames + 1,
+        resume_after,
+    )?;
+    log.start(frames as u64 + 1);
     log.line(&format!(
         "pour: scene `{}` ({}), {} particles, {:.2} s at {} fps, neighbours {}, into {}",
         scene.name,
@@ -129,44 +201,85 @@ pub fn run(args: &RunArgs) -> Result<()> {
         scene.duration_s,
         scene.fps,
         scene.neighbors.name(),
-        out.display()
+        dir.display()
     ));
-    let fps = scene.fps;
-    let mut sim = Simulation::new(scene)?;
     let started = Instant::now();
     let mut sim_wall = 0.0;
-    for frame in 0..=frames {
-        let t = frame as f64 / fps;
-        let sim_started = Instant::now();
-        sim.advance_to(t)?;
-        sim_wall += sim_started.elapsed().as_secs_f64();
-        if frame == 0 {
-            sim.refresh_density()?;
+    let mut sim = match resume_after {
+        Some(_) => {
+            let path = dir.join(CHECKPOINT);
+            let bytes = pour_sph::io::read_limited(&path)?;
+            Simulation::from_checkpoint(scene.clone(), &bytes, &path.display().to_string())?
         }
-        let p = sim.particles();
-        let data = FrameData {
-            time_s: t,
-            position: &p.position,
-            velocity: &p.velocity,
+        None => Simulation::new(scene.clone())?,
+    };
+    let first = resume_after.map_or(0, |k| k + 1);
+    let outcome = simulate(
+        &mut sim,
+        &mut sink,
+        first,
+        frames,
+        args.checkpoint_every,
+        &log,
+        &mut sim_wall,
+    );
+    let stopped = match outcome {
+        Ok(None) => None,
+        Ok(Some(frame)) => Some(frame),
+        Err(e) => {
+            log.finish();
+            let folder = sink.folder_mut();
+            folder.finish(RunState::Failed, Some(format!("{e:#}")))?;
+            return Err(e);
+        }
+    };
+    if let Some(frame) = stopped {
+        log.finish();
+        let folder = sink.folder_mut();
+        let written = folder.manifest.frames_written;
+        let resume = match folder.manifest.checkpoint_frame {
+            Some(k) => format!(
+                "`pour run --resume {}` continues after frame {k}",
+                dir.display()
+            ),
+            None => format!(
+                "no checkpoint yet; `pour run --resume {}` runs it again",
+                dir.display()
+            ),
         };
-        sink.frame(frame, &data, Some(p))?;
-        log.frame(frame, frames, sim.time_s(), sim.particles().len());
+        let message = format!(
+            "interrupted at t = {:.3} s (frame {frame}): frames 0 to {} of {} are complete in {}; {resume}",
+            sim.time_s(),
+            written.saturating_sub(1),
+            frames + 1,
+            dir.display()
+        );
+        folder.finish(RunState::Interrupted, Some(message.clone()))?;
+        return Err(crate::Interrupted(message).into());
     }
     let wall = started.elapsed().as_secs_f64();
     log.finish();
     let mut summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
     summary.camera = Some(camera_record(&sink.camera()));
-    summary.formats = format_names(&args.formats);
+    summary.formats = format_names(&formats);
     let json = serde_json::to_string_pretty(&summary)?;
-    let summary_path = out.join("summary.json");
+    let summary_path = dir.join("summary.json");
     pour_sph::io::write_atomic(&summary_path, |w| {
         use std::io::Write;
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
     })?;
-    for note in sink.finish()? {
+    sink.folder_mut().add("summary.json");
+    let (notes, mut folder) = sink.finish()?;
+    for note in notes {
         log.line(&format!("pour: {note}"));
     }
+    // A complete run needs no checkpoint.
+    if folder.manifest.checkpoint_frame.take().is_some() {
+        let _ = std::fs::remove_file(dir.join(CHECKPOINT));
+        folder.forget(CHECKPOINT);
+    }
+    folder.finish(RunState::Complete, None)?;
     log.line(&format!(
         "pour: done in {wall:.1} s ({:.1} s simulating, {} steps); {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
         sim_wall,
@@ -177,6 +290,56 @@ pub fn run(args: &RunArgs) -> Result<()> {
         summary_path.display()
     ));
     Ok(())
+}
+
+/// Simulates frames `first..=last` into `sink`, with a checkpoint every `every` frames.
+/// Returns the frame at which Ctrl-C stopped it, if it did.
+fn simulate(
+    sim: &mut Simulation,
+    sink: &mut FrameSink,
+    first: usize,
+    last: usize,
+    every: usize,
+    log: &Log,
+    sim_wall: &mut f64,
+) -> Result<Option<usize>> {
+    let fps = sim.scene().fps;
+    for frame in first..=last {
+        let t = frame as f64 / fps;
+        let sim_started = Instant::now();
+        // As `advance_to`, step by step, so that Ctrl-C stops between two steps.
+        while sim.time_s() < t - 1e-12 {
+            if crate::interrupt::requested() {
+                return Ok(Some(frame));
+            }
+            sim.step(t)?;
+        }
+        *sim_wall += sim_started.elapsed().as_secs_f64();
+        if frame == 0 {
+            sim.refresh_density()?;
+        }
+        let p = sim.particles();
+        let data = FrameData {
+            time_s: t,
+            position: &p.position,
+            velocity: &p.velocity,
+        };
+        sink.frame(frame, &data, Some(p))?;
+        if every > 0 && frame > 0 && frame % every == 0 && frame < last {
+            let dir = sink.folder_mut().dir().to_path_buf();
+            let bytes = sim.checkpoint();
+            pour_sph::io::write_atomic(&dir.join(CHECKPOINT), |w| {
+                use std::io::Write;
+                w.write_all(&bytes)
+            })?;
+            let folder = sink.folder_mut();
+            folder.add(CHECKPOINT);
+            folder.manifest.checkpoint_frame = Some(frame);
+            folder.save()?;
+        }
+        log.frame(frame, last, sim.time_s(), sim.particles().len());
+    }
+    Ok(None)
 }
 
 /// The names of `formats`, as `--formats` takes them.
@@ -195,8 +358,13 @@ struct Log {
 }
 
 impl Log {
-    fn new(len: u64, quiet: bool) -> Self {
-        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+    fn new(quiet: bool) -> Self {
+        Self { bar: None, quiet }
+    }
+
+    /// Shows a progress bar of `len` frames on a terminal.
+    fn start(&mut self, len: u64) {
+        self.bar = (!self.quiet && std::io::stderr().is_terminal()).then(|| {
             let bar = ProgressBar::new(len);
             bar.set_style(
                 ProgressStyle::with_template(
@@ -206,7 +374,6 @@ impl Log {
             );
             bar
         });
-        Self { bar, quiet }
     }
 
     fn line(&self, s: &str) {

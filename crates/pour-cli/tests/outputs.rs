@@ -227,5 +227,5 @@ fn render_refuses_a_folder_that_is_not_a_run() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("summary.json"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pour-run.json"));
 }

@@ -158,6 +158,43 @@ impl Image {
     }
 }
 
+impl Image {
+    /// Reads an 8-bit RGB or RGBA PNG (as [`Self::write_png`] writes), e.g. to rebuild an
+    /// animation from a run's frames.
+    pub fn read_png(path: impl AsRef<Path>) -> Result<Image> {
+        let path = path.as_ref();
+        let bad = |message: String| Error::Png {
+            path: path.to_path_buf(),
+            message,
+        };
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        decoder.set_transformations(png::Transformations::EXPAND);
+        let mut reader = decoder.read_info().map_err(|e| bad(e.to_string()))?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| bad("the image is too large".into()))?;
+        let mut buf = vec![0u8; size];
+        let info = reader
+            .next_frame(&mut buf)
+            .map_err(|e| bad(e.to_string()))?;
+        let channels = match (info.color_type, info.bit_depth) {
+            (png::ColorType::Rgb, png::BitDepth::Eight) => 3,
+            (png::ColorType::Rgba, png::BitDepth::Eight) => 4,
+            other => return Err(bad(format!("{other:?}: expected 8-bit RGB or RGBA"))),
+        };
+        let rgb = buf[..info.buffer_size()]
+            .chunks_exact(channels)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        Ok(Image {
+            width: info.width,
+            height: info.height,
+            rgb,
+        })
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file and a rename (the engine's
 /// [`pour_sph::io::write_atomic`]), so no reader sees half a file.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {

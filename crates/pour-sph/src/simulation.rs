@@ -211,7 +211,9 @@ struct Watchdog {
     /// No particle of a stable run moves faster (m/s): four times the speed of a fall
     /// from the domain's top plus the fastest source, and 1 m/s.
     max_speed_m_s: Real,
-    /// No particle leaves this box (the domain grown by a support radius).
+    /// No particle leaves this box: the domain's floor and side walls, a support radius
+    /// out. Its top is open (liquid may splash above it and fall back), so the box has
+    /// no top; the speed bounds how high a stable splash goes.
     bounds: crate::math::Aabb,
 }
 
@@ -237,7 +239,7 @@ impl Watchdog {
             max_speed_m_s: 4.0 * (fall + source) + 1.0,
             bounds: crate::math::Aabb {
                 min: b.min - h,
-                max: b.max + h,
+                max: Vec3::new(b.max.x + h.x, b.max.y + h.y, Real::INFINITY),
             },
         }
     }
@@ -630,7 +632,7 @@ impl Simulation {
                     crate::scene::user_number(dog.max_speed_m_s as f64)
                 )
             } else {
-                format!("particle {i} left the domain (at {x:.3} m)")
+                format!("particle {i} went through the domain's floor or side walls (at {x:.3} m)")
             };
             return Err(self.diverged(format!(
                 "{what}: the run is unstable. {}",

@@ -1,0 +1,410 @@
+//! Nothing lost, nothing silent: each case of the issue, run against the real binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn pour(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(args)
+        .output()
+        .expect("run pour")
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn pour")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn manifest(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("pour-run.json")).expect("manifest");
+    serde_json::from_str(&text).expect("manifest json")
+}
+
+/// Waits until the run in `dir` has written `frames` frames (or fails the test).
+fn wait_for_frames(dir: &Path, frames: u64) {
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(120) {
+        if let Ok(text) = std::fs::read_to_string(dir.join("pour-run.json"))
+            && let Ok(m) = serde_json::from_str::<serde_json::Value>(&text)
+            && m["frames_written"].as_u64().unwrap_or(0) >= frames
+        {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("the run in {} never wrote {frames} frames", dir.display());
+}
+
+fn signal(child: &Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .expect("kill")
+        .success();
+    assert!(ok, "kill {sig}");
+}
+
+/// Every file under `dir` with its bytes, by relative path.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![PathBuf::from(dir)];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("read_dir").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                out.push((rel, std::fs::read(&p).expect("read")));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A run long enough to be caught in the middle: water into the glass, 31 frames.
+const LONG: [&str; 10] = [
+    "run",
+    "glass",
+    "--preset",
+    "water",
+    "--duration",
+    "1.2",
+    "--fps",
+    "25",
+    "--no-render",
+    "--quiet",
+];
+
+#[test]
+fn kill_9_then_resume_gives_the_frames_of_a_run_that_never_stopped() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (straight, killed) = (tmp.path().join("straight"), tmp.path().join("killed"));
+    let mut args = LONG.to_vec();
+    args.extend(["--checkpoint-every", "5", "--out"]);
+    let o = pour(&[args.as_slice(), &[straight.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut child = spawn(&[args.as_slice(), &[killed.to_str().unwrap()]].concat());
+    wait_for_frames(&killed, 12);
+    signal(&child, "-KILL");
+    child.wait().unwrap();
+    let m = manifest(&killed);
+    assert_eq!(m["state"], "running", "a killed run cannot say more");
+    assert!(m["checkpoint_frame"].as_u64().unwrap() >= 10);
+    assert!(!killed.join("summary.json").exists());
+    // `pour render` knows it was interrupted.
+    let o = pour(&[
+        "render",
+        killed.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "24",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    let o = pour(&["run", "--resume", killed.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(manifest(&killed)["state"], "complete");
+    let (a, b) = (files(&straight), files(&killed));
+    let frames = |v: &[(String, Vec<u8>)]| -> Vec<(String, Vec<u8>)> {
+        v.iter()
+            .filter(|(n, _)| n.starts_with("particles/") || n.starts_with("surface/"))
+            .cloned()
+            .collect()
+    };
+    let (fa, fb) = (frames(&a), frames(&b));
+    assert_eq!(
+        fa.len(),
+        31 * 4,
+        "31 frames, particles and surfaces in VTU and PLY"
+    );
+    assert_eq!(fa.len(), fb.len());
+    for ((na, ba), (nb, bb)) in fa.iter().zip(&fb) {
+        assert_eq!(na, nb);
+        assert!(ba == bb, "{na} differs after the resume");
+    }
+}
+
+#[test]
+fn ctrl_c_stops_cleanly_with_whole_frames_and_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let child = spawn(&[LONG.as_slice(), &["--out", out.to_str().unwrap()]].concat());
+    wait_for_frames(&out, 5);
+    signal(&child, "-INT");
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted at t ="), "{err}");
+    assert!(err.contains("--resume"), "{err}");
+    let m = manifest(&out);
+    assert_eq!(m["state"], "interrupted");
+    let written = m["frames_written"].as_u64().unwrap();
+    assert!(written >= 5);
+    for k in 0..written {
+        let path = out.join(format!("particles/frame_{k:05}.ply"));
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.len() > 100, "{}", path.display());
+    }
+    assert!(!out.join("summary.json").exists());
+    assert!(files(&out).iter().all(|(n, _)| !n.contains("partial")));
+}
+
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let mut child = spawn(&[LONG.as_slice(), &["--out", out.to_str().unwrap()]].concat());
+    wait_for_frames(&out, 2);
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-render",
+    ]);
+    let busy = stderr(&o);
+    signal(&child, "-INT");
+    child.wait().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{busy}");
+    assert!(busy.contains("another pour command"), "{busy}");
+    assert_eq!(
+        manifest(&out)["scene"]["name"],
+        "glass",
+        "the second run wrote its manifest"
+    );
+}
+
+#[test]
+fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.4",
+        "--fps",
+        "10",
+        "--no-render",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The user's own files, and a partial file of a killed writer.
+    let mine = out.join("particles/frame_00099.ply");
+    std::fs::write(&mine, b"my own").unwrap();
+    std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+    let partial = out.join("surface/.frame_00001.ply.partial-99999");
+    std::fs::write(&partial, b"half").unwrap();
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "--fps",
+        "10",
+        "--no-render",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not written by a pour run"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        mine.is_file() && out.join("notes.txt").is_file(),
+        "the user's files were removed"
+    );
+    assert!(!partial.exists(), "the partial file was left");
+    // The earlier run's later frames are gone: they were its own.
+    assert!(!out.join("particles/frame_00004.ply").exists());
+    assert!(out.join("particles/frame_00002.ply").exists());
+}
+
+#[test]
+fn unstable_parameters_stop_the_run_naming_the_parameter() {
+    let tmp = tempfile::tempdir().unwrap();
+    let glass = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../pour-sph/scenes/glass.toml"
+    ))
+    .unwrap();
+    let scene = glass.replace(
+        "colour = \"red-wine\"",
+        "colour = \"red-wine\"\n[liquid.params]\nviscosity_pa_s = 10000",
+    );
+    let path = tmp.path().join("thick.toml");
+    std::fs::write(&path, scene).unwrap();
+    let out = tmp.path().join("run");
+    let o = pour(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-render",
+        "--quiet",
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("simulation stopped at step") && err.contains("viscosity_pa_s"),
+        "{err}"
+    );
+    assert!(!err.contains("done"), "{err}");
+    assert!(!out.join("summary.json").exists());
+    assert_eq!(manifest(&out)["state"], "failed");
+}
+
+#[test]
+fn endless_inputs_and_hopeless_steps_are_refused_at_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let start = Instant::now();
+    if Path::new("/dev/zero").exists() {
+        for args in [
+            vec![
+                "run",
+                "/dev/zero",
+                "--out",
+                tmp.path().join("a").to_str().unwrap(),
+            ],
+            vec![
+                "mesh",
+                "/dev/zero",
+                "--out",
+                tmp.path().join("m.ply").to_str().unwrap(),
+                "--radius",
+                "0.01",
+            ],
+        ] {
+            let o = pour(&args);
+            assert_eq!(o.status.code(), Some(1), "{args:?}");
+            assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+        }
+    }
+    let path = tmp.path().join("tiny.toml");
+    std::fs::write(&path, "time_step_s = 1e-9\n[vessel]\nshape = \"cube\"\nwidth_m = 0.5\n[[source]]\nkind = \"block\"\ncenter_m = [0, 0, 0.6]\n").unwrap();
+    let o = pour(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        tmp.path().join("b").to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&o).contains("time_step_s") && stderr(&o).contains("5000000000 steps"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(start.elapsed() < Duration::from_secs(30));
+}
+
+#[test]
+fn messages_name_the_field_in_the_users_words() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = "[vessel]\nshape = \"cube\"\nwidth_m = 0.5\n[[source]]\nkind = \"block\"\ncenter_m = [0, 0, 0.6]\n";
+    let cases: [(String, &[&str], &[&str]); 9] = [
+        (format!("{base}count = 300.5\n"), &["source[0].count", "whole number", "line 7"], &["usize"]),
+        (format!("[liquid.params]\nviscosity_pa_s = \"thick\"\n{base}"), &["liquid.params.viscosity_pa_s", "a number"], &["f32"]),
+        (format!("[liquid]\ncolour = 5\n{base}"), &["liquid.colour", "red-wine"], &["untagged", "RawColour"]),
+        (base.replace("width_m = 0.5", "width_m = 0.03"), &["vessel.width_m", "0.03 is out of range"], &["0.0299999"]),
+        (base.replace("[0, 0, 0.6]", "[0, 0, 0.6, 1]"), &["source[0].center_m", "exactly three"], &[]),
+        (format!("[camera]\ntarget_m = [0, 0]\n{base}"), &["camera.target_m", "exactly three"], &[]),
+        (base.replace("kind = \"block\"\ncenter_m = [0, 0, 0.6]", "kind = \"stream\"\nposition_m = [0, 0, 0.6]\nspeed_m_s = 1\nradius_m = 0"), &["source[0].radius_m", "above 0"], &[]),
+        (base.replace("kind = \"block\"\ncenter_m = [0, 0, 0.6]", "kind = \"stream\"\nposition_m = [0, 0, 0.6]\nspeed_m_s = 1\nradius_m = 0.05\nstart_s = 9"), &["source[0].start_s", "never open"], &[]),
+        (format!("{base}speed_m_s = 2\n"), &["source[0]", "`speed_m_s` is not a field of a block source"], &[]),
+    ];
+    for (k, (text, must, must_not)) in cases.iter().enumerate() {
+        let path = tmp.path().join(format!("s{k}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let o = pour(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            tmp.path().join("o").to_str().unwrap(),
+            "--no-render",
+            "--quiet",
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "case {k}: {err}");
+        for m in *must {
+            assert!(err.contains(m), "case {k}: expected `{m}` in: {err}");
+        }
+        for m in *must_not {
+            assert!(!err.contains(m), "case {k}: `{m}` in: {err}");
+        }
+    }
+    // A documented bound can be entered.
+    let path = tmp.path().join("fine.toml");
+    std::fs::write(
+        &path,
+        format!("[liquid]\npreset = \"water\"\n[liquid.params]\nparticle_spacing_m = 1e-4\n{base}"),
+    )
+    .unwrap();
+    let o = pour(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+    ]);
+    assert!(!stderr(&o).contains("particle_spacing_m"), "{}", stderr(&o));
+    // A command-line value is blamed on its flag.
+    let o = pour(&[
+        "run",
+        "glass",
+        "--fps",
+        "0",
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&o).contains("<command line>: field `--fps`"),
+        "{}",
+        stderr(&o)
+    );
+    // A folder named like a built-in scene does not shadow it.
+    std::fs::create_dir(tmp.path().join("cube")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_pour"))
+        .current_dir(tmp.path())
+        .args([
+            "run",
+            "cube",
+            "--out",
+            "o2",
+            "--duration",
+            "0.1",
+            "--fps",
+            "10",
+            "--no-render",
+            "--no-surface",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // An OS error is said once.
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        "/proc/pour-cannot-be-here",
+        "--quiet",
+    ]);
+    let err = stderr(&o);
+    let once = err.matches("os error").count();
+    assert!(o.status.code() == Some(1) && once == 1, "{err}");
+}
