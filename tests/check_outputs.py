@@ -34,6 +34,14 @@ assert np.isfinite(points).all()
 meshes = sorted((out / "surface").glob("frame_*.ply"))
 assert len(meshes) == summary["frames"]
 last_meshes = [meshes[-1]] + [p for p in [meshes[-1].with_suffix(".obj")] if p.exists()]
+# Every frame's surface is closed (the README's promise), not only the last one's.
+for path in meshes:
+    mesh = trimesh.load(str(path), force="mesh", process=False)
+    if len(mesh.faces) == 0:
+        continue
+    assert mesh.is_watertight, f"{path} is not watertight"
+    assert mesh.is_winding_consistent, f"{path} has inconsistent winding"
+    assert (mesh.area_faces > 0).all(), f"{path} has zero-area triangles"
 surface_faces = None
 for path in last_meshes + [out / "solids" / "vessel.ply"]:
     mesh = trimesh.load(str(path), force="mesh", process=False)

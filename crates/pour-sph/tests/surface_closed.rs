@@ -148,6 +148,18 @@ fn cube_water_run_every_frame_closed() {
     assert_every_frame_closed("cube", Preset::Water, 1.0, 10.0);
 }
 
+#[test]
+fn bowl_and_trapezoid_paper_runs_every_frame_closed() {
+    assert_every_frame_closed("bowl", Preset::Paper, 1.5, 10.0);
+    assert_every_frame_closed("trapezoid", Preset::Paper, 1.5, 10.0);
+}
+
+#[test]
+fn wine_and_wcsph_runs_every_frame_closed() {
+    assert_every_frame_closed("bowl", Preset::Wine, 0.8, 10.0);
+    assert_every_frame_closed("trapezoid", Preset::WaterWcsph, 0.5, 10.0);
+}
+
 /// The checker itself: a tetrahedron passes; a hole, a doubled triangle pair, a
 /// duplicate vertex and a flat triangle are each caught.
 #[test]
