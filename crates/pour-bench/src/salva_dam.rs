@@ -156,10 +156,10 @@ impl SalvaDam {
         )
     }
 
-    /// Salva's `max_divergence_error` (percent of ρ0 per step) that makes its threshold
-    /// `max_divergence_error` · 0.01 / Δt_previous equal to pour's η_v (1/s).
+    /// Salva's `max_divergence_error` (percent of ρ0 per step, its threshold being
+    /// `max_divergence_error` · 0.01 / Δt_previous in 1/s): pour's per-step tolerance.
     fn divergence_threshold_percent(&self) -> f32 {
-        (100.0 * self.params.max_divergence_error_per_s as f64 * self.previous_dt_s) as f32
+        (100.0 * self.params.max_divergence_error as f64) as f32
     }
 
     /// Advances to `t_end_s` (s), one salva step per CFL step.

@@ -12,7 +12,6 @@ use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
 use pour_sph::io::vtu::{TimeStep, write_pvd, write_series};
 use pour_sph::io::{ParticleFormat, ParticleFrame};
 use pour_sph::math::{Aabb, Vec3};
-use pour_sph::particles::Particles;
 use pour_sph::scene::{CameraConfig, Scene, Source};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::path::PathBuf;
@@ -78,6 +77,9 @@ pub struct OutputChoice {
     pub render: bool,
     /// What the pictures show.
     pub view: View,
+    /// Quick-look quality: pictures at half size without anti-aliasing, surfaces on a
+    /// grid twice as coarse (the particle files are the same).
+    pub preview: bool,
 }
 
 /// One frame's particle data.
@@ -114,6 +116,21 @@ pub struct FrameSink {
     solid_steps: Vec<TimeStep>,
     /// The solids' poses per frame so far.
     poses: Vec<FramePose>,
+    /// Time spent per stage.
+    times: StageTimes,
+}
+
+/// Where a run's wall time goes, per stage (s).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageTimes {
+    /// Particle, surface and solid files, collections and manifest.
+    pub files_s: f64,
+    /// Surface reconstruction.
+    pub surface_s: f64,
+    /// Ray tracing the pictures.
+    pub render_s: f64,
+    /// PNG files, the GIF and the contact sheet, and the video.
+    pub encode_s: f64,
 }
 
 /// A solid's pose at one frame: the rigid motion from its mesh file's coordinates.
@@ -155,10 +172,23 @@ impl FrameSink {
         };
         std::fs::create_dir_all(&root)
             .with_context(|| format!("cannot create {}", root.display()))?;
+        let mut surface_params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
+        if choice.preview {
+            surface_params.cell_size_m *= 2.0;
+        }
+        let mut camera = camera;
+        if choice.preview {
+            camera.width_px = Some(camera.width_px.unwrap_or(960) / 2);
+            camera.height_px = Some(camera.height_px.unwrap_or(720) / 2);
+        }
         let settings = RenderSettings {
             camera,
             frame_box_m: Some(pour_box(scene)),
-            ..Default::default()
+            antialiasing: if choice.preview {
+                pour_render::Antialiasing::Off
+            } else {
+                pour_render::Antialiasing::default()
+            },
         };
         let (w, h) = (
             camera.width_px.unwrap_or(960).max(2),
@@ -182,7 +212,7 @@ impl FrameSink {
             root,
             staged: Vec::new(),
             choice,
-            surface_params: SurfaceParams::new(scene.liquid.params.particle_radius_m()),
+            surface_params,
             look: liquid_look(scene),
             settings,
             fps: scene.fps,
@@ -194,6 +224,7 @@ impl FrameSink {
             surface_steps: Vec::new(),
             solid_steps: Vec::new(),
             poses: Vec::new(),
+            times: StageTimes::default(),
         };
         if new_run && resume_after.is_none() {
             // The vessel's wall, once: it does not move (its pose per frame is identity).
@@ -266,6 +297,18 @@ impl FrameSink {
         Ok(())
     }
 
+    /// Writes `bytes` as the run's checkpoint after frame `frame`, atomically, and
+    /// records it in the manifest.
+    pub fn checkpoint(&mut self, frame: usize, bytes: &[u8]) -> Result<()> {
+        let path = self.target(crate::run_folder::CHECKPOINT)?;
+        pour_sph::io::write_atomic(&path, |w| {
+            use std::io::Write;
+            w.write_all(bytes)
+        })?;
+        self.folder.manifest.checkpoint_frame = Some(frame);
+        self.folder.save()
+    }
+
     /// The folder's manifest, to record in.
     pub fn folder_mut(&mut self) -> &mut RunFolder {
         &mut self.folder
@@ -276,12 +319,12 @@ impl FrameSink {
         &mut self,
         index: usize,
         data: &FrameData,
-        particles: Option<&Particles>,
+        particles: Option<&ParticleFrame>,
     ) -> Result<()> {
         let name = format!("frame_{index:05}");
         let t = data.time_s;
-        if let (false, Some(p)) = (self.choice.particles.is_empty(), particles) {
-            let frame = ParticleFrame::of(p);
+        let clock = std::time::Instant::now();
+        if let (false, Some(frame)) = (self.choice.particles.is_empty(), particles) {
             for format in self.choice.particles.clone() {
                 let file = format!("particles/{name}.{}", format.extension());
                 frame.write(&self.target(&file)?, t)?;
@@ -297,13 +340,17 @@ impl FrameSink {
                 self.record_solids(index, t)?;
             }
         }
+        self.times.files_s += clock.elapsed().as_secs_f64();
         let write_surface = self.choice.surface && !self.choice.meshes.is_empty();
         let needs_mesh = write_surface || (self.choice.render && self.choice.view == View::Surface);
+        let clock = std::time::Instant::now();
         let mesh = if needs_mesh {
             Some(self.mesh(data.position)?)
         } else {
             None
         };
+        self.times.surface_s += clock.elapsed().as_secs_f64();
+        let clock = std::time::Instant::now();
         if let (true, Some(mesh)) = (write_surface, &mesh) {
             for format in self.choice.meshes.clone() {
                 let file = format!("surface/{name}.{}", format.extension());
@@ -316,7 +363,9 @@ impl FrameSink {
                 write_pvd(&self.target("surface.pvd")?, &self.surface_steps)?;
             }
         }
+        self.times.files_s += clock.elapsed().as_secs_f64();
         if self.choice.render {
+            let clock = std::time::Instant::now();
             let vessel = &self.scene.vessel;
             let image = match self.choice.view {
                 View::Surface => render_surface(vessel, &self.look, mesh.as_ref(), &self.settings),
@@ -331,14 +380,25 @@ impl FrameSink {
                     render_particles(vessel, data.position, &style, &self.settings)
                 }
             };
-            image.write_png(self.target(&format!("render/{name}.png"))?)?;
-            if let Some(gif) = &mut self.gif {
-                gif.add(&image)?;
+            self.times.render_s += clock.elapsed().as_secs_f64();
+            let clock = std::time::Instant::now();
+            let png_path = self.target(&format!("render/{name}.png"))?;
+            // The PNG's compression and the GIF frame's quantisation are both serial:
+            // side by side they take the time of the longer.
+            let gif = self.gif.as_ref();
+            let (png, gif_frame) = rayon::join(
+                || image.write_png(&png_path),
+                || gif.map(|g| g.prepare(&image)),
+            );
+            png?;
+            if let (Some(gif), Some(frame)) = (&mut self.gif, gif_frame) {
+                gif.add_prepared(frame)?;
             }
             if self.sheet_frames.contains(&index) {
                 let t = index as f64 / self.fps;
                 self.sheet.add(&image, &format!("t = {t:.2} s"))?;
             }
+            self.times.encode_s += clock.elapsed().as_secs_f64();
         }
         if !self.choice.particles.is_empty() {
             // The frame is whole: say so, so that an interrupted run keeps it.
@@ -420,8 +480,9 @@ impl FrameSink {
     /// Closes the animation and writes the contact sheet and, with ffmpeg, `pour.mp4`;
     /// a re-render's staged files then replace the old ones. Returns lines to tell the
     /// user, and the folder.
-    pub fn finish(mut self) -> Result<(Vec<String>, RunFolder)> {
+    pub fn finish(mut self) -> Result<(Vec<String>, RunFolder, StageTimes)> {
         let mut notes = Vec::new();
+        let clock = std::time::Instant::now();
         if let Some(gif) = self.gif.take() {
             self.target("pour.gif")?;
             gif.finish()?;
@@ -455,10 +516,11 @@ impl FrameSink {
                 )),
             }
         }
+        self.times.encode_s += clock.elapsed().as_secs_f64();
         if self.choice.particles.is_empty() {
             self.commit_staged()?;
         }
-        Ok((notes, self.folder))
+        Ok((notes, self.folder, self.times))
     }
 
     /// Moves a re-render's staged files into the folder, after removing the earlier

@@ -128,6 +128,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         surface: args.surface,
         render: true,
         view: args.view,
+        preview: false,
     };
     let mut sink = FrameSink::new(folder, &scene, choice, camera, frames, None)?;
     for i in 0..frames {
@@ -148,7 +149,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         };
         sink.frame(i, &data, None)?;
     }
-    let (notes, _folder) = sink.finish()?;
+    let (notes, _folder, _times) = sink.finish()?;
     for note in notes {
         eprintln!("pour: {note}");
     }

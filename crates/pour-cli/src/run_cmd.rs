@@ -8,6 +8,8 @@ use clap::Args;
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use pour_render::View;
+use pour_sph::io::ParticleFrame;
+use pour_sph::math::Vec3;
 use pour_sph::neighbors::NeighborMethod;
 use pour_sph::preset::Preset;
 use pour_sph::scene::{Overrides, Scene};
@@ -58,6 +60,10 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    /// Quick-look quality: pictures at half size without anti-aliasing and surfaces on a
+    /// grid twice as coarse; the simulation and the particle files are the same.
+    #[arg(long)]
+    pub preview: bool,
     /// Write a checkpoint every N frames (0: never), from which `--resume` continues.
     #[arg(long, value_name = "N", default_value_t = 10)]
     pub checkpoint_every: usize,
@@ -182,6 +188,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         surface: m.surface,
         render: m.render,
         view: m.view.parse::<View>().unwrap_or(args.view),
+        preview: args.preview,
     };
     let frames = scene.frame_count();
     let mut sink = FrameSink::new(
@@ -257,32 +264,45 @@ pub fn run(args: &RunArgs) -> Result<()> {
         folder.finish(RunState::Interrupted, Some(message.clone()))?;
         return Err(crate::Interrupted(message).into());
     }
-    let wall = started.elapsed().as_secs_f64();
     log.finish();
     let mut summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
     summary.camera = Some(camera_record(&sink.camera()));
     summary.formats = format_names(&formats);
-    let json = serde_json::to_string_pretty(&summary)?;
     let summary_path = dir.join("summary.json");
+    sink.folder_mut().add("summary.json");
+    let (notes, mut folder, times) = sink.finish()?;
+    for note in notes {
+        log.line(&format!("pour: {note}"));
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let stages = [
+        ("simulate", sim_wall),
+        ("surface", times.surface_s),
+        ("render", times.render_s),
+        ("encode", times.encode_s),
+        ("files", times.files_s),
+    ];
+    summary.stage_times_s = stages.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    summary.stage_times_s.insert("total".into(), wall);
+    let json = serde_json::to_string_pretty(&summary)?;
     pour_sph::io::write_atomic(&summary_path, |w| {
         use std::io::Write;
         w.write_all(json.as_bytes())?;
         w.write_all(b"\n")
     })?;
-    sink.folder_mut().add("summary.json");
-    let (notes, mut folder) = sink.finish()?;
-    for note in notes {
-        log.line(&format!("pour: {note}"));
-    }
     // A complete run needs no checkpoint.
     if folder.manifest.checkpoint_frame.take().is_some() {
         let _ = std::fs::remove_file(dir.join(CHECKPOINT));
         folder.forget(CHECKPOINT);
     }
     folder.finish(RunState::Complete, None)?;
+    let per_stage: Vec<String> = stages
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.1} s"))
+        .collect();
+    log.line(&format!("pour: time per stage: {}", per_stage.join(", ")));
     log.line(&format!(
-        "pour: done in {wall:.1} s ({:.1} s simulating, {} steps); {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
-        sim_wall,
+        "pour: done in {wall:.1} s ({} steps); {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
         summary.run.steps,
         summary.particle_count - summary.particles_outside_vessel,
         summary.particle_count,
@@ -292,8 +312,25 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// What the simulation hands the writer for one frame.
+enum Job {
+    /// Frame `index` at `time_s`: the particles in memory order (as the surface and the
+    /// pictures take them) and in id order (for the files).
+    Frame {
+        index: usize,
+        time_s: f64,
+        position: Vec<Vec3>,
+        velocity: Vec<Vec3>,
+        particles: ParticleFrame,
+    },
+    /// A checkpoint taken after frame `frame`.
+    Checkpoint { frame: usize, bytes: Vec<u8> },
+}
+
 /// Simulates frames `first..=last` into `sink`, with a checkpoint every `every` frames.
-/// Returns the frame at which Ctrl-C stopped it, if it did.
+/// Frames are a pipeline: while frame k is meshed, rendered and written on a second
+/// thread, the simulation goes on to frame k + 1 (the work is the same, so are the
+/// files). Returns the frame at which Ctrl-C stopped it, if it did.
 fn simulate(
     sim: &mut Simulation,
     sink: &mut FrameSink,
@@ -304,42 +341,78 @@ fn simulate(
     sim_wall: &mut f64,
 ) -> Result<Option<usize>> {
     let fps = sim.scene().fps;
-    for frame in first..=last {
-        let t = frame as f64 / fps;
-        let sim_started = Instant::now();
-        // As `advance_to`, step by step, so that Ctrl-C stops between two steps.
-        while sim.time_s() < t - 1e-12 {
-            if crate::interrupt::requested() {
-                return Ok(Some(frame));
+    let (jobs, queue) = std::sync::mpsc::sync_channel::<Job>(1);
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(move || -> Result<()> {
+            for job in queue {
+                match job {
+                    Job::Frame {
+                        index,
+                        time_s,
+                        position,
+                        velocity,
+                        particles,
+                    } => {
+                        let data = FrameData {
+                            time_s,
+                            position: &position,
+                            velocity: &velocity,
+                        };
+                        sink.frame(index, &data, Some(&particles))?;
+                    }
+                    Job::Checkpoint { frame, bytes } => sink.checkpoint(frame, &bytes)?,
+                }
             }
-            sim.step(t)?;
-        }
-        *sim_wall += sim_started.elapsed().as_secs_f64();
-        if frame == 0 {
-            sim.refresh_density()?;
-        }
-        let p = sim.particles();
-        let data = FrameData {
-            time_s: t,
-            position: &p.position,
-            velocity: &p.velocity,
-        };
-        sink.frame(frame, &data, Some(p))?;
-        if every > 0 && frame > 0 && frame % every == 0 && frame < last {
-            let dir = sink.folder_mut().dir().to_path_buf();
-            let bytes = sim.checkpoint();
-            pour_sph::io::write_atomic(&dir.join(CHECKPOINT), |w| {
-                use std::io::Write;
-                w.write_all(&bytes)
-            })?;
-            let folder = sink.folder_mut();
-            folder.add(CHECKPOINT);
-            folder.manifest.checkpoint_frame = Some(frame);
-            folder.save()?;
-        }
-        log.frame(frame, last, sim.time_s(), sim.particles().len());
-    }
-    Ok(None)
+            Ok(())
+        });
+        let simulated = (|| -> Result<Option<usize>> {
+            for frame in first..=last {
+                let t = frame as f64 / fps;
+                let sim_started = Instant::now();
+                // As `advance_to`, step by step, so that Ctrl-C stops between two steps.
+                while sim.time_s() < t - 1e-12 {
+                    if crate::interrupt::requested() {
+                        return Ok(Some(frame));
+                    }
+                    sim.step(t)?;
+                }
+                if frame == 0 {
+                    sim.refresh_density()?;
+                }
+                let p = sim.particles();
+                let job = Job::Frame {
+                    index: frame,
+                    time_s: t,
+                    position: p.position.clone(),
+                    velocity: p.velocity.clone(),
+                    particles: ParticleFrame::of(p),
+                };
+                *sim_wall += sim_started.elapsed().as_secs_f64();
+                // A closed queue means the writer failed: its error is returned below.
+                if jobs.send(job).is_err() {
+                    return Ok(None);
+                }
+                if every > 0 && frame > 0 && frame % every == 0 && frame < last {
+                    let job = Job::Checkpoint {
+                        frame,
+                        bytes: sim.checkpoint(),
+                    };
+                    if jobs.send(job).is_err() {
+                        return Ok(None);
+                    }
+                }
+                log.frame(frame, last, sim.time_s(), sim.particles().len());
+            }
+            Ok(None)
+        })();
+        drop(jobs);
+        let written = writer
+            .join()
+            .map_err(|_| anyhow::anyhow!("the frame writer stopped unexpectedly"))?;
+        // A writer's error comes first: it is why the simulation stopped sending.
+        written?;
+        simulated
+    })
 }
 
 /// The names of `formats`, as `--formats` takes them.

@@ -30,6 +30,7 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
             if p.file_name().unwrap() == "summary.json" {
                 let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
                 v["wall_time_s"] = serde_json::Value::Null;
+                v["stage_times_s"] = serde_json::Value::Null;
                 bytes = serde_json::to_vec(&v).unwrap();
             }
             out.push((p.strip_prefix(dir).unwrap().display().to_string(), bytes));
@@ -121,8 +122,23 @@ fn output_is_identical_across_runs_and_thread_counts() {
     let b = run("b", "2");
     let c = run("c", "2");
     assert!(a.len() >= 8);
-    assert_eq!(a, b, "1 and 2 threads differ");
-    assert_eq!(b, c, "two runs differ");
+    let differ = |x: &[(String, Vec<u8>)], y: &[(String, Vec<u8>)]| -> Vec<String> {
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+        if names(x) != names(y) {
+            return vec![format!("file lists: {:?} vs {:?}", names(x), names(y))];
+        }
+        x.iter()
+            .zip(y)
+            .filter(|(p, q)| p.1 != q.1)
+            .map(|(p, _)| p.0.clone())
+            .collect()
+    };
+    assert_eq!(
+        differ(&a, &b),
+        Vec::<String>::new(),
+        "1 and 2 threads differ"
+    );
+    assert_eq!(differ(&b, &c), Vec::<String>::new(), "two runs differ");
 }
 
 #[test]

@@ -82,6 +82,13 @@ impl GifWriter {
 
     /// Appends a frame (with its own palette).
     pub fn add(&mut self, image: &Image) -> Result<()> {
+        let frame = self.prepare(image);
+        self.add_prepared(frame)
+    }
+
+    /// The GIF frame of `image` (resampled, quantised): the slow part of [`Self::add`],
+    /// which needs no access to the file, so it can run beside other work.
+    pub fn prepare(&self, image: &Image) -> gif::Frame<'static> {
         let (w, h) = (self.width_px, self.height_px);
         let resized;
         let img = if image.width == w as u32 && image.height == h as u32 {
@@ -92,6 +99,11 @@ impl GifWriter {
         };
         let mut frame = gif::Frame::from_rgb_speed(w, h, &img.rgb, GIF_QUANTISER_SPEED);
         frame.delay = self.delay_cs;
+        frame
+    }
+
+    /// Appends a frame made by [`Self::prepare`].
+    pub fn add_prepared(&mut self, frame: gif::Frame<'static>) -> Result<()> {
         let encoder = self
             .encoder
             .as_mut()

@@ -142,9 +142,10 @@ pub struct DfsphParams {
     /// Largest allowed average density error of the constant-density solve, as a
     /// fraction of ρ0 (Bender & Koschier 2017 §4.3: 0.01 %–0.1 %). Default 0.001 (0.1 %).
     pub max_density_error: Real,
-    /// Largest allowed average divergence error of the divergence-free solve, as a
-    /// fraction of ρ0 per second. Default 0.001 (0.1 % per second).
-    pub max_divergence_error_per_s: Real,
+    /// Largest allowed average density change per step of the divergence-free solve,
+    /// mean |Dρ/Dt|·Δt/ρ0, as a fraction (Bender & Koschier 2017 §4.2, SPlisHSPlasH's
+    /// `maxErrorV` = 0.1 %). Default 0.001 (0.1 % per step).
+    pub max_divergence_error: Real,
     /// Fewest iterations of each solve. Default 2.
     pub min_iterations: u32,
     /// Most iterations of the constant-density solve (the divergence-free solve has at
@@ -181,7 +182,7 @@ impl DfsphParams {
             surface_tension_n_m: 0.0728,
             gravity_m_s2: 9.81,
             max_density_error: 0.001,
-            max_divergence_error_per_s: 0.001,
+            max_divergence_error: 0.001,
             min_iterations: 2,
             max_iterations: 100,
             courant_number: 0.4,

@@ -58,6 +58,10 @@ pub struct RunSummary {
     /// The file formats the run wrote its frames in (`vtu`, `ply`, `obj`, `bgeo`).
     #[serde(default)]
     pub formats: Vec<String>,
+    /// Wall-clock time per stage of the program that ran it (s): `simulate`, `surface`,
+    /// `render`, `encode`, `files` and `total`.
+    #[serde(default)]
+    pub stage_times_s: std::collections::BTreeMap<String, f64>,
 }
 
 /// A camera as a file records it: where it is, what it looks at, its field of view.
@@ -126,6 +130,7 @@ impl RunSummary {
             scene,
             camera: None,
             formats: Vec::new(),
+            stage_times_s: Default::default(),
         }
     }
 }

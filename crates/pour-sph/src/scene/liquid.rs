@@ -105,11 +105,11 @@ fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {
         "(a fraction of the rest density)",
     )?;
     c.range(
-        &f("max_divergence_error_per_s"),
-        p.max_divergence_error_per_s,
+        &f("max_divergence_error"),
+        p.max_divergence_error,
         1.0e-6,
-        10.0,
-        "1/s (a fraction of the rest density per second)",
+        0.1,
+        "(a fraction of the rest density per step)",
     )?;
     c.range(&f("min_iterations"), p.min_iterations, 0.0, 1000.0, "")?;
     c.range(

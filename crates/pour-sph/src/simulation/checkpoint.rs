@@ -28,6 +28,8 @@ struct Header {
     particles: usize,
     mass_kg: f32,
     warm_starts: [usize; 2],
+    #[serde(default)]
+    last_dt_s: Option<f64>,
 }
 
 fn put_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
@@ -85,12 +87,12 @@ impl Simulation {
     /// The state of the run as checkpoint bytes (see the module documentation).
     pub fn checkpoint(&self) -> Vec<u8> {
         let p = &self.particles;
-        let warm: [&[f32]; 2] = match &self.solver {
+        let (warm, last_dt_s): ([&[f32]; 2], Option<f64>) = match &self.solver {
             Solver::Dfsph(d, _) => {
                 let [a, b] = d.warm_starts();
-                [a.as_slice(), b.as_slice()]
+                ([a.as_slice(), b.as_slice()], d.last_dt_s())
             }
-            Solver::Paper(_) => [&[], &[]],
+            Solver::Paper(_) => ([&[], &[]], None),
         };
         let header = Header {
             scene: self.scene.clone(),
@@ -100,6 +102,7 @@ impl Simulation {
             particles: p.len(),
             mass_kg: p.mass_kg,
             warm_starts: [warm[0].len(), warm[1].len()],
+            last_dt_s,
         };
         let mut out = MAGIC.to_vec();
         // Serialising plain data to a Vec cannot fail.
@@ -188,6 +191,7 @@ impl Simulation {
             let [a, b] = d.warm_starts_mut();
             let [wa, wb] = warm;
             (*a, *b) = (wa, wb);
+            *d.last_dt_s_mut() = header.last_dt_s;
         }
         sim.time_s = header.time_s;
         sim.stats = header.stats;

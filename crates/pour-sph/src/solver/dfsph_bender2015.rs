@@ -175,6 +175,9 @@ pub struct Dfsph {
     kappa_divergence: Vec<Real>,
     previous_position: Vec<Vec3>,
     partial_sums: Vec<f64>,
+    /// The last step taken (s): the divergence-free solve's tolerance is per step, and
+    /// runs before this step's length is known.
+    last_dt_s: Option<f64>,
 }
 
 impl Dfsph {
@@ -200,6 +203,7 @@ impl Dfsph {
             kappa_step: Vec::new(),
             kappa_density: Vec::new(),
             kappa_divergence: Vec::new(),
+            last_dt_s: None,
             previous_position: Vec::new(),
             partial_sums: Vec::new(),
         }
@@ -225,6 +229,16 @@ impl Dfsph {
     /// checkpoints: everything else is recomputed from the particles every step.
     pub(crate) fn warm_starts_mut(&mut self) -> [&mut Vec<Real>; 2] {
         [&mut self.kappa_density, &mut self.kappa_divergence]
+    }
+
+    /// The last step's length, for checkpoints.
+    pub(crate) fn last_dt_s(&self) -> Option<f64> {
+        self.last_dt_s
+    }
+
+    /// [`Self::last_dt_s`], to restore.
+    pub(crate) fn last_dt_s_mut(&mut self) -> &mut Option<f64> {
+        &mut self.last_dt_s
     }
 
     /// [`Self::warm_starts_mut`], to read.
@@ -455,20 +469,22 @@ impl Dfsph {
         self.velocity_pass(particles, velocity_scale, density);
     }
 
-    /// The divergence-free solve (2017 §4.2, Algorithm 2) on the current velocities;
-    /// returns (iterations, mean divergence error in 1/s).
+    /// The divergence-free solve (2017 §4.2, Algorithm 2) on the current velocities,
+    /// until the mean density change over a step of `dt_s`, |Dρ/Dt|·Δt/ρ0, is at most
+    /// `max_divergence_error` (SPlisHSPlasH's convention: the step is the last one taken,
+    /// as the solve runs before this step's CFL condition is known); returns
+    /// (iterations, mean divergence error in 1/s).
     /// Needs [`Self::compute_density_and_factor`] for the current positions.
-    pub fn divergence_solve(&mut self, particles: &mut Particles) -> (u32, f64) {
+    pub fn divergence_solve(&mut self, particles: &mut Particles, dt_s: f64) -> (u32, f64) {
         self.resize(particles.len());
         let p = self.params;
+        let tolerance_per_s = p.max_divergence_error as f64 / dt_s.max(1e-9);
         let max = (p.max_iterations / 2).max(1);
         // Warm start (2017 §4.2): half of last step's κ̃, where the liquid diverges now.
         self.warm_start(particles, 0.0, false);
         let mut error = self.source_pass(particles, 0.0, false);
         let mut iterations = 0;
-        while (error > p.max_divergence_error_per_s as f64 || iterations < p.min_iterations)
-            && iterations < max
-        {
+        while (error > tolerance_per_s || iterations < p.min_iterations) && iterations < max {
             self.velocity_pass(particles, 1.0, false);
             iterations += 1;
             error = self.source_pass(particles, 0.0, false);
@@ -677,10 +693,15 @@ impl Dfsph {
         self.compute_density_and_factor(particles, search, boundary);
         match self.params.pressure_solver {
             PressureSolver::Dfsph => {
+                let previous_dt = match (self.last_dt_s, fixed_dt_s) {
+                    (Some(dt), _) | (None, Some(dt)) => dt,
+                    (None, None) => self.cfl_time_step(particles) as f64,
+                };
                 let (divergence_iterations, divergence_error_per_s) =
-                    self.divergence_solve(particles);
+                    self.divergence_solve(particles, previous_dt);
                 let stable = fixed_dt_s.unwrap_or_else(|| self.cfl_time_step(particles) as f64);
                 let (dt, last) = land_on(stable, remaining_s);
+                self.last_dt_s = Some(dt);
                 let (density_iterations, density_error, guard_corrections) =
                     self.advance(particles, dt as Real, guard);
                 let report = DfsphStepReport {
