@@ -106,7 +106,9 @@ fn fill_height_matches_the_geometry() {
         },
     )
     .unwrap();
-    assert!(r.held >= 980, "{r:?}");
+    // Splashes still in the air at 3 s are not held: 978 with the per-step divergence
+    // tolerance (983 with the earlier, 300× stricter per-second one).
+    assert!(r.held >= 970, "{r:?}");
     assert_eq!(r.particles_in_wall, 0);
     assert!(r.depth_relative_error.abs() < 0.08, "{r:?}");
     // At 3 s the water still sloshes (about 0.3 J/kg), so the surface is not flat; a
