@@ -229,3 +229,31 @@ fn render_refuses_a_folder_that_is_not_a_run() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("pour-run.json"));
 }
+
+#[test]
+fn preview_is_half_size_and_every_run_reports_its_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p");
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "--fps",
+        "10",
+        "--particles",
+        "300",
+        "--preview",
+    ]);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(log.contains("time per stage: simulate"), "{log}");
+    assert_eq!(png_size(&out.join("render/frame_00002.png")), (480, 360));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let stages = &summary["stage_times_s"];
+    for k in ["simulate", "surface", "render", "encode", "files", "total"] {
+        assert!(stages[k].as_f64().is_some_and(|t| t >= 0.0), "{k}: {stages}");
+    }
+}
