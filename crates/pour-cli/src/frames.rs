@@ -118,6 +118,10 @@ pub struct FrameSink {
     poses: Vec<FramePose>,
     /// Time spent per stage.
     times: StageTimes,
+    /// The read-outs of every frame so far (`readouts.csv`).
+    readouts: Vec<pour_sph::readout::Readout>,
+    /// The CSV rows of frames replayed from an earlier run (resume).
+    replayed_rows: Vec<String>,
 }
 
 /// Where a run's wall time goes, per stage (s).
@@ -225,6 +229,8 @@ impl FrameSink {
             solid_steps: Vec::new(),
             poses: Vec::new(),
             times: StageTimes::default(),
+            readouts: Vec::new(),
+            replayed_rows: Vec::new(),
         };
         if new_run && resume_after.is_none() {
             // The vessel's wall, once: it does not move (its pose per frame is identity).
@@ -259,6 +265,22 @@ impl FrameSink {
     /// For a resumed run: what frames `0..=last` contributed to the collections, the
     /// poses, the animation and the contact sheet, rebuilt from the files on disk.
     fn replay(&mut self, last: usize) -> Result<()> {
+        let csv = self.root.join("readouts.csv");
+        let text = std::fs::read_to_string(&csv)
+            .with_context(|| format!("{}: cannot read the read-outs to resume", csv.display()))?;
+        self.replayed_rows = text
+            .lines()
+            .skip(1)
+            .take(last + 1)
+            .map(String::from)
+            .collect();
+        if self.replayed_rows.len() != last + 1 {
+            bail!(
+                "{}: fewer rows than the {} frames to resume after",
+                csv.display(),
+                last + 1
+            );
+        }
         for index in 0..=last {
             let name = format!("frame_{index:05}");
             let t = index as f64 / self.fps;
@@ -339,6 +361,7 @@ impl FrameSink {
             if !self.choice.meshes.is_empty() {
                 self.record_solids(index, t)?;
             }
+            self.record_readout(data.position, t)?;
         }
         self.times.files_s += clock.elapsed().as_secs_f64();
         let write_surface = self.choice.surface && !self.choice.meshes.is_empty();
@@ -444,6 +467,98 @@ impl FrameSink {
         Ok(())
     }
 
+    /// Adds the read-outs at `time_s` to `readouts.csv` (rewritten whole, atomically).
+    fn record_readout(&mut self, positions: &[Vec3], time_s: f64) -> Result<()> {
+        let r = pour_sph::readout::readout(&self.scene, positions, time_s);
+        let mut text = pour_sph::readout::Readout::csv_header(&r.containers);
+        text.push('\n');
+        for row in &self.replayed_rows {
+            text += row;
+            text.push('\n');
+        }
+        self.readouts.push(r);
+        for r in &self.readouts {
+            text += &r.csv_row();
+            text.push('\n');
+        }
+        pour_sph::io::write_atomic(&self.target("readouts.csv")?, |w| {
+            use std::io::Write;
+            w.write_all(text.as_bytes())
+        })?;
+        Ok(())
+    }
+
+    /// The last frame's read-outs, if any frame was written by this run.
+    pub fn last_readout(&self) -> Option<&pour_sph::readout::Readout> {
+        self.readouts.last()
+    }
+
+    /// `readouts.png`: the volume held and spilled, and the fill height, against time.
+    fn plot_readouts(&mut self) -> Result<()> {
+        use crate::plot::{PALETTE, Panel, Series, Style};
+        // The rows of a resumed run's earlier frames, from the CSV: time, held mL, height,
+        // spilled mL, in the air mL (the columns of `Readout::csv_row`, one container).
+        let mut rows: Vec<[f64; 5]> = Vec::new();
+        for row in &self.replayed_rows {
+            let v: Vec<f64> = row.split(',').filter_map(|x| x.parse().ok()).collect();
+            if v.len() >= 12 {
+                rows.push([v[0], v[3], v[4], v[9], v[6] * 1e6]);
+            }
+        }
+        for r in &self.readouts {
+            let c = &r.containers[0];
+            rows.push([
+                r.time_s,
+                c.held_ml,
+                c.fill_height_m,
+                r.spilled_ml,
+                r.airborne_m3 * 1e6,
+            ]);
+        }
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let t_end = rows.last().map_or(1.0, |r| r[0]).max(1e-3);
+        let max_ml = rows
+            .iter()
+            .map(|r| r[1].max(r[3]).max(r[4]))
+            .fold(1e-3, f64::max)
+            * 1.1;
+        let max_h = rows.iter().map(|r| r[2]).fold(1e-4, f64::max) * 1.1;
+        let line = |label: &str, k: usize, colour: usize| Series {
+            label: label.into(),
+            points: rows.iter().map(|r| (r[0], r[k])).collect(),
+            colour: PALETTE[colour],
+            style: Style::Line,
+        };
+        let panels = [
+            Panel {
+                title: "volume (mL)".into(),
+                x_label: "t (s)".into(),
+                y_label: "mL".into(),
+                x_range: (0.0, t_end),
+                y_range: (0.0, max_ml),
+                series: vec![
+                    line("held by the vessel", 1, 1),
+                    line("in the air", 4, 3),
+                    line("spilled", 3, 2),
+                ],
+                legend_left: true,
+            },
+            Panel {
+                title: "fill height (m)".into(),
+                x_label: "t (s)".into(),
+                y_label: "m".into(),
+                x_range: (0.0, t_end),
+                y_range: (0.0, max_h),
+                series: vec![line("vessel", 2, 1)],
+                legend_left: true,
+            },
+        ];
+        let path = self.target("readouts.png")?;
+        crate::plot::write_png(&panels, &path)
+    }
+
     /// Frame `index`'s pose of the solids (identity: the vessel does not move).
     fn push_pose(&mut self, index: usize, time_s: f64) {
         self.poses.push(FramePose {
@@ -515,6 +630,9 @@ impl FrameSink {
                     "video: ffmpeg failed, so pour.mp4 was not written: {e}"
                 )),
             }
+        }
+        if !self.choice.particles.is_empty() {
+            self.plot_readouts()?;
         }
         self.times.encode_s += clock.elapsed().as_secs_f64();
         if self.choice.particles.is_empty() {

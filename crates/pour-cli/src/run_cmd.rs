@@ -268,6 +268,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut summary = RunSummary::of(&mut sim, frames + 1, sim_wall);
     summary.camera = Some(camera_record(&sink.camera()));
     summary.formats = format_names(&formats);
+    summary.readouts = sink.last_readout().cloned();
     let summary_path = dir.join("summary.json");
     sink.folder_mut().add("summary.json");
     let (notes, mut folder, times) = sink.finish()?;

@@ -254,6 +254,66 @@ fn preview_is_half_size_and_every_run_reports_its_stages() {
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let stages = &summary["stage_times_s"];
     for k in ["simulate", "surface", "render", "encode", "files", "total"] {
-        assert!(stages[k].as_f64().is_some_and(|t| t >= 0.0), "{k}: {stages}");
+        assert!(
+            stages[k].as_f64().is_some_and(|t| t >= 0.0),
+            "{k}: {stages}"
+        );
     }
+}
+
+#[test]
+fn readouts_add_up_at_every_frame_and_end_in_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    pour(&[
+        "run",
+        "glass",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "1",
+        "--fps",
+        "10",
+        "--particles",
+        "400",
+        "--no-render",
+        "--quiet",
+    ]);
+    let csv = std::fs::read_to_string(out.join("readouts.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 11, "one row per frame");
+    let mut last_held = 0.0;
+    for (k, r) in rows.iter().enumerate() {
+        assert!((r[col("time_s")] - k as f64 / 10.0).abs() < 1e-9);
+        let (held, air, spilled, total) = (
+            r[col("vessel_held_particles")],
+            r[col("airborne_particles")],
+            r[col("spilled_particles")],
+            r[col("total_particles")],
+        );
+        assert_eq!(held + air + spilled, total, "frame {k}");
+        let (hm, am, sm, tm) = (
+            r[col("vessel_held_m3")],
+            r[col("airborne_m3")],
+            r[col("spilled_m3")],
+            r[col("total_m3")],
+        );
+        assert!((hm + am + sm - tm).abs() < 1e-12 * tm.max(1.0), "frame {k}");
+        assert!((r[col("vessel_held_ml")] - 1e6 * hm).abs() < 1e-6 * (1.0 + hm * 1e6));
+        last_held = held;
+    }
+    assert!(last_held > 0.0, "the stream never arrived");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let r = &summary["readouts"];
+    assert_eq!(
+        r["containers"][0]["held_particles"].as_f64(),
+        Some(last_held)
+    );
+    assert!(out.join("readouts.png").is_file());
 }

@@ -67,6 +67,7 @@ pub mod math;
 pub mod neighbors;
 pub mod particles;
 pub mod preset;
+pub mod readout;
 pub mod scene;
 pub mod simulation;
 pub mod solver;

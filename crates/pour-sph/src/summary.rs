@@ -62,6 +62,10 @@ pub struct RunSummary {
     /// `render`, `encode`, `files` and `total`.
     #[serde(default)]
     pub stage_times_s: std::collections::BTreeMap<String, f64>,
+    /// The read-outs of the last frame: volume held by each container, its fill height,
+    /// the volume spilled (`readouts.csv` has every frame's).
+    #[serde(default)]
+    pub readouts: Option<crate::readout::Readout>,
 }
 
 /// A camera as a file records it: where it is, what it looks at, its field of view.
@@ -131,6 +135,7 @@ impl RunSummary {
             camera: None,
             formats: Vec::new(),
             stage_times_s: Default::default(),
+            readouts: None,
         }
     }
 }

@@ -1,0 +1,169 @@
+//! Read-outs of a pour: how much liquid each container holds, how high it stands, and
+//! how much was spilled, from the particles at one moment.
+//!
+//! A particle is *held* by a container when it is in the container's cavity below its
+//! rim ([`crate::vessel::Vessel::holds`], in the container's own frame); one held by none
+//! is *in the air* while it is above every rim (a stream on its way in, a splash), and
+//! *spilled* once it is at or below the highest rim outside every cavity (on the floor,
+//! on the outside of a wall). Volumes are N·m/ρ0: the volume the particles fill at rest
+//! density, so they add up exactly (held + in the air + spilled = total, in particles and
+//! in m³). The fill height is the
+//! level that volume reaches in the cavity at rest, from the cavity's geometry, above the
+//! container's inner bottom: a measure that does not depend on how the surface sloshes.
+
+use crate::math::Vec3;
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+
+/// One container's read-out.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContainerReadout {
+    /// The container's name.
+    pub name: String,
+    /// Particles held.
+    pub held_particles: usize,
+    /// Volume held (m³), N·m/ρ0.
+    pub held_m3: f64,
+    /// Volume held (mL).
+    pub held_ml: f64,
+    /// Level of that volume at rest above the inner bottom (m).
+    pub fill_height_m: f64,
+}
+
+/// The read-outs of one moment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Readout {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Each container, in the scene's order.
+    pub containers: Vec<ContainerReadout>,
+    /// Particles held by no container and above every rim.
+    pub airborne_particles: usize,
+    /// Their volume (m³).
+    pub airborne_m3: f64,
+    /// Particles held by no container, at or below the highest rim.
+    pub spilled_particles: usize,
+    /// Their volume (m³).
+    pub spilled_m3: f64,
+    /// Their volume (mL).
+    pub spilled_ml: f64,
+    /// Particles present.
+    pub total_particles: usize,
+    /// Their volume (m³).
+    pub total_m3: f64,
+}
+
+/// The read-outs of `scene` with its particles at `positions`, at `time_s`.
+pub fn readout(scene: &Scene, positions: &[Vec3], time_s: f64) -> Readout {
+    let model = &scene.liquid.params;
+    let volume_each = model.particle_mass_kg() as f64 / model.rest_density_kg_m3() as f64;
+    let vessel = &scene.vessel;
+    let held = positions.iter().filter(|&&x| vessel.holds(x)).count();
+    let held_m3 = held as f64 * volume_each;
+    let fill_height_m = if held == 0 {
+        0.0
+    } else {
+        (vessel.fill_height(held_m3) - vessel.inner_bottom_z()) as f64
+    };
+    let total = positions.len();
+    let rim = vessel.rim_z();
+    let airborne = positions
+        .iter()
+        .filter(|&&x| !vessel.holds(x) && x.z > rim)
+        .count();
+    let spilled = total - held - airborne;
+    Readout {
+        time_s,
+        containers: vec![ContainerReadout {
+            name: "vessel".into(),
+            held_particles: held,
+            held_m3,
+            held_ml: held_m3 * 1.0e6,
+            fill_height_m,
+        }],
+        airborne_particles: airborne,
+        airborne_m3: airborne as f64 * volume_each,
+        spilled_particles: spilled,
+        spilled_m3: spilled as f64 * volume_each,
+        spilled_ml: spilled as f64 * volume_each * 1.0e6,
+        total_particles: total,
+        total_m3: total as f64 * volume_each,
+    }
+}
+
+impl Readout {
+    /// The CSV header for read-outs of `containers`.
+    pub fn csv_header(containers: &[ContainerReadout]) -> String {
+        let mut h = String::from("time_s");
+        for c in containers {
+            let n = &c.name;
+            h += &format!(",{n}_held_particles,{n}_held_m3,{n}_held_ml,{n}_fill_height_m");
+        }
+        h + ",airborne_particles,airborne_m3,spilled_particles,spilled_m3,spilled_ml,total_particles,total_m3"
+    }
+
+    /// This read-out as a CSV row (the columns of [`Self::csv_header`]).
+    pub fn csv_row(&self) -> String {
+        let mut r = format!("{}", self.time_s);
+        for c in &self.containers {
+            r += &format!(
+                ",{},{:e},{},{}",
+                c.held_particles, c.held_m3, c.held_ml, c.fill_height_m
+            );
+        }
+        r + &format!(
+            ",{},{:e},{},{:e},{},{},{:e}",
+            self.airborne_particles,
+            self.airborne_m3,
+            self.spilled_particles,
+            self.spilled_m3,
+            self.spilled_ml,
+            self.total_particles,
+            self.total_m3
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Overrides;
+
+    #[test]
+    fn held_and_spilled_add_up_and_the_height_matches_the_geometry() {
+        let scene = Scene::built_in("cube", &Overrides::default()).unwrap();
+        let v = scene.vessel;
+        let bottom = v.inner_bottom_z();
+        // Four particles in the cavity, two on the floor outside, one in the air.
+        let mut x: Vec<Vec3> = (0..4)
+            .map(|k| Vec3::new(0.01 * k as f32, 0.0, bottom + 0.02))
+            .collect();
+        x.push(Vec3::new(v.outer_half_extent() + 0.1, 0.0, 0.01));
+        x.push(Vec3::new(-v.outer_half_extent() - 0.1, 0.0, 0.01));
+        x.push(Vec3::new(0.0, 0.0, v.rim_z() + 0.3));
+        let r = readout(&scene, &x, 1.5);
+        let c = &r.containers[0];
+        assert_eq!(
+            (
+                c.held_particles,
+                r.airborne_particles,
+                r.spilled_particles,
+                r.total_particles
+            ),
+            (4, 1, 2, 7)
+        );
+        assert!((c.held_m3 + r.airborne_m3 + r.spilled_m3 - r.total_m3).abs() < 1e-12);
+        assert!((c.held_ml - 1e6 * c.held_m3).abs() < 1e-9);
+        // The cube's cavity is a box: height = volume / width².
+        if let crate::vessel::VesselShape::Cube { width_m, .. } = v.shape {
+            let expected = c.held_m3 / (width_m as f64).powi(2);
+            assert!(
+                (c.fill_height_m - expected).abs() < 1e-5 * expected.max(1e-3),
+                "{}",
+                c.fill_height_m
+            );
+        }
+        let header = Readout::csv_header(&r.containers);
+        assert_eq!(header.split(',').count(), r.csv_row().split(',').count());
+    }
+}
