@@ -19,6 +19,10 @@ pub struct RunSummary {
     /// Akinci 2012 boundary particles on the walls and the floor (DFSPH presets; 0 for
     /// `paper`).
     pub boundary_particle_count: usize,
+    /// Boundary particles per liquid particle at the end: above a few, the walls' share
+    /// of each step's work dominates (small scenes in large domains).
+    #[serde(default)]
+    pub boundary_particles_per_liquid_particle: f64,
     /// Mean constant-density iterations per step (DFSPH presets; 0 for `paper`).
     pub density_iterations_mean: f64,
     /// Mean divergence-free iterations per step (DFSPH presets; 0 for `paper`).
@@ -102,6 +106,9 @@ impl RunSummary {
             particle_count: p.len(),
             fixed_particle_count: sim.boundary().fixed_count(),
             boundary_particle_count: sim.boundary_particles().map_or(0, |b| b.len()),
+            boundary_particles_per_liquid_particle: sim.boundary_particles().map_or(0, |b| b.len())
+                as f64
+                / p.len().max(1) as f64,
             density_iterations_mean: sim
                 .stats()
                 .solver
