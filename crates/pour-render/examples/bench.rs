@@ -1,6 +1,8 @@
 //! Times frames of the glass with red wine at rest (mesh refined to about 55 000
 //! triangles, as a reconstructed 2 000-particle surface may have):
 //! `RAYON_NUM_THREADS=2 cargo run --release -p pour-render --example bench`.
+//! `POUR_BENCH_FRAMES=1` renders one frame (for `valgrind --tool=callgrind`);
+//! `POUR_BENCH_OUT=file.png` writes the last frame.
 
 use glam::Vec3;
 use pour_render::{Antialiasing, LiquidLook, RenderSettings, render_surface, rest::liquid_at_rest};
@@ -49,12 +51,21 @@ fn main() {
         antialiasing: aa,
         ..RenderSettings::default()
     };
+    let frames = std::env::var("POUR_BENCH_FRAMES")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(7)
+        .max(1);
     let mut times = Vec::new();
-    for _ in 0..7 {
+    let mut last = None;
+    for _ in 0..frames {
         let start = std::time::Instant::now();
         let image = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &settings);
         times.push(start.elapsed().as_secs_f64());
-        std::hint::black_box(image);
+        last = Some(std::hint::black_box(image));
+    }
+    if let (Ok(path), Some(image)) = (std::env::var("POUR_BENCH_OUT"), last) {
+        image.write_png(path).expect("write the frame");
     }
     times.sort_by(f64::total_cmp);
     println!(

@@ -118,6 +118,8 @@ impl Bvh {
             return None;
         }
         let inv = d.recip();
+        // Most rays miss the whole mesh: one box test, before the stack is set up.
+        slab(&self.nodes[0], o, inv, t_max)?;
         let mut best = None;
         let mut stack = [0u32; 64];
         let mut top = 1usize;
@@ -159,6 +161,37 @@ impl Bvh {
             }
         }
         best
+    }
+
+    /// Calls `visit(primitive)` for every primitive in a leaf whose box the ray meets
+    /// before `t_max`, in no particular order.
+    pub(crate) fn each(&self, o: Vec3, d: Vec3, t_max: f32, mut visit: impl FnMut(u32)) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let inv = d.recip();
+        if slab(&self.nodes[0], o, inv, t_max).is_none() {
+            return;
+        }
+        let mut stack = [0u32; 64];
+        let mut top = 1usize;
+        while top > 0 {
+            top -= 1;
+            let node = self.nodes[stack[top] as usize];
+            if node.count > 0 {
+                let first = node.first as usize;
+                for &p in &self.order[first..first + node.count as usize] {
+                    visit(p);
+                }
+                continue;
+            }
+            for i in [node.first, node.first + 1] {
+                if top < stack.len() && slab(&self.nodes[i as usize], o, inv, t_max).is_some() {
+                    stack[top] = i;
+                    top += 1;
+                }
+            }
+        }
     }
 }
 
@@ -230,6 +263,32 @@ struct Tri {
     e2: Vec3,
 }
 
+impl Tri {
+    /// Möller–Trumbore: the ray parameter and barycentric `(u, v)` of a hit after
+    /// `t_min` and before `t_max`.
+    #[inline]
+    fn hit(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+        let pv = d.cross(self.e2);
+        let det = self.e1.dot(pv);
+        if det.abs() < 1e-14 {
+            return None;
+        }
+        let inv_det = 1.0 / det;
+        let tv = o - self.v0;
+        let u = tv.dot(pv) * inv_det;
+        if !(0.0..=1.0).contains(&u) {
+            return None;
+        }
+        let qv = tv.cross(self.e1);
+        let v = d.dot(qv) * inv_det;
+        if v < 0.0 || u + v > 1.0 {
+            return None;
+        }
+        let t = self.e2.dot(qv) * inv_det;
+        (t > t_min && t < t_max).then_some((t, u, v))
+    }
+}
+
 /// A hit on the liquid mesh.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct MeshHit {
@@ -297,30 +356,9 @@ impl<'a> MeshAccel<'a> {
         let mut uv = (0.0, 0.0);
         let tris = &self.tris;
         let (k, t) = self.bvh.nearest(o, d, t_max, |p, t_max| {
-            let tri = &tris[p as usize];
-            let pv = d.cross(tri.e2);
-            let det = tri.e1.dot(pv);
-            if det.abs() < 1e-14 {
-                return None;
-            }
-            let inv_det = 1.0 / det;
-            let tv = o - tri.v0;
-            let u = tv.dot(pv) * inv_det;
-            if !(0.0..=1.0).contains(&u) {
-                return None;
-            }
-            let qv = tv.cross(tri.e1);
-            let v = d.dot(qv) * inv_det;
-            if v < 0.0 || u + v > 1.0 {
-                return None;
-            }
-            let t = tri.e2.dot(qv) * inv_det;
-            if t > t_min && t < t_max {
-                uv = (u, v);
-                Some(t)
-            } else {
-                None
-            }
+            let (t, u, v) = tris[p as usize].hit(o, d, t_min, t_max)?;
+            uv = (u, v);
+            Some(t)
         })?;
         let tri = &self.tris[k as usize];
         let geometric = tri.e1.cross(tri.e2).normalize_or_zero();
@@ -332,6 +370,43 @@ impl<'a> MeshAccel<'a> {
             normal,
             entering,
         })
+    }
+
+    /// Every crossing of the surface after `t_min` and before `t_max` in one traversal,
+    /// as `(t, entering)`: the `out.len()` nearest, sorted by `t`. Returns how many.
+    pub(crate) fn crossings(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_min: f32,
+        t_max: f32,
+        out: &mut [(f32, bool)],
+    ) -> usize {
+        if out.is_empty() {
+            return 0;
+        }
+        let mut n = 0;
+        let tris = &self.tris;
+        self.bvh.each(o, d, t_max, |p| {
+            let tri = &tris[p as usize];
+            let Some((t, _, _)) = tri.hit(o, d, t_min, t_max) else {
+                return;
+            };
+            if n == out.len() && t >= out[n - 1].0 {
+                return;
+            }
+            let entering = tri.e1.cross(tri.e2).normalize_or_zero().dot(d) < 0.0;
+            let mut i = n.min(out.len() - 1);
+            while i > 0 && out[i - 1].0 > t {
+                if i < out.len() {
+                    out[i] = out[i - 1];
+                }
+                i -= 1;
+            }
+            out[i] = (t, entering);
+            n = (n + 1).min(out.len());
+        });
+        n
     }
 
     /// The interpolated vertex normal, or the face normal where vertex normals are

@@ -55,7 +55,7 @@ use pour_sph::scene::CameraConfig;
 use pour_sph::surface::TriangleMesh;
 use pour_sph::vessel::Vessel;
 use rayon::prelude::*;
-use shading::{Environment, Scene, linear_to_srgb, tonemap};
+use shading::{Environment, Liquid, Scene, linear_to_srgb, tonemap};
 use vessel_geometry::WallGeometry;
 
 /// What a frame shows.
@@ -144,7 +144,7 @@ pub fn render_surface(
     let camera = settings.camera_for(vessel);
     let liquid = mesh
         .filter(|m| !m.is_empty())
-        .map(|m| (MeshAccel::new(m), *look));
+        .map(|m| Liquid::new(MeshAccel::new(m), look));
     let scene = Scene {
         vessel,
         wall: Some(WallGeometry::new(vessel)),

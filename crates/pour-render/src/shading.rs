@@ -188,6 +188,8 @@ pub(crate) struct Environment {
     back_dir: Vec3,
     box_dir: Vec3,
     floor_z: f32,
+    /// The shadow rays' directions, `light_dir` offset by each of `LIGHT_JITTER`.
+    shadow_dirs: [Vec3; LIGHT_JITTER.len()],
 }
 
 impl Environment {
@@ -200,7 +202,11 @@ impl Environment {
         let strip_dir = (-0.9 * f - 0.9 * left).normalize();
         let fill_dir = (-0.7 * f + 1.0 * left).normalize();
         let box_dir = (f - 0.2 * left).normalize();
+        let u = light_dir.cross(Vec3::Z).normalize_or(Vec3::X);
+        let v = u.cross(light_dir);
+        let shadow_dirs = LIGHT_JITTER.map(|(jx, jy)| (light_dir + jx * u + jy * v).normalize());
         Environment {
+            shadow_dirs,
             light_dir,
             strip_dir,
             fill_dir,
@@ -250,11 +256,31 @@ impl Environment {
     }
 }
 
+/// The liquid's surface ready for ray queries, with its look's constants worked out
+/// once per frame.
+pub(crate) struct Liquid<'a> {
+    pub mesh: MeshAccel<'a>,
+    absorption: Vec3,
+    body: Vec3,
+    ior: f32,
+}
+
+impl<'a> Liquid<'a> {
+    pub(crate) fn new(mesh: MeshAccel<'a>, look: &LiquidLook) -> Liquid<'a> {
+        Liquid {
+            mesh,
+            absorption: look.absorption_per_m(),
+            body: look.body(),
+            ior: look.ior(),
+        }
+    }
+}
+
 /// What a frame holds: the vessel, optionally a liquid and optionally particles.
 pub(crate) struct Scene<'a> {
     pub vessel: &'a Vessel,
     pub wall: Option<WallGeometry>,
-    pub liquid: Option<(MeshAccel<'a>, LiquidLook)>,
+    pub liquid: Option<Liquid<'a>>,
     pub spheres: Option<SphereAccel>,
     pub env: Environment,
 }
@@ -304,7 +330,7 @@ impl Scene<'_> {
             let mesh_hit = self
                 .liquid
                 .as_ref()
-                .and_then(|(m, _)| m.intersect(o, d, EPS_M, nearest));
+                .and_then(|l| l.mesh.intersect(o, d, EPS_M, nearest));
             if let Some(h) = mesh_hit {
                 nearest = h.t;
             }
@@ -333,9 +359,9 @@ impl Scene<'_> {
                 Event::Floor => floor_t,
                 Event::Sky => 2.0,
             };
-            if in_liquid && let Some((_, look)) = &self.liquid {
-                let t = (-look.absorption_per_m() * distance.min(2.0)).exp();
-                acc += throughput * (Vec3::ONE - t) * look.body();
+            if in_liquid && let Some(liquid) = &self.liquid {
+                let t = (-liquid.absorption * distance.min(2.0)).exp();
+                acc += throughput * (Vec3::ONE - t) * liquid.body;
                 throughput *= t;
             }
             match event {
@@ -363,10 +389,10 @@ impl Scene<'_> {
                     o = next;
                 }
                 Event::Liquid => {
-                    let Some((_, look)) = &self.liquid else { break };
+                    let Some(liquid) = &self.liquid else { break };
                     let h = mesh_hit.expect("liquid event has a hit");
                     let p = o + d * h.t;
-                    let ior = look.ior();
+                    let ior = liquid.ior;
                     let mut n = if h.entering { h.normal } else { -h.normal };
                     if n.dot(d) > 0.0 {
                         n = -n;
@@ -443,11 +469,7 @@ impl Scene<'_> {
             ((p.x / tile).floor() as i64 + (p.y / tile).floor() as i64).rem_euclid(2) as f32;
         let albedo = Vec3::new(0.40, 0.39, 0.37) * (0.95 + 0.05 * checker);
         let l = self.env.light_dir;
-        let (jx, jy) = LIGHT_JITTER[sample % LIGHT_JITTER.len()];
-        let u = l.cross(Vec3::Z).normalize_or(Vec3::X);
-        let v = u.cross(l);
-        let ls = (l + jx * u + jy * v).normalize();
-        let shadow = self.shadow(p, ls);
+        let shadow = self.shadow(p, self.env.shadow_dirs[sample % LIGHT_JITTER.len()]);
         // Contact darkening: ambient light is blocked close to the vessel's outside.
         let gap = self.vessel.wall_sdf(p + Vec3::Z * 0.002).max(0.0);
         let ao = (1.0 - 0.6 * (-gap / 0.025).exp()) * (1.0 - 0.25 * (-gap / 0.12).exp());
@@ -466,20 +488,29 @@ impl Scene<'_> {
                 t *= 0.84 * (-GLASS_ABSORPTION_PER_M * length).exp();
             }
         }
-        if let Some((mesh, look)) = &self.liquid {
-            let mut o = p;
-            let mut depth = 0.0;
-            for _ in 0..8 {
-                let Some(h) = mesh.intersect(o, l, EPS_M, 10.0) else {
+        if let Some(liquid) = &self.liquid {
+            // The depth of liquid along the ray: the lengths from each exit back to the
+            // crossing before it, up to 8 crossings at least `EPS_M` apart and each
+            // within 10 m of the one before, all found in one traversal.
+            let mut hits = [(0.0f32, false); 16];
+            let n = liquid
+                .mesh
+                .crossings(p, l, EPS_M, 8.0 * (10.0 + EPS_M), &mut hits);
+            let (mut depth, mut last, mut taken) = (0.0, 0.0, 0);
+            for &(th, entering) in &hits[..n] {
+                if taken == 8 || th - last >= 10.0 {
                     break;
-                };
-                if !h.entering {
-                    depth += h.t;
                 }
-                o += l * (h.t + EPS_M);
+                if th - last <= EPS_M {
+                    continue;
+                }
+                if !entering {
+                    depth += th - last;
+                }
+                last = th + EPS_M;
+                taken += 1;
             }
-            t *= (-look.absorption_per_m() * depth.min(2.0)).exp()
-                * if depth > 0.0 { 0.9 } else { 1.0 };
+            t *= (-liquid.absorption * depth.min(2.0)).exp() * if depth > 0.0 { 0.9 } else { 1.0 };
         }
         if let Some(s) = &self.spheres
             && s.intersect(p, l, EPS_M, 10.0).is_some()
