@@ -163,6 +163,11 @@ impl Bvh {
         best
     }
 
+    /// The box around all primitives (`None` without any).
+    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.nodes.first().map(|n| (n.min, n.max))
+    }
+
     /// Calls `visit(primitive)` for every primitive in a leaf whose box the ray meets
     /// before `t_max`, in no particular order.
     pub(crate) fn each(&self, o: Vec3, d: Vec3, t_max: f32, mut visit: impl FnMut(u32)) {
@@ -372,6 +377,11 @@ impl<'a> MeshAccel<'a> {
         })
     }
 
+    /// The box around the surface (`None` if it has no triangles).
+    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.bvh.bounds()
+    }
+
     /// Every crossing of the surface after `t_min` and before `t_max` in one traversal,
     /// as `(t, entering)`: the `out.len()` nearest, sorted by `t`. Returns how many.
     pub(crate) fn crossings(
@@ -442,6 +452,11 @@ pub(crate) struct SphereHit {
 }
 
 impl SphereAccel {
+    /// The box around all spheres (`None` without any).
+    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.bvh.bounds()
+    }
+
     /// Spheres of radius `radius_m` at the finite `centres`, each with a linear colour.
     pub(crate) fn new(centres: &[Vec3], colours: &[Vec3], radius_m: f32) -> SphereAccel {
         let r = if radius_m.is_finite() && radius_m > 0.0 {

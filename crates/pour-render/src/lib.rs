@@ -55,7 +55,7 @@ use pour_sph::scene::CameraConfig;
 use pour_sph::surface::TriangleMesh;
 use pour_sph::vessel::Vessel;
 use rayon::prelude::*;
-use shading::{Environment, Liquid, Scene, linear_to_srgb, tonemap};
+use shading::{Environment, Event, Liquid, Scene, linear_to_srgb, tonemap};
 use vessel_geometry::WallGeometry;
 
 /// What a frame shows.
@@ -89,7 +89,9 @@ pub enum Antialiasing {
     Off,
     /// One sample at each centre, then four more on a rotated grid where a pixel
     /// differs from a neighbour or sees a different surface: edges get 5 samples,
-    /// flat areas 1.
+    /// flat areas 1. Open floor and sky away from the liquid are first sampled at
+    /// every other pixel of every other row, and where a 2×2 block's four corners
+    /// agree closely its other pixels are interpolated instead of traced.
     #[default]
     Adaptive,
     /// Four rotated-grid samples in every pixel.
@@ -231,8 +233,105 @@ fn sample(scene: &Scene<'_>, camera: &Camera, x: f32, y: f32, k: usize) -> (Vec3
     (tonemap(c), code)
 }
 
+/// Largest difference (display units) between the four corners of a 2×2 block of open
+/// floor or sky whose other pixels are interpolated instead of traced.
+const FLAT_THRESHOLD: f32 = 0.01;
+
+/// Screen rectangles `(x0, y0, x1, y1)` (pixels) where every pixel is traced: around
+/// the liquid and the particles, and around their shadows on the floor, where a drop
+/// or its shadow could fall between the coarse samples. (The vessel's glass is never
+/// open floor, and its shadow has no detail finer than the wall.) The whole picture
+/// if any of them is behind the camera.
+fn detail_rects(scene: &Scene<'_>, camera: &Camera) -> Vec<[f32; 4]> {
+    let whole = vec![[
+        f32::NEG_INFINITY,
+        f32::NEG_INFINITY,
+        f32::INFINITY,
+        f32::INFINITY,
+    ]];
+    let boxes = [
+        scene.liquid.as_ref().and_then(|l| l.mesh.bounds()),
+        scene.spheres.as_ref().and_then(|s| s.bounds()),
+    ];
+    let mut rects = Vec::new();
+    for (min, max) in boxes.into_iter().flatten() {
+        let (mut x0, mut y0, mut x1, mut y1) =
+            (f32::INFINITY, f32::INFINITY, -f32::INFINITY, -f32::INFINITY);
+        for i in 0..8 {
+            let c = Vec3::new(
+                if i & 1 == 0 { min.x } else { max.x },
+                if i & 2 == 0 { min.y } else { max.y },
+                if i & 4 == 0 { min.z } else { max.z },
+            );
+            let mut points = vec![c];
+            for l in scene.env.shadow_dirs() {
+                if l.z > 1e-3 {
+                    let drop = (c.z - scene.env.floor_z()).max(0.0) / l.z;
+                    points.push(c - l * drop);
+                }
+            }
+            for p in points {
+                let Some((x, y, _)) = camera
+                    .project(p)
+                    .filter(|(x, y, _)| x.is_finite() && y.is_finite())
+                else {
+                    return whole;
+                };
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+        }
+        rects.push([x0 - 2.0, y0 - 2.0, x1 + 2.0, y1 + 2.0]);
+    }
+    rects
+}
+
 fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
     let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+    let trace = |x: usize, y: usize| sample(scene, camera, x as f32 + 0.5, y as f32 + 0.5, 0);
+    // Adaptive: first every other pixel of every other row; a 2×2 block of open floor
+    // or sky whose four corners agree gets its other pixels interpolated.
+    let coarse = aa == Antialiasing::Adaptive;
+    let grid: Vec<Vec<(Vec3, u32)>> = if coarse {
+        (0..h.div_ceil(2))
+            .into_par_iter()
+            .map(|gy| (0..w.div_ceil(2)).map(|gx| trace(2 * gx, 2 * gy)).collect())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let detail = if coarse {
+        detail_rects(scene, camera)
+    } else {
+        Vec::new()
+    };
+    let flat_block = |bx: usize, by: usize| -> Option<[(Vec3, u32); 4]> {
+        let (x0, y0) = (2 * bx, 2 * by);
+        if x0 + 2 >= w || y0 + 2 >= h {
+            return None;
+        }
+        let (fx0, fy0, fx1, fy1) = (x0 as f32, y0 as f32, x0 as f32 + 3.0, y0 as f32 + 3.0);
+        if detail
+            .iter()
+            .any(|r| fx1 >= r[0] && fx0 <= r[2] && fy1 >= r[1] && fy0 <= r[3])
+        {
+            return None;
+        }
+        let c = [
+            grid[by][bx],
+            grid[by][bx + 1],
+            grid[by + 1][bx],
+            grid[by + 1][bx + 1],
+        ];
+        let code = c[0].1;
+        if !(code == Event::Sky as u32 || code == Event::Floor as u32)
+            || c.iter().any(|s| s.1 != code)
+        {
+            return None;
+        }
+        let lo = c.iter().fold(Vec3::INFINITY, |m, s| m.min(s.0));
+        let hi = c.iter().fold(Vec3::NEG_INFINITY, |m, s| m.max(s.0));
+        ((hi - lo).max_element() <= FLAT_THRESHOLD).then_some(c)
+    };
     let rows: Vec<Vec<(Vec3, u32)>> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -245,7 +344,22 @@ fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
                         }
                         (acc * 0.25, 0)
                     }
-                    _ => sample(scene, camera, x as f32 + 0.5, y as f32 + 0.5, 0),
+                    Antialiasing::Adaptive if coarse => {
+                        let (bx, by) = (x / 2, y / 2);
+                        if x % 2 == 0 && y % 2 == 0 {
+                            return grid[by][bx];
+                        }
+                        let Some(c) = flat_block(bx, by) else {
+                            return trace(x, y);
+                        };
+                        let v = match (x % 2, y % 2) {
+                            (1, 0) => 0.5 * (c[0].0 + c[1].0),
+                            (0, 1) => 0.5 * (c[0].0 + c[2].0),
+                            _ => 0.25 * (c[0].0 + c[1].0 + c[2].0 + c[3].0),
+                        };
+                        (v, c[0].1)
+                    }
+                    _ => trace(x, y),
                 })
                 .collect()
         })

@@ -216,6 +216,16 @@ impl Environment {
         }
     }
 
+    /// The shadow rays' directions, one per sample of a pixel.
+    pub(crate) fn shadow_dirs(&self) -> &[Vec3] {
+        &self.shadow_dirs
+    }
+
+    /// The floor's height (m).
+    pub(crate) fn floor_z(&self) -> f32 {
+        self.floor_z
+    }
+
     /// Radiance (linear) seen along unit direction `d` with nothing in the way.
     pub(crate) fn sky(&self, d: Vec3) -> Vec3 {
         let horizon = HORIZON;
@@ -287,7 +297,7 @@ pub(crate) struct Scene<'a> {
 
 /// The kind of surface a ray met, for anti-aliasing edge detection.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Event {
+pub(crate) enum Event {
     Sky = 1,
     Floor = 2,
     Glass = 3,

@@ -1,0 +1,56 @@
+//! Times the surface view of frames of a `pour run` output folder, meshed and framed as
+//! `pour run` does for the built-in `glass` scene:
+//! `cargo run --release -p pour-render --example run_frames -- RUN_DIR [FRAME...]`
+//! (default frames 40 80 120). `POUR_BENCH_OUT=DIR` writes the pictures there.
+
+use pour_render::{LiquidLook, RenderSettings, render_surface};
+use pour_sph::io::frame::read_particle_frame;
+use pour_sph::scene::{Overrides, Scene, Source};
+use pour_sph::surface::{SurfaceParams, reconstruct_surface};
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let dir = std::path::PathBuf::from(args.next().expect("a run folder"));
+    let mut frames: Vec<usize> = args.map(|a| a.parse().expect("a frame number")).collect();
+    if frames.is_empty() {
+        frames = vec![40, 80, 120];
+    }
+    let scene = Scene::built_in("glass", &Overrides::default()).expect("the glass scene");
+    let mut pour_box = scene.vessel.bounds();
+    for s in &scene.sources {
+        pour_box = pour_box.grow(match *s {
+            Source::Block { center_m, .. } => center_m,
+            Source::Stream(spec) => spec.position_m,
+        });
+    }
+    let settings = RenderSettings {
+        camera: scene.camera,
+        frame_box_m: Some(pour_box),
+        ..RenderSettings::default()
+    };
+    let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
+    let solid = |p: glam::Vec3| scene.solid_distance(p);
+    let mut total = 0.0;
+    for f in frames {
+        let path = dir.join(format!("particles/frame_{f:05}.ply"));
+        let particles = read_particle_frame(&path).expect("a particle frame");
+        let mesh =
+            reconstruct_surface(&particles.position, &params, Some(&solid)).expect("a surface");
+        let start = std::time::Instant::now();
+        let image = render_surface(
+            &scene.vessel,
+            &LiquidLook::red_wine(),
+            Some(&mesh),
+            &settings,
+        );
+        let s = start.elapsed().as_secs_f64();
+        total += s;
+        println!("frame {f}: {} triangles, {s:.3} s", mesh.triangles.len());
+        if let Ok(out) = std::env::var("POUR_BENCH_OUT") {
+            image
+                .write_png(std::path::Path::new(&out).join(format!("frame_{f:05}.png")))
+                .expect("write the frame");
+        }
+    }
+    println!("render total {total:.3} s");
+}
