@@ -520,7 +520,9 @@ impl Scene<'_> {
                 last = th + EPS_M;
                 taken += 1;
             }
-            t *= (-liquid.absorption * depth.min(2.0)).exp() * if depth > 0.0 { 0.9 } else { 1.0 };
+            if depth > 0.0 {
+                t *= (-liquid.absorption * depth.min(2.0)).exp() * 0.9;
+            }
         }
         if let Some(s) = &self.spheres
             && s.intersect(p, l, EPS_M, 10.0).is_some()
