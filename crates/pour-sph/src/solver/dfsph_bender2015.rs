@@ -80,66 +80,50 @@ struct Pair {
     grad: Vec3,
 }
 
-/// The second pass of [`Dfsph::compute_density_and_factor`]: each particle's fluid
-/// pairs into its own CSR range, halves of the particle range in parallel (each writes
-/// only its own slots, so the result does not depend on the thread count).
-struct PairFill<'a> {
-    kernel: &'a CubicSpline,
-    search: &'a NeighborSearch,
-    positions: &'a [Vec3],
-    offsets: &'a [usize],
-    volume: Real,
+/// The stored fluid pairs of [`BLOCK`] consecutive particles: the block's particle k
+/// has `pairs[offsets[k]..offsets[k + 1]]`. Filled by the density pass, one block per
+/// task, so one neighbour search per step finds them (each block writes only its own).
+#[derive(Clone, Debug, Default)]
+struct PairBlock {
+    offsets: Vec<u32>,
+    pairs: Vec<Pair>,
 }
 
-impl PairFill<'_> {
-    /// Fills the pairs of `particles` into `out`, which starts at their first pair.
-    fn run(&self, particles: std::ops::Range<usize>, out: &mut [Pair]) {
-        if particles.len() <= CHUNK {
-            let base = self.offsets[particles.start];
-            let (k, v) = (self.kernel, self.volume);
-            for i in particles {
-                let mut slot = self.offsets[i] - base;
-                self.search
-                    .for_each_neighbor_of(i, self.positions, |j, r, q2| {
-                        if j != i {
-                            // As in the density pass, so α and the solves see the same ∇W.
-                            out[slot] = Pair {
-                                j: j as u32,
-                                grad: k.gradient(r, q2.sqrt()) * v,
-                            };
-                            slot += 1;
-                        }
-                    });
-            }
-            return;
-        }
-        let mid = particles.start + particles.len() / 2;
-        let (left, right) = out.split_at_mut(self.offsets[mid] - self.offsets[particles.start]);
-        rayon::join(
-            || self.run(particles.start..mid, left),
-            || self.run(mid..particles.end, right),
-        );
-    }
-}
+/// Particles per [`PairBlock`] (a power of two).
+const BLOCK: usize = 256;
 
 /// The stored fluid pairs of each particle as a neighbour iteration: `f(j, x_i − x_j,
-/// |x_i − x_j|²)` for each j ≠ i, computed as a search with cached lists computes them.
+/// |x_i − x_j|², pair)` for each j ≠ i, with r computed as a search with cached lists
+/// computes it.
 struct PairsOf<'a> {
-    pairs: &'a [Pair],
-    offsets: &'a [usize],
+    blocks: &'a [PairBlock],
     positions: &'a [Vec3],
 }
 
 impl PairsOf<'_> {
+    /// The pairs of particle `i`.
+    #[inline]
+    fn of(&self, i: usize) -> &[Pair] {
+        pairs_of(self.blocks, i)
+    }
+
     #[inline]
     fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3, Real)) {
         let x_i = self.positions[i];
-        for p in &self.pairs[self.offsets[i]..self.offsets[i + 1]] {
+        for p in self.of(i) {
             let j = p.j as usize;
             let r = x_i - self.positions[j];
             f(j, r, r.length_squared());
         }
     }
+}
+
+/// The pairs of particle `i` in `blocks`.
+#[inline]
+fn pairs_of(blocks: &[PairBlock], i: usize) -> &[Pair] {
+    let b = &blocks[i / BLOCK];
+    let k = i % BLOCK;
+    &b.pairs[b.offsets[k] as usize..b.offsets[k + 1] as usize]
 }
 
 /// The DFSPH solver with its per-particle work arrays.
@@ -156,14 +140,9 @@ pub struct Dfsph {
     density_hat: Vec<Real>,
     /// Fluid and boundary neighbours, itself included.
     neighbour_count: Vec<u32>,
-    /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, particle i's at
-    /// `pair_offset[i]..pair_offset[i + 1]`: the solves' iterations read these instead
-    /// of searching again.
-    pairs: Vec<Pair>,
-    /// Start of each particle's pairs, and the total at the end (n + 1 entries).
-    pair_offset: Vec<usize>,
-    /// Fluid neighbours j ≠ i of each particle.
-    pair_count: Vec<u32>,
+    /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, in blocks of [`BLOCK`]
+    /// particles: the solves' iterations read these instead of searching again.
+    blocks: Vec<PairBlock>,
     /// Σ_b V_b ∇W_ib over the boundary neighbours (1/m).
     boundary_gradient: Vec<Vec3>,
     /// The current iteration's κ̃ = κ Δt² (density) or κ Δt (divergence).
@@ -173,7 +152,6 @@ pub struct Dfsph {
     kappa_density: Vec<Real>,
     /// The divergence-free solve's κ̃ = κΔt of this step, summed over iterations (m²/s).
     kappa_divergence: Vec<Real>,
-    previous_position: Vec<Vec3>,
     partial_sums: Vec<f64>,
     /// The last step taken (s): the divergence-free solve's tolerance is per step, and
     /// runs before this step's length is known.
@@ -196,15 +174,12 @@ impl Dfsph {
             alpha: Vec::new(),
             density_hat: Vec::new(),
             neighbour_count: Vec::new(),
-            pairs: Vec::new(),
-            pair_offset: Vec::new(),
-            pair_count: Vec::new(),
+            blocks: Vec::new(),
             boundary_gradient: Vec::new(),
             kappa_step: Vec::new(),
             kappa_density: Vec::new(),
             kappa_divergence: Vec::new(),
             last_dt_s: None,
-            previous_position: Vec::new(),
             partial_sums: Vec::new(),
         }
     }
@@ -251,7 +226,6 @@ impl Dfsph {
             self.alpha.resize(n, 0.0);
             self.density_hat.resize(n, 1.0);
             self.neighbour_count.resize(n, 0);
-            self.pair_count.resize(n, 0);
             self.boundary_gradient.resize(n, Vec3::ZERO);
             self.kappa_step.resize(n, 0.0);
             self.kappa_density.resize(n, 0.0);
@@ -263,95 +237,80 @@ impl Dfsph {
     /// positions, and the fluid pairs with their gradients for the solves; `search` must
     /// be updated with the positions.
     ///
-    /// The pairs are stored compactly (CSR: particle i's are `pair_offset[i]..[i + 1]`),
-    /// counted in the density pass and written in a second pass, so memory follows the
-    /// mean neighbour count rather than the largest (a fixed stride took 948 MiB at a
-    /// million particles).
+    /// One neighbour search per particle does it all: the pairs are appended to their
+    /// block's buffer as they are found ([`PairBlock`], compact: memory follows the mean
+    /// neighbour count; a fixed stride took 948 MiB at a million particles). The
+    /// buffers are kept and grow by an eighth when full, so a running simulation
+    /// allocates only when the neighbour counts exceed all earlier ones.
     pub fn compute_density_and_factor(
         &mut self,
         particles: &mut Particles,
         search: &NeighborSearch,
         boundary: &AkinciBoundary,
     ) {
-        self.resize(particles.len());
-        self.density_pass(particles, search, boundary);
         let n = particles.len();
-        self.pair_offset.clear();
-        self.pair_offset.reserve(n + 1);
-        let mut total = 0usize;
-        self.pair_offset.push(0);
-        for &c in &self.pair_count {
-            total += c as usize;
-            self.pair_offset.push(total);
+        self.resize(n);
+        let n_blocks = n.div_ceil(BLOCK);
+        if self.blocks.len() < n_blocks {
+            self.blocks.resize_with(n_blocks, PairBlock::default);
         }
-        if self.pairs.len() < total {
-            // Grows with the neighbour count (rarely once running) and never shrinks.
-            self.pairs.resize(total + total / 8, Pair::default());
-        }
-        let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
-        let fill = PairFill {
-            kernel: &self.kernel,
-            search,
-            positions: &particles.position,
-            offsets: &self.pair_offset,
-            volume: v,
-        };
-        fill.run(0..n, &mut self.pairs[..total]);
-    }
-
-    /// The density pass: ρ̂, α, neighbour counts and the boundary gradient sums.
-    fn density_pass(
-        &mut self,
-        particles: &mut Particles,
-        search: &NeighborSearch,
-        boundary: &AkinciBoundary,
-    ) {
         let k = &self.kernel;
         let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
         let rho0 = self.params.rest_density_kg_m3;
         let positions = &particles.position;
-        self.alpha
+        self.blocks[..n_blocks]
             .par_iter_mut()
-            .zip(self.density_hat.par_iter_mut())
-            .zip(self.neighbour_count.par_iter_mut())
-            .zip(particles.density.par_iter_mut())
-            .zip(self.pair_count.par_iter_mut())
-            .zip(self.boundary_gradient.par_iter_mut())
+            .zip(self.alpha.par_chunks_mut(BLOCK))
+            .zip(self.density_hat.par_chunks_mut(BLOCK))
+            .zip(self.neighbour_count.par_chunks_mut(BLOCK))
+            .zip(particles.density.par_chunks_mut(BLOCK))
+            .zip(self.boundary_gradient.par_chunks_mut(BLOCK))
             .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (((((alpha, rho_hat), count), rho), pairs), b_grad))| {
-                let x_i = positions[i];
-                let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
-                let mut m = 0u32;
-                search.for_each_neighbor_of(i, positions, |j, r, q2| {
-                    let len = q2.sqrt();
-                    sum += v * k.value(len);
-                    total += 1;
-                    if j != i {
-                        let g = k.gradient(r, len) * v;
-                        grad += g;
-                        grad_sq += g.length_squared();
-                        m += 1;
-                    }
-                });
-                let mut g_b = Vec3::ZERO;
-                boundary.for_each_neighbor(x_i, |vb, r, q2| {
-                    let len = q2.sqrt();
-                    sum += vb * k.value(len);
-                    g_b += k.gradient(r, len) * vb;
-                    total += 1;
-                });
-                let denominator = (grad + g_b).length_squared() + grad_sq;
-                *alpha = if denominator > 1.0e-6 {
-                    1.0 / denominator
-                } else {
-                    0.0
-                };
-                *rho_hat = sum;
-                *count = total;
-                *rho = rho0 * sum;
-                *pairs = m;
-                *b_grad = g_b;
+            .for_each(|(b, (((((block, alpha), rho_hat), count), rho), b_grad))| {
+                let PairBlock { offsets, pairs } = block;
+                offsets.clear();
+                pairs.clear();
+                offsets.push(0);
+                for (slot, alpha) in alpha.iter_mut().enumerate() {
+                    let i = b * BLOCK + slot;
+                    let x_i = positions[i];
+                    let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
+                    search.for_each_neighbor_of(i, positions, |j, r, q2| {
+                        let len = q2.sqrt();
+                        sum += v * k.value(len);
+                        total += 1;
+                        if j != i {
+                            let g = k.gradient(r, len) * v;
+                            grad += g;
+                            grad_sq += g.length_squared();
+                            if pairs.len() == pairs.capacity() {
+                                pairs.reserve_exact(pairs.len() / 8 + 64);
+                            }
+                            pairs.push(Pair {
+                                j: j as u32,
+                                grad: g,
+                            });
+                        }
+                    });
+                    offsets.push(pairs.len() as u32);
+                    let mut g_b = Vec3::ZERO;
+                    boundary.for_each_neighbor(x_i, |vb, r, q2| {
+                        let len = q2.sqrt();
+                        sum += vb * k.value(len);
+                        g_b += k.gradient(r, len) * vb;
+                        total += 1;
+                    });
+                    let denominator = (grad + g_b).length_squared() + grad_sq;
+                    *alpha = if denominator > 1.0e-6 {
+                        1.0 / denominator
+                    } else {
+                        0.0
+                    };
+                    rho_hat[slot] = sum;
+                    count[slot] = total;
+                    rho[slot] = rho0 * sum;
+                    b_grad[slot] = g_b;
+                }
             });
     }
 
@@ -368,7 +327,7 @@ impl Dfsph {
     fn source_pass(&mut self, particles: &Particles, dt: Real, density: bool) -> f64 {
         let velocity = &particles.velocity;
         let (alpha, rho_hat, count) = (&self.alpha, &self.density_hat, &self.neighbour_count);
-        let (pairs, offsets, b_grad) = (&self.pairs, &self.pair_offset, &self.boundary_gradient);
+        let (blocks, b_grad) = (&self.blocks, &self.boundary_gradient);
         self.kappa_step
             .par_iter_mut()
             .enumerate()
@@ -376,7 +335,7 @@ impl Dfsph {
             .for_each(|(i, kappa)| {
                 let v_i = velocity[i];
                 let mut rate = v_i.dot(b_grad[i]);
-                for p in &pairs[offsets[i]..offsets[i + 1]] {
+                for p in pairs_of(blocks, i) {
                     rate += (v_i - velocity[p.j as usize]).dot(p.grad);
                 }
                 let source = if density {
@@ -420,7 +379,7 @@ impl Dfsph {
     /// Adds κ̃ to the running sum of the solve (`density` or divergence).
     fn velocity_pass(&mut self, particles: &mut Particles, scale: Real, density: bool) {
         let kappa = &self.kappa_step;
-        let (pairs, offsets, b_grad) = (&self.pairs, &self.pair_offset, &self.boundary_gradient);
+        let (blocks, b_grad) = (&self.blocks, &self.boundary_gradient);
         let sums = if density {
             &mut self.kappa_density
         } else {
@@ -435,7 +394,7 @@ impl Dfsph {
             .for_each(|(i, (v_i, kappa_sum))| {
                 let k_i = kappa[i];
                 let mut dv = b_grad[i] * k_i;
-                for p in &pairs[offsets[i]..offsets[i + 1]] {
+                for p in pairs_of(blocks, i) {
                     dv += p.grad * (k_i + kappa[p.j as usize]);
                 }
                 *v_i -= dv * scale;
@@ -516,8 +475,7 @@ impl Dfsph {
         } = particles;
         let (position, velocity, density) = (&*position, &*velocity, &*density);
         let pairs = PairsOf {
-            pairs: &self.pairs,
-            offsets: &self.pair_offset,
+            blocks: &self.blocks,
             positions: position,
         };
         if st.active() {
@@ -623,17 +581,15 @@ impl Dfsph {
         dt: Real,
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> u64 {
-        self.previous_position.clear();
-        self.previous_position
-            .extend_from_slice(&particles.position);
         particles
             .position
             .par_iter_mut()
             .zip(particles.velocity.par_iter_mut())
             .zip(particles.velocity_half.par_iter_mut())
-            .zip(self.previous_position.par_iter())
             .with_min_len(2048)
-            .map(|(((x, v), v_half), &x_prev)| {
+            .map(|((x, v), v_half)| {
+                // Each particle's own position before the move: no copy of the array.
+                let x_prev = *x;
                 *x += *v * dt;
                 let acted = guard(x_prev, x, v);
                 *v_half = *v;
