@@ -139,23 +139,21 @@ pub(crate) fn paper_time_step(solver: &Muller2003, p: &Particles, fixed: Option<
 
 /// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) + Δt v(t+½);
 /// v(t) = (v(t−½) + v(t+½))/2; then `confine(x_prev, &mut x, &mut v(t+½))`, the guard.
-/// `previous_position` is scratch. Returns how often the guard acted.
+/// Returns how often the guard acted.
 pub(crate) fn leapfrog(
     p: &mut Particles,
-    previous_position: &mut Vec<Vec3>,
     dt: Real,
     confine: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
 ) -> u64 {
-    previous_position.clear();
-    previous_position.extend_from_slice(&p.position);
     p.position
         .par_iter_mut()
         .zip(p.velocity.par_iter_mut())
         .zip(p.velocity_half.par_iter_mut())
         .zip(p.acceleration.par_iter())
-        .zip(previous_position.par_iter())
         .with_min_len(2048)
-        .map(|((((x, v), v_half), a), &x_prev)| {
+        .map(|(((x, v), v_half), a)| {
+            // Each particle's own position before the move: no copy of the array.
+            let x_prev = *x;
             let half_new = *v_half + *a * dt;
             *x += half_new * dt;
             let mut v_new = half_new;
@@ -194,7 +192,6 @@ pub struct Simulation {
     search: NeighborSearch,
     boundary: PenaltyBoundary,
     emitters: Vec<StreamEmitter>,
-    previous_position: Vec<Vec3>,
     permute_scratch: PermuteScratch,
     reorder_order: Vec<u32>,
     morton_keys: Vec<(u64, u32)>,
@@ -325,7 +322,6 @@ impl Simulation {
         Self {
             solver,
             rest_density: rho0,
-            previous_position: Vec::with_capacity(scene.particle_count()),
             permute_scratch: PermuteScratch::default(),
             reorder_order: Vec::with_capacity(scene.particle_count()),
             morton_keys: Vec::new(),
@@ -565,12 +561,8 @@ impl Simulation {
                 let stable = paper_time_step(solver, p, self.scene.time_step_s);
                 let (dt, last) = land_on(stable, t_end - self.time_s);
                 let boundary = &self.boundary;
-                self.stats.guard_corrections += leapfrog(
-                    p,
-                    &mut self.previous_position,
-                    dt as Real,
-                    |x_prev, x, v| boundary.confine(x_prev, x, v),
-                );
+                self.stats.guard_corrections +=
+                    leapfrog(p, dt as Real, |x_prev, x, v| boundary.confine(x_prev, x, v));
                 (dt, last)
             }
             Solver::Dfsph(solver, walls) => {

@@ -29,7 +29,6 @@ pub struct Tank {
     search: NeighborSearch,
     solver: TankSolver,
     walls: PenaltyBoundary,
-    previous_position: Vec<Vec3>,
     time_s: f64,
     steps: u64,
     stats: SolverStats,
@@ -95,7 +94,6 @@ impl Tank {
             }
         };
         Ok(Self {
-            previous_position: Vec::with_capacity(particles.len()),
             particles,
             search,
             solver,
@@ -182,12 +180,8 @@ impl Tank {
                 solver.compute_density_pressure(p, &self.search);
                 solver.compute_accelerations(p, &self.search, walls);
                 let dt = land(paper_time_step(solver, p, None), remaining);
-                self.guard_corrections += leapfrog(
-                    p,
-                    &mut self.previous_position,
-                    dt as Real,
-                    |x_prev, x, v| walls.confine(x_prev, x, v),
-                );
+                self.guard_corrections +=
+                    leapfrog(p, dt as Real, |x_prev, x, v| walls.confine(x_prev, x, v));
                 dt
             }
             TankSolver::Dfsph(solver, boundary) => {
