@@ -126,6 +126,63 @@ fn pairs_of(blocks: &[PairBlock], i: usize) -> &[Pair] {
     &b.pairs[b.offsets[k] as usize..b.offsets[k + 1] as usize]
 }
 
+/// The inputs of the non-pressure accelerations (viscosity, XSPH, surface tension,
+/// gravity), one gather per particle.
+struct NonPressure<'a> {
+    kernel: &'a CubicSpline,
+    pairs: &'a PairsOf<'a>,
+    velocity: &'a [Vec3],
+    density: &'a [Real],
+    /// m/ρ of each particle.
+    volume: &'a [Real],
+    normal: &'a [Vec3],
+    surface_tension: Akinci2013SurfaceTension,
+    viscosity: Morris1997Viscosity,
+    gravity: Vec3,
+    /// ε/Δt of XSPH (1/s).
+    xsph: Real,
+    mass: Real,
+}
+
+impl NonPressure<'_> {
+    /// The accelerations into `out`, with the viscosity, XSPH and surface-tension terms
+    /// where `VISC`, `XSPH` and `ST` are set.
+    fn run<const VISC: bool, const XSPH: bool, const ST: bool>(&self, out: &mut [Vec3]) {
+        let (k, velocity, density, volume) =
+            (self.kernel, self.velocity, self.density, self.volume);
+        let (visc, st, normal, m, xsph) = (
+            self.viscosity,
+            self.surface_tension,
+            self.normal,
+            self.mass,
+            self.xsph,
+        );
+        out.par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, acc)| {
+                let (v_i, rho_i) = (velocity[i], density[i]);
+                let mut a = self.gravity;
+                self.pairs.for_each(i, |j, r, q2| {
+                    let len = q2.sqrt();
+                    let volume_j = volume[j];
+                    let v_ij = v_i - velocity[j];
+                    if VISC {
+                        a += visc.pair_acceleration(v_ij, r, q2, volume_j, k.gradient(r, len));
+                    }
+                    if XSPH {
+                        a -= v_ij * (xsph * volume_j * k.value(len));
+                    }
+                    if ST {
+                        a += st
+                            .pair_acceleration(r, len, m, rho_i, density[j], normal[i], normal[j]);
+                    }
+                });
+                *acc = a;
+            });
+    }
+}
+
 /// The DFSPH solver with its per-particle work arrays.
 #[derive(Clone, Debug)]
 pub struct Dfsph {
@@ -138,6 +195,8 @@ pub struct Dfsph {
     alpha: Vec<Real>,
     /// ρ̂_i at the current positions.
     density_hat: Vec<Real>,
+    /// m/ρ_i at the current positions (m³), for the non-pressure forces.
+    volume: Vec<Real>,
     /// Fluid and boundary neighbours, itself included.
     neighbour_count: Vec<u32>,
     /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, in blocks of [`BLOCK`]
@@ -173,6 +232,7 @@ impl Dfsph {
             viscosity: Morris1997Viscosity::new(params.kinematic_viscosity_m2_s, h),
             alpha: Vec::new(),
             density_hat: Vec::new(),
+            volume: Vec::new(),
             neighbour_count: Vec::new(),
             blocks: Vec::new(),
             boundary_gradient: Vec::new(),
@@ -225,6 +285,7 @@ impl Dfsph {
         if self.alpha.len() != n {
             self.alpha.resize(n, 0.0);
             self.density_hat.resize(n, 1.0);
+            self.volume.resize(n, 0.0);
             self.neighbour_count.resize(n, 0);
             self.boundary_gradient.resize(n, Vec3::ZERO);
             self.kappa_step.resize(n, 0.0);
@@ -257,6 +318,7 @@ impl Dfsph {
         let k = &self.kernel;
         let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
         let rho0 = self.params.rest_density_kg_m3;
+        let m = self.params.particle_mass_kg();
         let positions = &particles.position;
         self.blocks[..n_blocks]
             .par_iter_mut()
@@ -265,53 +327,58 @@ impl Dfsph {
             .zip(self.neighbour_count.par_chunks_mut(BLOCK))
             .zip(particles.density.par_chunks_mut(BLOCK))
             .zip(self.boundary_gradient.par_chunks_mut(BLOCK))
+            .zip(self.volume.par_chunks_mut(BLOCK))
             .enumerate()
-            .for_each(|(b, (((((block, alpha), rho_hat), count), rho), b_grad))| {
-                let PairBlock { offsets, pairs } = block;
-                offsets.clear();
-                pairs.clear();
-                offsets.push(0);
-                for (slot, alpha) in alpha.iter_mut().enumerate() {
-                    let i = b * BLOCK + slot;
-                    let x_i = positions[i];
-                    let (mut sum, mut grad, mut grad_sq, mut total) = (0.0, Vec3::ZERO, 0.0, 0u32);
-                    search.for_each_neighbor_of(i, positions, |j, r, q2| {
-                        let len = q2.sqrt();
-                        sum += v * k.value(len);
-                        total += 1;
-                        if j != i {
-                            let g = k.gradient(r, len) * v;
-                            grad += g;
-                            grad_sq += g.length_squared();
-                            if pairs.len() == pairs.capacity() {
-                                pairs.reserve_exact(pairs.len() / 8 + 64);
+            .for_each(
+                |(b, ((((((block, alpha), rho_hat), count), rho), b_grad), vol))| {
+                    let PairBlock { offsets, pairs } = block;
+                    offsets.clear();
+                    pairs.clear();
+                    offsets.push(0);
+                    for (slot, alpha) in alpha.iter_mut().enumerate() {
+                        let i = b * BLOCK + slot;
+                        let x_i = positions[i];
+                        let (mut sum, mut grad, mut grad_sq, mut total) =
+                            (0.0, Vec3::ZERO, 0.0, 0u32);
+                        search.for_each_neighbor_of(i, positions, |j, r, q2| {
+                            let len = q2.sqrt();
+                            sum += v * k.value(len);
+                            total += 1;
+                            if j != i {
+                                let g = k.gradient(r, len) * v;
+                                grad += g;
+                                grad_sq += g.length_squared();
+                                if pairs.len() == pairs.capacity() {
+                                    pairs.reserve_exact(pairs.len() / 8 + 64);
+                                }
+                                pairs.push(Pair {
+                                    j: j as u32,
+                                    grad: g,
+                                });
                             }
-                            pairs.push(Pair {
-                                j: j as u32,
-                                grad: g,
-                            });
-                        }
-                    });
-                    offsets.push(pairs.len() as u32);
-                    let mut g_b = Vec3::ZERO;
-                    boundary.for_each_neighbor(x_i, |vb, r, q2| {
-                        let len = q2.sqrt();
-                        sum += vb * k.value(len);
-                        g_b += k.gradient(r, len) * vb;
-                        total += 1;
-                    });
-                    let denominator = (grad + g_b).length_squared() + grad_sq;
-                    *alpha = if denominator > 1.0e-6 {
-                        1.0 / denominator
-                    } else {
-                        0.0
-                    };
-                    rho_hat[slot] = sum;
-                    count[slot] = total;
-                    rho[slot] = rho0 * sum;
-                    b_grad[slot] = g_b;
-                }
-            });
+                        });
+                        offsets.push(pairs.len() as u32);
+                        let mut g_b = Vec3::ZERO;
+                        boundary.for_each_neighbor(x_i, |vb, r, q2| {
+                            let len = q2.sqrt();
+                            sum += vb * k.value(len);
+                            g_b += k.gradient(r, len) * vb;
+                            total += 1;
+                        });
+                        let denominator = (grad + g_b).length_squared() + grad_sq;
+                        *alpha = if denominator > 1.0e-6 {
+                            1.0 / denominator
+                        } else {
+                            0.0
+                        };
+                        rho_hat[slot] = sum;
+                        count[slot] = total;
+                        rho[slot] = rho0 * sum;
+                        vol[slot] = m / rho[slot];
+                        b_grad[slot] = g_b;
+                    }
+                },
+            );
     }
 
     /// The CFL time step λ s/|v|max (2017 §4.4) within the parameters' bounds (s).
@@ -462,9 +529,6 @@ impl Dfsph {
         let m = p.particle_mass_kg();
         let h = k.h;
         let st = self.surface_tension;
-        let visc = self.viscosity;
-        let gravity = Vec3::new(0.0, 0.0, -p.gravity_m_s2);
-        let xsph = p.xsph_coefficient / dt.max(1.0e-9);
         let Particles {
             position,
             velocity,
@@ -473,11 +537,12 @@ impl Dfsph {
             normal,
             ..
         } = particles;
-        let (position, velocity, density) = (&*position, &*velocity, &*density);
+        let (position, density) = (&*position, &*density);
         let pairs = PairsOf {
             blocks: &self.blocks,
             positions: position,
         };
+        let volume = &self.volume;
         if st.active() {
             normal
                 .par_iter_mut()
@@ -486,36 +551,39 @@ impl Dfsph {
                 .for_each(|(i, n_i)| {
                     let mut n = Vec3::ZERO;
                     pairs.for_each(i, |j, r, q2| {
-                        n += k.gradient(r, q2.sqrt()) * (m / density[j]);
+                        n += k.gradient(r, q2.sqrt()) * volume[j];
                     });
                     *n_i = n * h;
                 });
         }
-        let normal = &*normal;
-        acceleration
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, acc)| {
-                let (v_i, rho_i) = (velocity[i], density[i]);
-                let mut a = gravity;
-                pairs.for_each(i, |j, r, q2| {
-                    let len = q2.sqrt();
-                    let volume_j = m / density[j];
-                    let v_ij = v_i - velocity[j];
-                    if visc.kinematic_viscosity_m2_s > 0.0 {
-                        a += visc.pair_acceleration(v_ij, r, q2, volume_j, k.gradient(r, len));
-                    }
-                    if xsph > 0.0 {
-                        a -= v_ij * (xsph * volume_j * k.value(len));
-                    }
-                    if st.active() {
-                        a += st
-                            .pair_acceleration(r, len, m, rho_i, density[j], normal[i], normal[j]);
-                    }
-                });
-                *acc = a;
-            });
+        let forces = NonPressure {
+            kernel: k,
+            pairs: &pairs,
+            velocity,
+            density,
+            volume,
+            normal,
+            surface_tension: st,
+            viscosity: self.viscosity,
+            gravity: Vec3::new(0.0, 0.0, -p.gravity_m_s2),
+            xsph: p.xsph_coefficient / dt.max(1.0e-9),
+            mass: m,
+        };
+        // The terms that are on, chosen once per pass rather than per pair.
+        match (
+            forces.viscosity.kinematic_viscosity_m2_s > 0.0,
+            forces.xsph > 0.0,
+            st.active(),
+        ) {
+            (true, true, true) => forces.run::<true, true, true>(acceleration),
+            (true, true, false) => forces.run::<true, true, false>(acceleration),
+            (true, false, true) => forces.run::<true, false, true>(acceleration),
+            (true, false, false) => forces.run::<true, false, false>(acceleration),
+            (false, true, true) => forces.run::<false, true, true>(acceleration),
+            (false, true, false) => forces.run::<false, true, false>(acceleration),
+            (false, false, true) => forces.run::<false, false, true>(acceleration),
+            (false, false, false) => forces.run::<false, false, false>(acceleration),
+        }
     }
 
     /// The rest of a step once the divergence-free solve is done and `dt` (s) chosen:
