@@ -93,8 +93,8 @@ struct PairBlock {
 const BLOCK: usize = 256;
 
 /// The stored fluid pairs of each particle as a neighbour iteration: `f(j, x_i − x_j,
-/// |x_i − x_j|², pair)` for each j ≠ i, with r computed as a search with cached lists
-/// computes it.
+/// |x_i − x_j|², V ∇W_ij)` for each j ≠ i, with r computed as a search with cached
+/// lists computes it and the stored gradient.
 struct PairsOf<'a> {
     blocks: &'a [PairBlock],
     positions: &'a [Vec3],
@@ -108,12 +108,12 @@ impl PairsOf<'_> {
     }
 
     #[inline]
-    fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3, Real)) {
+    fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3, Real, Vec3)) {
         let x_i = self.positions[i];
         for p in self.of(i) {
             let j = p.j as usize;
             let r = x_i - self.positions[j];
-            f(j, r, r.length_squared());
+            f(j, r, r.length_squared(), p.grad);
         }
     }
 }
@@ -142,6 +142,8 @@ struct NonPressure<'a> {
     /// ε/Δt of XSPH (1/s).
     xsph: Real,
     mass: Real,
+    /// 1/V = ρ0/m: ∇W_ij is the stored V ∇W_ij times this.
+    inv_v: Real,
 }
 
 impl NonPressure<'_> {
@@ -163,12 +165,12 @@ impl NonPressure<'_> {
             .for_each(|(i, acc)| {
                 let (v_i, rho_i) = (velocity[i], density[i]);
                 let mut a = self.gravity;
-                self.pairs.for_each(i, |j, r, q2| {
+                self.pairs.for_each(i, |j, r, q2, grad| {
                     let len = q2.sqrt();
                     let volume_j = volume[j];
                     let v_ij = v_i - velocity[j];
                     if VISC {
-                        a += visc.pair_acceleration(v_ij, r, q2, volume_j, k.gradient(r, len));
+                        a += visc.pair_acceleration(v_ij, r, q2, volume_j, grad * self.inv_v);
                     }
                     if XSPH {
                         a -= v_ij * (xsph * volume_j * k.value(len));
@@ -543,6 +545,7 @@ impl Dfsph {
             positions: position,
         };
         let volume = &self.volume;
+        let inv_v = p.rest_density_kg_m3 / m;
         if st.active() {
             normal
                 .par_iter_mut()
@@ -550,8 +553,9 @@ impl Dfsph {
                 .with_min_len(CHUNK)
                 .for_each(|(i, n_i)| {
                     let mut n = Vec3::ZERO;
-                    pairs.for_each(i, |j, r, q2| {
-                        n += k.gradient(r, q2.sqrt()) * volume[j];
+                    // (m/ρ_j) ∇W_ij from the stored V ∇W_ij: no root, no kernel.
+                    pairs.for_each(i, |j, _, _, grad| {
+                        n += grad * (volume[j] * inv_v);
                     });
                     *n_i = n * h;
                 });
@@ -568,6 +572,7 @@ impl Dfsph {
             gravity: Vec3::new(0.0, 0.0, -p.gravity_m_s2),
             xsph: p.xsph_coefficient / dt.max(1.0e-9),
             mass: m,
+            inv_v,
         };
         // The terms that are on, chosen once per pass rather than per pair.
         match (
