@@ -301,10 +301,10 @@ impl Dfsph {
     /// be updated with the positions.
     ///
     /// One neighbour search per particle does it all: the pairs are appended to their
-    /// block's buffer as they are found ([`PairBlock`], compact: memory follows the mean
-    /// neighbour count; a fixed stride took 948 MiB at a million particles). The
-    /// buffers are kept and grow by an eighth when full, so a running simulation
-    /// allocates only when the neighbour counts exceed all earlier ones.
+    /// block's buffer as they are found (blocks of 256 particles, compact: memory
+    /// follows the mean neighbour count; a fixed stride took 948 MiB at a million
+    /// particles). The buffers are kept and grow by an eighth when full, so a running
+    /// simulation allocates only when the neighbour counts exceed all earlier ones.
     pub fn compute_density_and_factor(
         &mut self,
         particles: &mut Particles,
