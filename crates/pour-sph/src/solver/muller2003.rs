@@ -89,42 +89,23 @@ impl Muller2003 {
         } = particles;
         let (position, velocity, density, pressure) =
             (&*position, &*velocity, &*density, &*pressure);
-        acceleration
-            .par_iter_mut()
-            .zip(normal.par_iter_mut())
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (acc, n_out))| {
-                let (x_i, v_i, rho_i, p_i) = (position[i], velocity[i], density[i], pressure[i]);
-                let mut f_pressure = Vec3::ZERO;
-                let mut f_viscosity = Vec3::ZERO;
-                let mut n = Vec3::ZERO;
-                let mut laplacian = 0.0;
-                search.for_each_neighbor_of(i, position, |j, r, q2| {
-                    let rho_j = density[j];
-                    let volume_j = m / rho_j;
-                    laplacian += volume_j * k.poly6_laplacian(q2);
-                    if j == i {
-                        return;
-                    }
-                    let q = q2.sqrt();
-                    let grad = k.spiky_gradient(r, q);
-                    let pair = match prm.pressure_form {
-                        PressureForm::MullerSymmetric => (p_i + pressure[j]) / (2.0 * rho_j),
-                        PressureForm::PaperDifference => (p_i - pressure[j]) / (2.0 * rho_i),
-                    };
-                    f_pressure -= grad * (m * pair);
-                    f_viscosity += (velocity[j] - v_i) * (volume_j * k.viscosity_laplacian(q));
-                    n += k.poly6_gradient(r, q2) * volume_j;
-                });
-                let mut force = f_pressure + f_viscosity * prm.viscosity_pa_s;
-                let n_len = n.length();
-                if n_len > prm.surface_threshold_per_m {
-                    force -= n * (prm.surface_tension_n_m * laplacian / n_len);
-                }
-                *n_out = n;
-                *acc = force / rho_i + gravity + boundary.acceleration(x_i, v_i);
-            });
+        let pass = ForcePass {
+            kernels: k,
+            params: prm,
+            search,
+            boundary,
+            position,
+            velocity,
+            density,
+            pressure,
+            mass: m,
+            gravity,
+        };
+        // The pressure form chosen once per pass, not per pair.
+        match prm.pressure_form {
+            PressureForm::MullerSymmetric => pass.run::<true>(acceleration, normal),
+            PressureForm::PaperDifference => pass.run::<false>(acceleration, normal),
+        }
     }
 
     /// The time step for the current state: the largest that the preset's bound, the
@@ -138,5 +119,66 @@ impl Muller2003 {
             .min(0.5 * p.boundary_stability_limit_s())
             .min(cfl)
             .min(force)
+    }
+}
+
+/// The inputs of [`Muller2003::compute_accelerations`]'s gather.
+struct ForcePass<'a> {
+    kernels: &'a Muller2003Kernels,
+    params: &'a PaperParams,
+    search: &'a NeighborSearch,
+    boundary: &'a PenaltyBoundary,
+    position: &'a [Vec3],
+    velocity: &'a [Vec3],
+    density: &'a [Real],
+    pressure: &'a [Real],
+    mass: Real,
+    gravity: Vec3,
+}
+
+impl ForcePass<'_> {
+    /// Accelerations and colour-field normals; `SYMMETRIC` is
+    /// [`PressureForm::MullerSymmetric`], else [`PressureForm::PaperDifference`].
+    fn run<const SYMMETRIC: bool>(&self, acceleration: &mut [Vec3], normal: &mut [Vec3]) {
+        let (k, prm, m, gravity) = (self.kernels, self.params, self.mass, self.gravity);
+        let (position, velocity, density, pressure) =
+            (self.position, self.velocity, self.density, self.pressure);
+        acceleration
+            .par_iter_mut()
+            .zip(normal.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (acc, n_out))| {
+                let (x_i, v_i, rho_i, p_i) = (position[i], velocity[i], density[i], pressure[i]);
+                let mut f_pressure = Vec3::ZERO;
+                let mut f_viscosity = Vec3::ZERO;
+                let mut n = Vec3::ZERO;
+                let mut laplacian = 0.0;
+                self.search.for_each_neighbor_of(i, position, |j, r, q2| {
+                    let rho_j = density[j];
+                    let volume_j = m / rho_j;
+                    laplacian += volume_j * k.poly6_laplacian(q2);
+                    if j == i {
+                        return;
+                    }
+                    let q = q2.sqrt();
+                    let grad = k.spiky_gradient(r, q);
+                    let pair = if SYMMETRIC {
+                        (p_i + pressure[j]) / (2.0 * rho_j)
+                    } else {
+                        (p_i - pressure[j]) / (2.0 * rho_i)
+                    };
+                    f_pressure -= grad * (m * pair);
+                    f_viscosity += (velocity[j] - v_i) * (volume_j * k.viscosity_laplacian(q));
+                    n += k.poly6_gradient(r, q2) * volume_j;
+                });
+                let mut force = f_pressure + f_viscosity * prm.viscosity_pa_s;
+                let n_len = n.length();
+                if n_len > prm.surface_threshold_per_m {
+                    force -= n * (prm.surface_tension_n_m * laplacian / n_len);
+                }
+                *n_out = n;
+                *acc = force / rho_i + gravity + self.boundary.acceleration(x_i, v_i);
+            });
     }
 }
