@@ -118,6 +118,22 @@ impl PairsOf<'_> {
     }
 }
 
+/// Appends `pair`, growing the buffer by an eighth when it is full (kept out of line,
+/// so that the density pass's neighbour loop stays small enough to inline).
+#[inline]
+fn push_pair(pairs: &mut Vec<Pair>, pair: Pair) {
+    if pairs.len() == pairs.capacity() {
+        grow(pairs);
+    }
+    pairs.push(pair);
+}
+
+#[cold]
+#[inline(never)]
+fn grow(pairs: &mut Vec<Pair>) {
+    pairs.reserve_exact(pairs.len() / 8 + 64);
+}
+
 /// The pairs of particle `i` in `blocks`.
 #[inline]
 fn pairs_of(blocks: &[PairBlock], i: usize) -> &[Pair] {
@@ -350,13 +366,13 @@ impl Dfsph {
                                 let g = k.gradient(r, len) * v;
                                 grad += g;
                                 grad_sq += g.length_squared();
-                                if pairs.len() == pairs.capacity() {
-                                    pairs.reserve_exact(pairs.len() / 8 + 64);
-                                }
-                                pairs.push(Pair {
-                                    j: j as u32,
-                                    grad: g,
-                                });
+                                push_pair(
+                                    pairs,
+                                    Pair {
+                                        j: j as u32,
+                                        grad: g,
+                                    },
+                                );
                             }
                         });
                         offsets.push(pairs.len() as u32);
