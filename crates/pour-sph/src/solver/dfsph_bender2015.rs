@@ -131,7 +131,15 @@ fn push_pair(pairs: &mut Vec<Pair>, pair: Pair) {
 #[cold]
 #[inline(never)]
 fn grow(pairs: &mut Vec<Pair>) {
-    pairs.reserve_exact(pairs.len() / 8 + 64);
+    // A first fill starts at 24 pairs per particle (a liquid at rest has 26-32 at
+    // h = 2s), so that it does not reallocate dozens of times and leave the heap
+    // fragmented (+11 MiB peak at 100k particles with the eighths alone).
+    let more = if pairs.capacity() == 0 {
+        24 * BLOCK
+    } else {
+        pairs.len() / 8 + 64
+    };
+    pairs.reserve_exact(more);
 }
 
 /// The pairs of particle `i` in `blocks`.
