@@ -278,11 +278,16 @@ impl Dfsph {
     /// Reorders the state kept from step to step (the warm start of the pressure solve)
     /// with the particles: slot `s` takes particle `order[s]`.
     pub fn permute(&mut self, order: &[u32], scratch: &mut Vec<Real>) {
-        if self.kappa_density.len() == order.len() {
-            crate::particles::permute_into(&mut self.kappa_density, order, scratch);
-        }
-        if self.kappa_divergence.len() == order.len() {
-            crate::particles::permute_into(&mut self.kappa_divergence, order, scratch);
+        for warm in [&mut self.kappa_density, &mut self.kappa_divergence] {
+            // Particles emitted since the last step sit at the end, after the slots the
+            // warm starts were computed for: they start with none (zero), and every
+            // value moves with its particle. (Skipping the permutation here attached
+            // the warm starts to other particles when a reorder followed an emission.)
+            if warm.is_empty() || warm.len() > order.len() {
+                continue;
+            }
+            warm.resize(order.len(), 0.0);
+            crate::particles::permute_into(warm, order, scratch);
         }
     }
 
@@ -788,5 +793,24 @@ impl Dfsph {
                 (dt, last, report)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod permute_tests {
+    use super::*;
+
+    /// Regression: a reorder on a step that emitted particles (more particles than warm
+    /// starts) must move every warm start with its particle, the new ones starting at 0.
+    #[test]
+    fn warm_starts_follow_their_particles_after_an_emission() {
+        let mut d = Dfsph::new(crate::preset::DfsphParams::water());
+        d.kappa_density = vec![10.0, 11.0, 12.0];
+        d.kappa_divergence = vec![20.0, 21.0, 22.0];
+        // Five particles now (two emitted), put in the order 4, 2, 0, 3, 1.
+        let order = [4u32, 2, 0, 3, 1];
+        d.permute(&order, &mut Vec::new());
+        assert_eq!(d.kappa_density, vec![0.0, 12.0, 10.0, 0.0, 11.0]);
+        assert_eq!(d.kappa_divergence, vec![0.0, 22.0, 20.0, 0.0, 21.0]);
     }
 }
