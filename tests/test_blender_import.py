@@ -30,8 +30,7 @@ for k in (1, scene.frame_end):
 mat = bpy.data.objects["liquid_00001"].active_material
 out["liquid_colour"] = list(mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value)[:3]
 out["camera"] = list(bpy.data.objects["pour camera"].location)
-out["vessel_location_keys"] = len(bpy.data.objects["vessel"].animation_data.action.fcurves[0].keyframe_points) \
-    if hasattr(bpy.data.objects["vessel"].animation_data.action, "fcurves") else None
+out["vessel_animated"] = bpy.data.objects["vessel"].animation_data is not None
 pour_import.render_frame(png, 2, size=(64, 48), samples=2)
 print("RESULT " + json.dumps(out))
 '''
@@ -68,6 +67,7 @@ def test_a_run_imports_as_an_animated_scene_and_renders(short_run, tmp_path):
     assert got["bounds"][str(frames - 1)][0][2] > 0.0
     assert np.allclose(got["liquid_colour"], summary["scene"]["liquid"]["colour_rgb"], atol=1e-6)
     assert np.allclose(got["camera"], summary["camera"]["position_m"], atol=1e-5)
+    assert got["vessel_animated"], "the vessel's poses were not keyed"
     # The PNG exists, has the size asked for and is not one flat colour.
     data = png.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"

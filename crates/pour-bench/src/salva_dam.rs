@@ -55,10 +55,8 @@ pub struct SalvaDam {
     fluid: FluidHandle,
     boundary: BoundaryHandle,
     params: DfsphParams,
-    solver_params: DfsphParameters,
     time_s: f64,
     steps: u64,
-    previous_dt_s: f64,
     dt_sum_s: f64,
 }
 
@@ -81,8 +79,9 @@ impl SalvaDam {
             max_density_error: params.max_density_error,
             min_divergence_iter: params.min_iterations as usize,
             max_divergence_iter: (params.max_iterations / 2).max(1) as usize,
-            // Replaced before every step by `divergence_threshold_percent`.
-            max_divergence_error: 0.0,
+            // Salva's threshold is this percentage of ρ0 per step (· 0.01 / Δt_previous in
+            // 1/s): pour's per-step tolerance as it is.
+            max_divergence_error: 100.0 * params.max_divergence_error,
         };
         let solver =
             DFSPHSolver::<salva3d::kernel::CubicSplineKernel>::with_parameters(solver_params);
@@ -116,10 +115,8 @@ impl SalvaDam {
             fluid,
             boundary,
             params,
-            solver_params,
             time_s: 0.0,
             steps: 0,
-            previous_dt_s: 0.0,
             dt_sum_s: 0.0,
         }
     }
@@ -156,25 +153,14 @@ impl SalvaDam {
         )
     }
 
-    /// Salva's `max_divergence_error` (percent of ρ0 per step, its threshold being
-    /// `max_divergence_error` · 0.01 / Δt_previous in 1/s): pour's per-step tolerance.
-    fn divergence_threshold_percent(&self) -> f32 {
-        (100.0 * self.params.max_divergence_error as f64) as f32
-    }
-
     /// Advances to `t_end_s` (s), one salva step per CFL step.
     pub fn advance_to(&mut self, t_end_s: f64) -> anyhow::Result<()> {
         let gravity = Vector3::new(0.0, 0.0, -self.params.gravity_m_s2);
         while self.time_s < t_end_s - 1e-12 {
             let remaining = t_end_s - self.time_s;
             let (dt, last) = land_on(self.cfl_time_step_s()?, remaining);
-            self.solver_params.max_divergence_error = self.divergence_threshold_percent();
-            if !self.world.set_dfsph_parameters(self.solver_params) {
-                bail!("salva's world did not take the DFSPH parameters");
-            }
             self.world.step(dt as f32, &gravity);
             self.time_s = if last { t_end_s } else { self.time_s + dt };
-            self.previous_dt_s = dt;
             self.dt_sum_s += dt;
             self.steps += 1;
             if self

@@ -1,42 +1,25 @@
 //! The `pour` binary: outputs, determinism, and every kind of bad input.
 
+mod common;
+
+use common::{files, pour, stderr};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn pour(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pour"))
-        .args(args)
-        .output()
-        .expect("the pour binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Every file under `dir` with its bytes, sorted by path; summary.json without its
-/// wall-clock time.
+/// wall-clock times.
 fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-                continue;
-            }
-            let mut bytes = std::fs::read(&p).unwrap();
-            if p.file_name().unwrap() == "summary.json" {
-                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-                v["wall_time_s"] = serde_json::Value::Null;
-                v["stage_times_s"] = serde_json::Value::Null;
-                bytes = serde_json::to_vec(&v).unwrap();
-            }
-            out.push((p.strip_prefix(dir).unwrap().display().to_string(), bytes));
+    let mut out = files(dir);
+    for (name, bytes) in &mut out {
+        if Path::new(name.as_str())
+            .file_name()
+            .is_some_and(|n| n == "summary.json")
+        {
+            let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+            v["wall_time_s"] = serde_json::Value::Null;
+            v["stage_times_s"] = serde_json::Value::Null;
+            *bytes = serde_json::to_vec(&v).unwrap();
         }
     }
-    out.sort();
     out
 }
 

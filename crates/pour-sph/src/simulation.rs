@@ -437,60 +437,59 @@ impl Simulation {
     /// viscosity or pressure term whose stability limit the time steps exceeded.
     fn likely_cause(&self) -> String {
         let dt = self.stats.max_time_step_s.max(0.0);
-        let fixed = self.scene.time_step_s.is_some();
-        let step_hint = if fixed {
+        let step_hint = if self.scene.time_step_s.is_some() {
             "lower time_step_s"
         } else {
             "lower liquid.params.max_time_step_s"
         };
-        let n = |x: f64| crate::scene::user_number(x);
-        let r = |x: f64| crate::scene::rounded(x);
-        match &self.scene.liquid.params {
+        // The explicit terms' stability limits: (parameter, its value, the limit on Δt,
+        // what the limit comes from, what to lower).
+        let limits: Vec<(&str, Real, f64, &str, &str)> = match &self.scene.liquid.params {
             LiquidModel::Paper(p) => {
                 let h = p.support_radius_m as f64;
-                // Explicit viscosity: Δt < h² ρ0 / (8 μ).
-                let visc = h * h * p.rest_density_kg_m3 as f64
-                    / (8.0 * p.viscosity_pa_s.max(1e-12) as f64);
-                // Pressure waves: Δt < 0.4 h / c with c = √K.
-                let sound = 0.4 * h / (p.gas_stiffness.max(1e-12) as f64).sqrt();
-                if dt > visc {
-                    format!(
-                        "Likely cause: liquid.params.viscosity_pa_s = {} needs steps below {} s for the explicit viscosity, and the steps were up to {} s: lower the viscosity or {step_hint}",
-                        n(p.viscosity_pa_s as f64),
-                        r(visc),
-                        r(dt)
-                    )
-                } else if dt > sound {
-                    format!(
-                        "Likely cause: liquid.params.gas_stiffness = {} needs steps below {} s (sound speed √K), and the steps were up to {} s: lower the stiffness or {step_hint}",
-                        n(p.gas_stiffness as f64),
-                        r(sound),
-                        r(dt)
-                    )
-                } else {
-                    format!(
-                        "Likely cause: the time step ({} s) is too large for the forces: {step_hint}",
-                        r(dt)
-                    )
-                }
+                vec![
+                    // Explicit viscosity: Δt < h² ρ0 / (8 μ).
+                    (
+                        "viscosity_pa_s",
+                        p.viscosity_pa_s,
+                        h * h * p.rest_density_kg_m3 as f64
+                            / (8.0 * p.viscosity_pa_s.max(1e-12) as f64),
+                        "for the explicit viscosity",
+                        "the viscosity",
+                    ),
+                    // Pressure waves: Δt < 0.4 h / c with c = √K.
+                    (
+                        "gas_stiffness",
+                        p.gas_stiffness,
+                        0.4 * h / (p.gas_stiffness.max(1e-12) as f64).sqrt(),
+                        "(sound speed √K)",
+                        "the stiffness",
+                    ),
+                ]
             }
             LiquidModel::Dfsph(p) => {
                 let h = p.support_radius_m() as f64;
-                let visc = h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64);
-                if dt > visc {
-                    format!(
-                        "Likely cause: liquid.params.kinematic_viscosity_m2_s = {} needs steps below {} s for the explicit viscosity, and the steps were up to {} s: lower the viscosity or {step_hint}",
-                        n(p.kinematic_viscosity_m2_s as f64),
-                        r(visc),
-                        r(dt)
-                    )
-                } else {
-                    format!(
-                        "Likely cause: the time step ({} s) is too large for the forces: {step_hint}",
-                        r(dt)
-                    )
-                }
+                vec![(
+                    "kinematic_viscosity_m2_s",
+                    p.kinematic_viscosity_m2_s,
+                    h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64),
+                    "for the explicit viscosity",
+                    "the viscosity",
+                )]
             }
+        };
+        let r = crate::scene::rounded;
+        match limits.into_iter().find(|l| dt > l.2) {
+            Some((name, value, limit, why, what)) => format!(
+                "Likely cause: liquid.params.{name} = {} needs steps below {} s {why}, and the steps were up to {} s: lower {what} or {step_hint}",
+                crate::scene::user_number(value as f64),
+                r(limit),
+                r(dt)
+            ),
+            None => format!(
+                "Likely cause: the time step ({} s) is too large for the forces: {step_hint}",
+                r(dt)
+            ),
         }
     }
 
@@ -593,30 +592,31 @@ impl Simulation {
 
     fn check_state(&mut self) -> Result<()> {
         let p = &self.particles;
-        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
-            !(p.position[i].is_finite()
-                && p.velocity_half[i].is_finite()
-                && p.density[i].is_finite())
-        });
-        if let Some(i) = bad {
-            return Err(self.diverged(format!(
-                "particle {i} has a non-finite state (x = {:?}, v = {:?}, ρ = {}): the time step is too large for the forces",
-                p.position[i], p.velocity_half[i], p.density[i]
-            )));
-        }
         let dog = self.watchdog;
         let limit2 = dog.max_speed_m_s * dog.max_speed_m_s;
-        let wild = (0..p.len())
+        // One pass for every way a particle shows the run is lost: a non-finite state, a
+        // speed no stable run of the scene reaches, a place behind the floor or a wall.
+        let finite = |i: usize| {
+            p.position[i].is_finite() && p.velocity_half[i].is_finite() && p.density[i].is_finite()
+        };
+        let bad = (0..p.len())
             .into_par_iter()
             .with_min_len(4096)
             .find_first(|&i| {
                 let x = p.position[i];
-                p.velocity_half[i].length_squared() > limit2
+                !finite(i)
+                    || p.velocity_half[i].length_squared() > limit2
                     || x.cmplt(dog.bounds.min).any()
                     || x.cmpgt(dog.bounds.max).any()
             });
-        if let Some(i) = wild {
+        if let Some(i) = bad {
             let (x, v) = (p.position[i], p.velocity_half[i].length());
+            if !finite(i) {
+                return Err(self.diverged(format!(
+                    "particle {i} has a non-finite state (x = {:?}, v = {:?}, ρ = {}): the time step is too large for the forces",
+                    x, p.velocity_half[i], p.density[i]
+                )));
+            }
             let what = if v * v > limit2 {
                 format!(
                     "particle {i} moves at {} m/s, far above the {} m/s this scene can produce (four times a fall from the domain's top plus the sources' speed)",

@@ -7,6 +7,7 @@ pub mod frame;
 pub mod mesh_io;
 pub mod ply;
 pub mod points_in;
+mod scalar;
 pub mod vtu;
 
 pub use atomic::write_atomic;

@@ -15,6 +15,7 @@
 //! malformed file gives an [`Error::Parse`] naming the file and what is wrong; nothing
 //! here panics. Files larger than [`super::MAX_INPUT_BYTES`] are refused.
 
+use super::scalar::Scalar;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use std::path::Path;
@@ -88,69 +89,6 @@ fn parse_json(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
         .collect())
 }
 
-/// A PLY scalar type.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(name: &str) -> Option<Scalar> {
-        Some(match name {
-            "char" | "int8" => Scalar::I8,
-            "uchar" | "uint8" => Scalar::U8,
-            "short" | "int16" => Scalar::I16,
-            "ushort" | "uint16" => Scalar::U16,
-            "int" | "int32" => Scalar::I32,
-            "uint" | "uint32" => Scalar::U32,
-            "float" | "float32" => Scalar::F32,
-            "double" | "float64" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::F64 => 8,
-        }
-    }
-
-    /// Decodes one value from exactly `self.size()` bytes.
-    fn decode(self, b: &[u8], big_endian: bool) -> f64 {
-        macro_rules! get {
-            ($t:ty, $n:literal) => {{
-                let mut a = [0u8; $n];
-                a.copy_from_slice(&b[..$n]);
-                if big_endian {
-                    <$t>::from_be_bytes(a) as f64
-                } else {
-                    <$t>::from_le_bytes(a) as f64
-                }
-            }};
-        }
-        match self {
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U8 => b[0] as f64,
-            Scalar::I16 => get!(i16, 2),
-            Scalar::U16 => get!(u16, 2),
-            Scalar::I32 => get!(i32, 4),
-            Scalar::U32 => get!(u32, 4),
-            Scalar::F32 => get!(f32, 4),
-            Scalar::F64 => get!(f64, 8),
-        }
-    }
-}
-
 /// A PLY property: a scalar, or a list with a count type and an item type.
 #[derive(Clone, Debug)]
 struct Property {
@@ -217,7 +155,8 @@ fn parse_ply(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
                 properties: Vec::new(),
             }),
             ["property", "list", count, item, name] => {
-                let (Some(count), Some(kind)) = (Scalar::parse(count), Scalar::parse(item)) else {
+                let (Some(count), Some(kind)) = (Scalar::from_ply(count), Scalar::from_ply(item))
+                else {
                     return Err(format!("{}: unknown type", at()));
                 };
                 let element = elements
@@ -230,7 +169,8 @@ fn parse_ply(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
                 });
             }
             ["property", kind, name] => {
-                let kind = Scalar::parse(kind).ok_or_else(|| format!("{}: unknown type", at()))?;
+                let kind =
+                    Scalar::from_ply(kind).ok_or_else(|| format!("{}: unknown type", at()))?;
                 let element = elements
                     .last_mut()
                     .ok_or_else(|| format!("{}: property before any element", at()))?;
@@ -435,17 +375,8 @@ fn parse_vtk(bytes: &[u8]) -> std::result::Result<Vec<Vec3>, String> {
                 let n: usize = count
                     .parse()
                     .map_err(|_| format!("bad POINTS count `{count}`"))?;
-                let kind = match kind.to_ascii_lowercase().as_str() {
-                    "float" => Scalar::F32,
-                    "double" => Scalar::F64,
-                    "int" => Scalar::I32,
-                    "unsigned_int" => Scalar::U32,
-                    "short" => Scalar::I16,
-                    "unsigned_short" => Scalar::U16,
-                    "char" => Scalar::I8,
-                    "unsigned_char" => Scalar::U8,
-                    other => return Err(format!("POINTS type `{other}` is not supported")),
-                };
+                let kind = Scalar::from_vtk_legacy(kind)
+                    .ok_or_else(|| format!("POINTS type `{kind}` is not supported"))?;
                 return if binary {
                     vtk_binary(&bytes[pos.min(bytes.len())..], n, kind)
                 } else {

@@ -11,6 +11,7 @@
 //! Float64 (and integer types for point arrays), little- or big-endian. Compressed
 //! arrays are refused with a message that says so.
 
+use super::scalar::Scalar;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use std::io::Write;
@@ -317,73 +318,6 @@ fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     None
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum ScalarType {
-    F32,
-    F64,
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-}
-
-impl ScalarType {
-    fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "Float32" => Self::F32,
-            "Float64" => Self::F64,
-            "Int8" => Self::I8,
-            "UInt8" => Self::U8,
-            "Int16" => Self::I16,
-            "UInt16" => Self::U16,
-            "Int32" => Self::I32,
-            "UInt32" => Self::U32,
-            "Int64" => Self::I64,
-            "UInt64" => Self::U64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Self::I8 | Self::U8 => 1,
-            Self::I16 | Self::U16 => 2,
-            Self::F32 | Self::I32 | Self::U32 => 4,
-            Self::F64 | Self::I64 | Self::U64 => 8,
-        }
-    }
-
-    fn decode(self, b: &[u8], big: bool) -> f64 {
-        macro_rules! get {
-            ($t:ty, $n:literal) => {{
-                let mut a = [0u8; $n];
-                a.copy_from_slice(&b[..$n]);
-                if big {
-                    <$t>::from_be_bytes(a) as f64
-                } else {
-                    <$t>::from_le_bytes(a) as f64
-                }
-            }};
-        }
-        match self {
-            Self::F32 => get!(f32, 4),
-            Self::F64 => get!(f64, 8),
-            Self::I8 => b[0] as i8 as f64,
-            Self::U8 => b[0] as f64,
-            Self::I16 => get!(i16, 2),
-            Self::U16 => get!(u16, 2),
-            Self::I32 => get!(i32, 4),
-            Self::U32 => get!(u32, 4),
-            Self::I64 => get!(i64, 8),
-            Self::U64 => get!(u64, 8),
-        }
-    }
-}
-
 /// A `<DataArray>` tag and its inline text.
 struct ArrayTag<'a> {
     tag: &'a str,
@@ -448,7 +382,7 @@ pub fn parse_vtu(bytes: &[u8]) -> std::result::Result<VtuPoints, String> {
     let piece = &xml[piece_at..];
     let decode = |a: &ArrayTag, what: &str| -> std::result::Result<(usize, Vec<f64>), String> {
         let ty_name = attribute(a.tag, "type").ok_or(format!("{what}: no type"))?;
-        let ty = ScalarType::parse(ty_name)
+        let ty = Scalar::from_vtk_xml(ty_name)
             .ok_or(format!("{what}: type `{ty_name}` is not supported"))?;
         let comps: usize = attribute(a.tag, "NumberOfComponents")
             .map(|c| {
@@ -558,7 +492,7 @@ pub fn parse_vtu(bytes: &[u8]) -> std::result::Result<VtuPoints, String> {
 
 fn decode_values(
     data: &[u8],
-    ty: ScalarType,
+    ty: Scalar,
     count: usize,
     big: bool,
     what: &str,
