@@ -70,6 +70,7 @@ pub mod preset;
 pub mod readout;
 pub mod scene;
 pub mod simulation;
+pub mod solid;
 pub mod solver;
 pub mod summary;
 pub mod surface;

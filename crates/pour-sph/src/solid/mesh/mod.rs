@@ -1,0 +1,1 @@
+//! Closed triangle meshes as solids (to be written).
