@@ -13,6 +13,7 @@ use pour_sph::io::vtu::{TimeStep, write_pvd, write_series};
 use pour_sph::io::{ParticleFormat, ParticleFrame};
 use pour_sph::math::{Aabb, Vec3};
 use pour_sph::scene::{CameraConfig, Scene, Source};
+use pour_sph::solid::{Pose, Solid, SolidState};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::path::PathBuf;
 
@@ -90,6 +91,8 @@ pub struct FrameData<'a> {
     pub position: &'a [Vec3],
     /// Velocities (m/s).
     pub velocity: &'a [Vec3],
+    /// The solids' states then, in the scene's order; `None`: from the scene's motions.
+    pub solids: Option<&'a [SolidState]>,
 }
 
 /// Writes the outputs of one run, frame by frame; memory does not grow with the frames.
@@ -114,8 +117,13 @@ pub struct FrameSink {
     particle_steps: Vec<TimeStep>,
     surface_steps: Vec<TimeStep>,
     solid_steps: Vec<TimeStep>,
-    /// The solids' poses per frame so far.
-    poses: Vec<FramePose>,
+    /// The scene's solids, and the meshes of those that have one (own frame).
+    solids: Vec<Solid>,
+    solid_meshes: Vec<Option<TriangleMesh>>,
+    /// Each solid's pose at frame 0: its mesh files are written there.
+    first_poses: Vec<Pose>,
+    /// The solids' poses per frame so far (one list per solid).
+    poses: Vec<Vec<FramePose>>,
     /// Time spent per stage.
     times: StageTimes,
     /// The read-outs of every frame so far (`readouts.csv`).
@@ -211,6 +219,10 @@ impl FrameSink {
             None
         };
         let panel_h = (SHEET_PANEL_W as u64 * h as u64 / w as u64).max(2) as u32;
+        let solids = scene.build_solids()?;
+        let solid_meshes: Vec<Option<TriangleMesh>> =
+            solids.iter().map(|s| s.shape.render_mesh()).collect();
+        let first_poses: Vec<Pose> = solids.iter().map(|s| s.state_at(0.0).pose).collect();
         let mut sink = Self {
             folder,
             root,
@@ -227,17 +239,26 @@ impl FrameSink {
             particle_steps: Vec::new(),
             surface_steps: Vec::new(),
             solid_steps: Vec::new(),
-            poses: Vec::new(),
+            poses: vec![Vec::new(); solids.len()],
+            solids,
+            solid_meshes,
+            first_poses,
             times: StageTimes::default(),
             readouts: Vec::new(),
             replayed_rows: Vec::new(),
         };
         if new_run && resume_after.is_none() {
-            // The vessel's wall, once: it does not move (its pose per frame is identity).
-            let wall = scene.vessel.wall_mesh(96);
-            for format in sink.choice.meshes.clone() {
-                let path = sink.target(&format!("solids/vessel.{}", format.extension()))?;
-                write_mesh_at(&path, &wall, None)?;
+            // Each solid's mesh once, where it is at frame 0; poses.json says how it moves
+            // from there.
+            for k in 0..sink.solids.len() {
+                let Some(posed) = sink.posed_mesh(k, &sink.first_poses[k].clone()) else {
+                    continue;
+                };
+                for format in sink.choice.meshes.clone() {
+                    let name = &sink.solids[k].name;
+                    let path = sink.target(&format!("solids/{name}.{}", format.extension()))?;
+                    write_mesh_at(&path, &posed, None)?;
+                }
             }
         }
         if let Some(last) = resume_after {
@@ -288,16 +309,20 @@ impl FrameSink {
                 self.particle_steps.push(TimeStep {
                     file: format!("particles/{name}.vtu"),
                     time_s: t,
+                    part: 0,
                 });
             }
             if self.choice.surface && self.choice.meshes.contains(&MeshFormat::Vtu) {
                 self.surface_steps.push(TimeStep {
                     file: format!("surface/{name}.vtu"),
                     time_s: t,
+                    part: 0,
                 });
             }
             if !self.choice.meshes.is_empty() {
-                self.push_pose(index, t);
+                let states: Vec<SolidState> =
+                    self.solids.iter().map(|s| s.state_at(t)).collect();
+                self.push_pose(index, t, &states)?;
             }
             if self.choice.render {
                 let png = self.root.join("render").join(format!("{name}.png"));
@@ -345,13 +370,25 @@ impl FrameSink {
     ) -> Result<()> {
         let name = format!("frame_{index:05}");
         let t = data.time_s;
+        let from_scene: Vec<SolidState>;
+        let states = match data.solids {
+            Some(s) if s.len() == self.solids.len() => s,
+            _ => {
+                from_scene = self.solids.iter().map(|s| s.state_at(t)).collect();
+                &from_scene
+            }
+        };
         let clock = std::time::Instant::now();
         if let (false, Some(frame)) = (self.choice.particles.is_empty(), particles) {
             for format in self.choice.particles.clone() {
                 let file = format!("particles/{name}.{}", format.extension());
                 frame.write(&self.target(&file)?, t)?;
                 if format == ParticleFormat::Vtu {
-                    self.particle_steps.push(TimeStep { file, time_s: t });
+                    self.particle_steps.push(TimeStep {
+                        file,
+                        time_s: t,
+                        part: 0,
+                    });
                 }
             }
             if self.choice.particles.contains(&ParticleFormat::Vtu) {
@@ -359,16 +396,16 @@ impl FrameSink {
                 write_series(&self.target("particles.vtu.series")?, &self.particle_steps)?;
             }
             if !self.choice.meshes.is_empty() {
-                self.record_solids(index, t)?;
+                self.record_solids(index, t, states)?;
             }
-            self.record_readout(data.position, t)?;
+            self.record_readout(data.position, states, t)?;
         }
         self.times.files_s += clock.elapsed().as_secs_f64();
         let write_surface = self.choice.surface && !self.choice.meshes.is_empty();
         let needs_mesh = write_surface || (self.choice.render && self.choice.view == View::Surface);
         let clock = std::time::Instant::now();
         let mesh = if needs_mesh {
-            Some(self.mesh(data.position)?)
+            Some(self.mesh(data.position, states)?)
         } else {
             None
         };
@@ -379,7 +416,11 @@ impl FrameSink {
                 let file = format!("surface/{name}.{}", format.extension());
                 write_mesh_at(&self.target(&file)?, mesh, Some(t))?;
                 if format == MeshFormat::Vtu {
-                    self.surface_steps.push(TimeStep { file, time_s: t });
+                    self.surface_steps.push(TimeStep {
+                        file,
+                        time_s: t,
+                        part: 0,
+                    });
                 }
             }
             if self.choice.meshes.contains(&MeshFormat::Vtu) {
@@ -389,7 +430,7 @@ impl FrameSink {
         self.times.files_s += clock.elapsed().as_secs_f64();
         if self.choice.render {
             let clock = std::time::Instant::now();
-            let vessel = &self.scene.vessel;
+            let vessel = &self.picture_vessel();
             let image = match self.choice.view {
                 View::Surface => render_surface(vessel, &self.look, mesh.as_ref(), &self.settings),
                 View::Particles => {
@@ -433,28 +474,36 @@ impl FrameSink {
 
     /// Adds frame `index` to the solids' poses (`solids/poses.json`) and, with VTU, to
     /// `solids.pvd`.
-    fn record_solids(&mut self, index: usize, time_s: f64) -> Result<()> {
-        self.push_pose(index, time_s);
-        let files: Vec<String> = self
-            .choice
-            .meshes
-            .iter()
-            .map(|f| format!("solids/vessel.{}", f.extension()))
+    fn record_solids(&mut self, index: usize, time_s: f64, states: &[SolidState]) -> Result<()> {
+        self.push_pose(index, time_s, states)?;
+        let solids: Vec<serde_json::Value> = (0..self.solids.len())
+            .filter(|&k| self.solid_meshes[k].is_some())
+            .map(|k| {
+                let s = &self.solids[k];
+                let files: Vec<String> = self
+                    .choice
+                    .meshes
+                    .iter()
+                    .map(|f| format!("solids/{}.{}", s.name, f.extension()))
+                    .collect();
+                serde_json::json!({
+                    "name": s.name,
+                    "shape": s.shape.kind(),
+                    "role": if s.container { "container" } else { "solid" },
+                    "moves": !s.motion.is_static(),
+                    "meshes": files,
+                    "frames": self.poses[k].iter().map(|p| serde_json::json!({
+                        "frame": p.frame,
+                        "time_s": p.time_s,
+                        "position_m": p.position_m,
+                        "quaternion_xyzw": p.quaternion_xyzw,
+                    })).collect::<Vec<_>>(),
+                })
+            })
             .collect();
         let doc = serde_json::json!({
             "about": "each solid's mesh file (metres, z up, at the pose of frame 0) and, per frame, the rigid motion from the file's coordinates: x' = R x + position_m",
-            "solids": [{
-                "name": "vessel",
-                "shape": self.scene.vessel.shape.name(),
-                "role": "container",
-                "meshes": files,
-                "frames": self.poses.iter().map(|p| serde_json::json!({
-                    "frame": p.frame,
-                    "time_s": p.time_s,
-                    "position_m": p.position_m,
-                    "quaternion_xyzw": p.quaternion_xyzw,
-                })).collect::<Vec<_>>(),
-            }],
+            "solids": solids,
         });
         let text = serde_json::to_string_pretty(&doc)?;
         pour_sph::io::write_atomic(&self.target("solids/poses.json")?, |w| {
@@ -467,9 +516,35 @@ impl FrameSink {
         Ok(())
     }
 
+    /// Solid `k`'s mesh at `pose` (world), if it has one.
+    fn posed_mesh(&self, k: usize, pose: &Pose) -> Option<TriangleMesh> {
+        let mut mesh = self.solid_meshes[k].clone()?;
+        for v in &mut mesh.vertices {
+            *v = pose.to_world(*v);
+        }
+        for n in &mut mesh.normals {
+            *n = pose.rotate(*n);
+        }
+        Some(mesh)
+    }
+
+    /// The solids' meshes at `states` (world), for the pictures.
+    pub fn posed_meshes(&self, states: &[SolidState]) -> Vec<TriangleMesh> {
+        (0..self.solids.len())
+            .filter_map(|k| self.posed_mesh(k, &states[k].pose))
+            .collect()
+    }
+
     /// Adds the read-outs at `time_s` to `readouts.csv` (rewritten whole, atomically).
-    fn record_readout(&mut self, positions: &[Vec3], time_s: f64) -> Result<()> {
-        let r = pour_sph::readout::readout(&self.scene, positions, time_s);
+    fn record_readout(
+        &mut self,
+        positions: &[Vec3],
+        states: &[SolidState],
+        time_s: f64,
+    ) -> Result<()> {
+        let model = &self.scene.liquid.params;
+        let volume_each = model.particle_mass_kg() as f64 / model.rest_density_kg_m3() as f64;
+        let r = pour_sph::readout::readout(&self.solids, states, volume_each, positions, time_s);
         let mut text = pour_sph::readout::Readout::csv_header(&r.containers);
         text.push('\n');
         for row in &self.replayed_rows {
@@ -493,44 +568,74 @@ impl FrameSink {
         self.readouts.last()
     }
 
-    /// `readouts.png`: the volume held and spilled, and the fill height, against time.
+    /// `readouts.png`: the volume each container holds, in the air and spilled, and
+    /// each container's fill height, against time.
     fn plot_readouts(&mut self) -> Result<()> {
         use crate::plot::{PALETTE, Panel, Series, Style};
-        // The rows of a resumed run's earlier frames, from the CSV: time, held mL, height,
-        // spilled mL, in the air mL (the columns of `Readout::csv_row`, one container).
-        let mut rows: Vec<[f64; 5]> = Vec::new();
+        let names: Vec<String> = self
+            .solids
+            .iter()
+            .filter(|s| s.container)
+            .map(|s| s.name.clone())
+            .collect();
+        // Per row: time, then per container (held mL, height m), then in the air and
+        // spilled (mL). A resumed run's earlier rows come from the CSV, whose columns
+        // are those of `Readout::csv_row`.
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        let c = names.len();
         for row in &self.replayed_rows {
             let v: Vec<f64> = row.split(',').filter_map(|x| x.parse().ok()).collect();
-            if v.len() >= 12 {
-                rows.push([v[0], v[3], v[4], v[9], v[6] * 1e6]);
+            if v.len() == 1 + 4 * c + 7 {
+                let mut r = vec![v[0]];
+                for k in 0..c {
+                    r.push(v[1 + 4 * k + 2]);
+                    r.push(v[1 + 4 * k + 3]);
+                }
+                let tail = 1 + 4 * c;
+                r.push(v[tail + 1] * 1e6);
+                r.push(v[tail + 4]);
+                rows.push(r);
             }
         }
         for r in &self.readouts {
-            let c = &r.containers[0];
-            rows.push([
-                r.time_s,
-                c.held_ml,
-                c.fill_height_m,
-                r.spilled_ml,
-                r.airborne_m3 * 1e6,
-            ]);
+            let mut row = vec![r.time_s];
+            for k in 0..c {
+                let h = r.containers.get(k);
+                row.push(h.map_or(0.0, |h| h.held_ml));
+                row.push(h.map_or(0.0, |h| h.fill_height_m));
+            }
+            row.push(r.airborne_m3 * 1e6);
+            row.push(r.spilled_ml);
+            rows.push(row);
         }
         if rows.is_empty() {
             return Ok(());
         }
         let t_end = rows.last().map_or(1.0, |r| r[0]).max(1e-3);
-        let max_ml = rows
-            .iter()
-            .map(|r| r[1].max(r[3]).max(r[4]))
-            .fold(1e-3, f64::max)
-            * 1.1;
-        let max_h = rows.iter().map(|r| r[2]).fold(1e-4, f64::max) * 1.1;
-        let line = |label: &str, k: usize, colour: usize| Series {
-            label: label.into(),
+        let col = |k: usize| rows.iter().map(move |r| r[k]);
+        let (air, spilled) = (1 + 2 * c, 2 + 2 * c);
+        let mut max_ml: f64 = 1e-3;
+        let mut max_h: f64 = 1e-4;
+        for k in 0..c {
+            max_ml = col(1 + 2 * k).fold(max_ml, f64::max);
+            max_h = col(2 + 2 * k).fold(max_h, f64::max);
+        }
+        max_ml = col(air).chain(col(spilled)).fold(max_ml, f64::max) * 1.1;
+        max_h *= 1.1;
+        let line = |label: String, k: usize, colour: usize| Series {
+            label,
             points: rows.iter().map(|r| (r[0], r[k])).collect(),
-            colour: PALETTE[colour],
+            colour: PALETTE[colour % PALETTE.len()],
             style: Style::Line,
         };
+        let mut volume = Vec::new();
+        let mut height = Vec::new();
+        for (k, name) in names.iter().enumerate() {
+            volume.push(line(format!("held by {name}"), 1 + 2 * k, 1 + k));
+            height.push(line(name.clone(), 2 + 2 * k, 1 + k));
+        }
+        volume.push(line("in the air".into(), air, 1 + c));
+        volume.push(line("spilled".into(), spilled, 2 + c));
         let panels = [
             Panel {
                 title: "volume (mL)".into(),
@@ -538,11 +643,7 @@ impl FrameSink {
                 y_label: "mL".into(),
                 x_range: (0.0, t_end),
                 y_range: (0.0, max_ml),
-                series: vec![
-                    line("held by the vessel", 1, 1),
-                    line("in the air", 4, 3),
-                    line("spilled", 3, 2),
-                ],
+                series: volume,
                 legend_left: true,
             },
             Panel {
@@ -551,7 +652,7 @@ impl FrameSink {
                 y_label: "m".into(),
                 x_range: (0.0, t_end),
                 y_range: (0.0, max_h),
-                series: vec![line("vessel", 2, 1)],
+                series: height,
                 legend_left: true,
             },
         ];
@@ -559,32 +660,65 @@ impl FrameSink {
         crate::plot::write_png(&panels, &path)
     }
 
-    /// Frame `index`'s pose of the solids (identity: the vessel does not move).
-    fn push_pose(&mut self, index: usize, time_s: f64) {
-        self.poses.push(FramePose {
-            frame: index,
-            time_s,
-            position_m: [0.0; 3],
-            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
-        });
-        if self.choice.meshes.contains(&MeshFormat::Vtu) {
-            self.solid_steps.push(TimeStep {
-                file: "solids/vessel.vtu".into(),
+    /// Frame `index`'s poses of the solids, relative to frame 0 (the mesh files' pose):
+    /// for a moving solid with VTU, its mesh posed at this frame for ParaView too.
+    fn push_pose(&mut self, index: usize, time_s: f64, states: &[SolidState]) -> Result<()> {
+        for k in 0..self.solids.len() {
+            if self.solid_meshes[k].is_none() {
+                continue;
+            }
+            let (first, now) = (self.first_poses[k], states[k].pose);
+            // x' = R x + p from the pose at frame 0 to now.
+            let r = now.orientation * first.orientation.conjugate();
+            let p = now.position_m - r * first.position_m;
+            self.poses[k].push(FramePose {
+                frame: index,
                 time_s,
+                position_m: p.to_array(),
+                quaternion_xyzw: r.to_array(),
             });
+            if self.choice.meshes.contains(&MeshFormat::Vtu) {
+                let name = self.solids[k].name.clone();
+                let file = if self.solids[k].motion.is_static() {
+                    format!("solids/{name}.vtu")
+                } else {
+                    let file = format!("solids/{name}/frame_{index:05}.vtu");
+                    if let Some(posed) = self.posed_mesh(k, &now) {
+                        write_mesh_at(&self.target(&file)?, &posed, Some(time_s))?;
+                    }
+                    file
+                };
+                self.solid_steps.push(TimeStep {
+                    file,
+                    time_s,
+                    part: k as u32,
+                });
+            }
         }
+        Ok(())
     }
 
     /// The camera of the pictures: the scene's, with what it leaves out chosen to frame
-    /// the vessel and the pour.
+    /// the solids and the pour.
     pub fn camera(&self) -> pour_render::Camera {
-        self.settings.camera_for(&self.scene.vessel)
+        self.settings.camera_for(&self.picture_vessel())
     }
 
-    /// The liquid's surface for `positions`, kept off the vessel's wall and the floor.
-    pub fn mesh(&self, positions: &[Vec3]) -> Result<TriangleMesh> {
-        let scene = &self.scene;
-        let solid = |p: Vec3| scene.solid_distance(p);
+    /// The vessel the pictures draw (until the renderer takes every solid).
+    fn picture_vessel(&self) -> pour_sph::vessel::Vessel {
+        self.scene.vessel().unwrap_or(pour_sph::vessel::Vessel {
+            shape: pour_sph::vessel::VesselShape::Cube {
+                width_m: 0.02,
+                height_m: 0.02,
+            },
+            position_m: self.scene.domain.bounds.min - Vec3::splat(1.0),
+            wall_thickness_m: 0.004,
+        })
+    }
+
+    /// The liquid's surface for `positions`, kept off the solids at `states`.
+    pub fn mesh(&self, positions: &[Vec3], states: &[SolidState]) -> Result<TriangleMesh> {
+        let solid = |p: Vec3| pour_sph::simulation::solid_distance(&self.solids, states, p);
         Ok(reconstruct_surface(
             positions,
             &self.surface_params,
@@ -699,13 +833,20 @@ pub fn liquid_look(scene: &Scene) -> LiquidLook {
 
 /// Where the liquid comes from, for the camera to keep in view.
 fn pour_box(scene: &Scene) -> Aabb {
-    let mut b = scene.vessel.bounds();
+    let mut b = Aabb::EMPTY;
+    for solid in scene.build_solids().unwrap_or_default() {
+        if solid.container
+            && let Some(swept) = pour_sph::scene::solids::swept_bounds(&solid, scene.duration_s)
+        {
+            b = b.union(swept);
+        }
+    }
     for s in &scene.sources {
-        let p = match *s {
-            Source::Block { center_m, .. } => center_m,
-            Source::Stream(spec) => spec.position_m,
-        };
-        b = b.grow(p);
+        match *s {
+            Source::Block { center_m, .. } => b = b.grow(center_m),
+            Source::Stream(spec) => b = b.grow(spec.position_m),
+            Source::Fill { .. } => {}
+        }
     }
     b
 }

@@ -146,6 +146,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             time_s: i as f64 / scene.fps,
             position: &frame.position,
             velocity: &frame.velocity,
+            solids: None,
         };
         sink.frame(i, &data, None)?;
     }

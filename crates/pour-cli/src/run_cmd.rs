@@ -203,7 +203,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
     log.line(&format!(
         "pour: scene `{}` ({}), {} particles, {:.2} s at {} fps, neighbours {}, into {}",
         scene.name,
-        scene.vessel.shape.name(),
+        scene
+            .solids
+            .iter()
+            .filter(|s| s.container)
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
         scene.particle_count(),
         scene.duration_s,
         scene.fps,
@@ -322,6 +328,7 @@ enum Job {
         time_s: f64,
         position: Vec<Vec3>,
         velocity: Vec<Vec3>,
+        solids: Vec<pour_sph::solid::SolidState>,
         particles: ParticleFrame,
     },
     /// A checkpoint taken after frame `frame`.
@@ -352,12 +359,14 @@ fn simulate(
                         time_s,
                         position,
                         velocity,
+                        solids,
                         particles,
                     } => {
                         let data = FrameData {
                             time_s,
                             position: &position,
                             velocity: &velocity,
+                            solids: Some(&solids),
                         };
                         sink.frame(index, &data, Some(&particles))?;
                     }
@@ -386,6 +395,7 @@ fn simulate(
                     time_s: t,
                     position: p.position.clone(),
                     velocity: p.velocity.clone(),
+                    solids: sim.solid_states().to_vec(),
                     particles: ParticleFrame::of(p),
                 };
                 *sim_wall += sim_started.elapsed().as_secs_f64();

@@ -5,7 +5,7 @@ use crate::plot::{PALETTE, Panel, Series, Style, write_png};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use pour_sph::preset::{LiquidModel, Preset};
-use pour_sph::validation::{dam_break, fill, hydrostatic};
+use pour_sph::validation::{dam_break, fill, hydrostatic, tilt};
 use std::path::{Path, PathBuf};
 
 /// The validation cases.
@@ -17,6 +17,9 @@ pub enum Case {
     Hydrostatic,
     /// A known volume in each vessel: fill height against the geometry.
     Fill,
+    /// A cup of water tilted to 30°, 45° and 60° and held: the volume it keeps against
+    /// the geometry.
+    Tilt,
 }
 
 impl Case {
@@ -25,6 +28,7 @@ impl Case {
             Case::DamBreak => "dam-break",
             Case::Hydrostatic => "hydrostatic",
             Case::Fill => "fill",
+            Case::Tilt => "tilt",
         }
     }
 }
@@ -32,7 +36,7 @@ impl Case {
 /// Arguments of `pour validate`.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
-    /// The case: `dam-break`, `hydrostatic` or `fill`.
+    /// The case: `dam-break`, `hydrostatic`, `fill` or `tilt`.
     pub case: Case,
     /// Output folder for `<case>.json` and `<case>.png`.
     #[arg(long, default_value = "validation")]
@@ -144,6 +148,26 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             }
             write_json(&json, serde_json::to_string_pretty(&reports)?)?;
             plot_fill(&reports, &png)?;
+        }
+        Case::Tilt => {
+            let config = if args.quick {
+                tilt::TiltConfig::quick()
+            } else {
+                tilt::TiltConfig::full()
+            };
+            let report = tilt::run(&config)?;
+            for a in &report.angles {
+                say(format!(
+                    "tilt {}°: holds {:.1} mL, geometry {:.1} mL ({:+.2} %), {} guard corrections",
+                    a.angle_deg,
+                    a.held_m3 * 1e6,
+                    a.geometric_m3 * 1e6,
+                    100.0 * a.relative_error,
+                    a.guard_corrections
+                ));
+            }
+            write_json(&json, serde_json::to_string_pretty(&report)?)?;
+            plot_tilt(&report, &png)?;
         }
     }
     say(format!("wrote {} and {}", json.display(), png.display()));
@@ -333,6 +357,50 @@ fn plot_fill(reports: &[fill::FillReport], png: &Path) -> Result<()> {
             y_range: (0.0, edge),
             series,
             legend_left: true,
+        }],
+        png,
+    )
+}
+
+fn plot_tilt(report: &tilt::TiltReport, png: &Path) -> Result<()> {
+    let ml = |v: f64| v * 1e6;
+    let top = report
+        .angles
+        .iter()
+        .map(|a| ml(a.geometric_m3).max(ml(a.held_m3)))
+        .fold(10.0, f64::max)
+        * 1.15;
+    let series = vec![
+        Series {
+            label: "geometry: cavity below the rim's lowest point".into(),
+            points: report
+                .angles
+                .iter()
+                .map(|a| (a.angle_deg, ml(a.geometric_m3)))
+                .collect(),
+            colour: PALETTE[0],
+            style: Style::Line,
+        },
+        Series {
+            label: "held by the cup (water)".into(),
+            points: report
+                .angles
+                .iter()
+                .map(|a| (a.angle_deg, ml(a.held_m3)))
+                .collect(),
+            colour: PALETTE[1],
+            style: Style::Points,
+        },
+    ];
+    write_png(
+        &[Panel {
+            title: "Volume a tilted cup keeps".into(),
+            x_label: "tilt (degrees)".into(),
+            y_label: "mL".into(),
+            x_range: (0.0, 90.0),
+            y_range: (0.0, top),
+            series,
+            legend_left: false,
         }],
         png,
     )

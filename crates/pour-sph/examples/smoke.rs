@@ -11,7 +11,7 @@ fn main() {
     for f in 1..=secs * 2 {
         sim.advance_to(f as f64 * 0.5).unwrap();
         let p = sim.particles();
-        let v = sim.scene().vessel;
+        let v = sim.scene().vessel().expect("one vessel");
         let (mx, mean) = pour_sph::simulation::density_error(p, 1000.0);
         let out = p.position.iter().filter(|x| !v.holds(**x)).count();
         let (imax, vmax) = p

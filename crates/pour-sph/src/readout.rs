@@ -1,18 +1,22 @@
 //! Read-outs of a pour: how much liquid each container holds, how high it stands, and
 //! how much was spilled, from the particles at one moment.
 //!
-//! A particle is *held* by a container when it is in the container's cavity below its
-//! rim ([`crate::vessel::Vessel::holds`], in the container's own frame); one held by none
-//! is *in the air* while it is above every rim (a stream on its way in, a splash), and
-//! *spilled* once it is at or below the highest rim outside every cavity (on the floor,
-//! on the outside of a wall). Volumes are N·m/ρ0: the volume the particles fill at rest
-//! density, so they add up exactly (held + in the air + spilled = total, in particles and
-//! in m³). The fill height is the
-//! level that volume reaches in the cavity at rest, from the cavity's geometry, above the
-//! container's inner bottom: a measure that does not depend on how the surface sloshes.
+//! A particle is *held* by a container when the container's shape holds it, in the
+//! container's own frame at its pose ([`crate::solid::Shape::holds`]): for one of the
+//! paper's vessels, in the cavity below the rim; for a mesh container, inside the convex
+//! hull of its mesh and outside its material (so a bottle holds what is in its body and
+//! neck, and a cup what is below the plane of its rim, however they are turned). One
+//! held by none is *in the air* while it is above the rim of the highest container at
+//! rest (a stream on its way from a bottle into a glass, a splash), and *spilled* once
+//! it is at or below it (on the floor, on the outside of a wall); with no container at
+//! rest, every container counts. Volumes are N·m/ρ0: the volume the particles fill at
+//! rest density, so they add up exactly (held + in the air + spilled = total, in
+//! particles and in m³). The fill height is the level that volume reaches in the cavity
+//! upright and at rest, from the cavity's geometry, above the container's inner bottom:
+//! a measure that does not depend on how the surface sloshes or the container turns.
 
 use crate::math::Vec3;
-use crate::scene::Scene;
+use crate::solid::{Solid, SolidState};
 use serde::{Deserialize, Serialize};
 
 /// One container's read-out.
@@ -53,34 +57,55 @@ pub struct Readout {
     pub total_m3: f64,
 }
 
-/// The read-outs of `scene` with its particles at `positions`, at `time_s`.
-pub fn readout(scene: &Scene, positions: &[Vec3], time_s: f64) -> Readout {
-    let model = &scene.liquid.params;
-    let volume_each = model.particle_mass_kg() as f64 / model.rest_density_kg_m3() as f64;
-    let vessel = &scene.vessel;
-    let held = positions.iter().filter(|&&x| vessel.holds(x)).count();
-    let held_m3 = held as f64 * volume_each;
-    let fill_height_m = if held == 0 {
-        0.0
-    } else {
-        (vessel.fill_height(held_m3) - vessel.inner_bottom_z()) as f64
-    };
-    let total = positions.len();
-    let rim = vessel.rim_z();
-    let airborne = positions
+/// The read-outs of `solids` at `states` with particles of volume `volume_each` (m³,
+/// m/ρ0) at `positions`, at `time_s`.
+pub fn readout(
+    solids: &[Solid],
+    states: &[SolidState],
+    volume_each: f64,
+    positions: &[Vec3],
+    time_s: f64,
+) -> Readout {
+    let containers: Vec<(&Solid, &SolidState)> =
+        solids.iter().zip(states).filter(|(s, _)| s.container).collect();
+    let resting = containers.iter().any(|(s, _)| s.motion.is_static());
+    // The rim height above which liquid held by none is in the air.
+    let rim = containers
         .iter()
-        .filter(|&&x| !vessel.holds(x) && x.z > rim)
-        .count();
-    let spilled = total - held - airborne;
+        .filter(|(s, _)| s.motion.is_static() || !resting)
+        .map(|(s, st)| st.pose.to_world(Vec3::new(0.0, 0.0, s.rim_z())).z)
+        .fold(f32::NEG_INFINITY, f32::max);
+    let mut held = vec![0usize; containers.len()];
+    let mut airborne = 0;
+    for &x in positions {
+        match containers.iter().position(|(s, st)| s.holds(st, x)) {
+            Some(k) => held[k] += 1,
+            None => airborne += (x.z > rim) as usize,
+        }
+    }
+    let total = positions.len();
+    let held_total: usize = held.iter().sum();
+    let spilled = total - held_total - airborne;
     Readout {
         time_s,
-        containers: vec![ContainerReadout {
-            name: "vessel".into(),
-            held_particles: held,
-            held_m3,
-            held_ml: held_m3 * 1.0e6,
-            fill_height_m,
-        }],
+        containers: containers
+            .iter()
+            .zip(&held)
+            .map(|((s, _), &n)| {
+                let held_m3 = n as f64 * volume_each;
+                ContainerReadout {
+                    name: s.name.clone(),
+                    held_particles: n,
+                    held_m3,
+                    held_ml: held_m3 * 1.0e6,
+                    fill_height_m: if n == 0 {
+                        0.0
+                    } else {
+                        (s.fill_height(held_m3) - s.inner_bottom_z()) as f64
+                    },
+                }
+            })
+            .collect(),
         airborne_particles: airborne,
         airborne_m3: airborne as f64 * volume_each,
         spilled_particles: spilled,
@@ -88,6 +113,21 @@ pub fn readout(scene: &Scene, positions: &[Vec3], time_s: f64) -> Readout {
         spilled_ml: spilled as f64 * volume_each * 1.0e6,
         total_particles: total,
         total_m3: total as f64 * volume_each,
+    }
+}
+
+impl crate::simulation::Simulation {
+    /// The read-outs now.
+    pub fn readout(&self) -> Readout {
+        let model = &self.scene().liquid.params;
+        let volume_each = model.particle_mass_kg() as f64 / model.rest_density_kg_m3() as f64;
+        readout(
+            self.solids(),
+            self.solid_states(),
+            volume_each,
+            &self.particles().position,
+            self.time_s(),
+        )
     }
 }
 
@@ -131,8 +171,10 @@ mod tests {
 
     #[test]
     fn held_and_spilled_add_up_and_the_height_matches_the_geometry() {
-        let scene = Scene::built_in("cube", &Overrides::default()).unwrap();
-        let v = scene.vessel;
+        let scene = crate::scene::Scene::built_in("cube", &Overrides::default()).unwrap();
+        let v = scene.vessel().unwrap();
+        let solids = scene.build_solids().unwrap();
+        let states: Vec<SolidState> = solids.iter().map(|s| s.state_at(0.0)).collect();
         let bottom = v.inner_bottom_z();
         // Four particles in the cavity, two on the floor outside, one in the air.
         let mut x: Vec<Vec3> = (0..4)
@@ -141,7 +183,7 @@ mod tests {
         x.push(Vec3::new(v.outer_half_extent() + 0.1, 0.0, 0.01));
         x.push(Vec3::new(-v.outer_half_extent() - 0.1, 0.0, 0.01));
         x.push(Vec3::new(0.0, 0.0, v.rim_z() + 0.3));
-        let r = readout(&scene, &x, 1.5);
+        let r = readout(&solids, &states, 1e-6, &x, 1.5);
         let c = &r.containers[0];
         assert_eq!(
             (

@@ -10,6 +10,7 @@ mod check_built;
 mod de;
 mod liquid;
 mod raw;
+pub mod solids;
 mod validate;
 
 use crate::boundary::Domain;
@@ -21,6 +22,7 @@ use crate::vessel::Vessel;
 use serde::{Deserialize, Serialize};
 
 pub use raw::RawScene;
+pub use solids::{MeshSpec, ShapeSpec, SolidSpec};
 pub use validate::{rounded, user_number};
 
 /// The camera of rendered pictures; every field is optional and the renderer frames the
@@ -83,13 +85,22 @@ pub enum Source {
     },
     /// A pouring stream: the emitter's specification, fields inline.
     Stream(StreamSpec),
+    /// Liquid at rest in a solid's cavity, filled from the bottom at rest spacing.
+    Fill {
+        /// The solid's name.
+        solid: String,
+        /// Number of particles (the volume over the rest spacing cubed).
+        count: usize,
+    },
 }
 
 impl Source {
     /// Number of particles this source brings.
     pub fn count(&self) -> usize {
         match self {
-            Source::Block { count, .. } | Source::Stream(StreamSpec { count, .. }) => *count,
+            Source::Block { count, .. }
+            | Source::Stream(StreamSpec { count, .. })
+            | Source::Fill { count, .. } => *count,
         }
     }
 
@@ -97,7 +108,7 @@ impl Source {
     pub fn stream_spec(&self) -> Option<StreamSpec> {
         match self {
             Source::Stream(spec) => Some(*spec),
-            Source::Block { .. } => None,
+            Source::Block { .. } | Source::Fill { .. } => None,
         }
     }
 }
@@ -119,11 +130,12 @@ pub struct Scene {
     pub time_step_s: Option<Real>,
     /// The liquid.
     pub liquid: Liquid,
-    /// The vessel.
-    pub vessel: Vessel,
-    /// The vessel's fixed particles.
+    /// The solids: the vessel and other containers, then the domain's floor and side
+    /// walls (plane solids).
+    pub solids: Vec<SolidSpec>,
+    /// How the `paper` preset lines solids with fixed particles.
     pub fixed_particles: FixedParticles,
-    /// The domain (floor and side walls).
+    /// The region the liquid lives in (its floor and side walls are solids too).
     pub domain: Domain,
     /// The sources.
     pub sources: Vec<Source>,
@@ -146,17 +158,35 @@ pub struct Overrides {
     pub preset: Option<Preset>,
 }
 
-/// The built-in scenes: name, TOML text.
-pub const BUILT_IN: [(&str, &str); 4] = [
+/// The built-in scenes: name, TOML text. The first four are the paper's
+/// ([`PAPER_SCENES`]).
+pub const BUILT_IN: [(&str, &str); 6] = [
     ("glass", include_str!("../scenes/glass.toml")),
     ("bowl", include_str!("../scenes/bowl.toml")),
     ("cube", include_str!("../scenes/cube.toml")),
     ("trapezoid", include_str!("../scenes/trapezoid.toml")),
+    ("wine-pour", include_str!("../scenes/wine-pour.toml")),
+    ("cup-to-cup", include_str!("../scenes/cup-to-cup.toml")),
 ];
 
+/// The paper's four scenes: liquid poured into each of its vessels.
+pub const PAPER_SCENES: [&str; 4] = ["glass", "bowl", "cube", "trapezoid"];
+
 impl Scene {
-    /// Parses and checks the TOML text of a scene; `file` names it in errors.
+    /// Parses and checks the TOML text of a scene; `file` names it in errors. Mesh files
+    /// are found from the current folder.
     pub fn from_toml(text: &str, file: &str, overrides: &Overrides) -> crate::Result<Scene> {
+        Self::from_toml_in(text, file, Some(std::path::Path::new(".")), overrides)
+    }
+
+    /// [`Self::from_toml`] with mesh files found from `dir`, or among the built-in
+    /// meshes for `None`.
+    pub fn from_toml_in(
+        text: &str,
+        file: &str,
+        dir: Option<&std::path::Path>,
+        overrides: &Overrides,
+    ) -> crate::Result<Scene> {
         let syntax = |e: toml::de::Error| crate::Error::Parse {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
@@ -183,7 +213,7 @@ impl Scene {
                 crate::Error::invalid(file, path, format!("{message}{at}"))
             }
         })?;
-        validate::resolve(raw, file, overrides)
+        validate::resolve(raw, file, dir, overrides)
     }
 
     /// A built-in scene by name.
@@ -198,7 +228,7 @@ impl Scene {
                 ),
             )
         })?;
-        Scene::from_toml(text, &format!("<built-in {name}>"), overrides)
+        Scene::from_toml_in(text, &format!("<built-in {name}>"), None, overrides)
     }
 
     /// Reads a scene file.
@@ -209,7 +239,14 @@ impl Scene {
             file: path.display().to_string(),
             message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         })?;
-        Scene::from_toml(&text, &path.display().to_string(), overrides)
+        let dir = path.parent().map(|d| {
+            if d.as_os_str().is_empty() {
+                std::path::Path::new(".")
+            } else {
+                d
+            }
+        });
+        Scene::from_toml_in(&text, &path.display().to_string(), dir, overrides)
     }
 
     /// Total number of particles of all sources.
@@ -217,11 +254,25 @@ impl Scene {
         self.sources.iter().map(Source::count).sum()
     }
 
-    /// Signed distance to the solids of the scene (m), negative inside: the vessel's wall
-    /// and the floor. A lower bound of the true distance (1-Lipschitz), as surface
-    /// reconstruction and sphere tracing need.
-    pub fn solid_distance(&self, p: Vec3) -> f32 {
-        self.vessel.wall_sdf(p).min(p.z - self.domain.bounds.min.z)
+    /// The vessel of a scene of one static, upright vessel (the paper's scenes), in the
+    /// world: the first solid that is a vessel, if it does not move or turn.
+    pub fn vessel(&self) -> Option<Vessel> {
+        self.solids.iter().find_map(|s| match &s.shape {
+            ShapeSpec::Vessel(v)
+                if s.motion.is_static() && s.placement.orientation == glam::Quat::IDENTITY =>
+            {
+                Some(Vessel {
+                    position_m: v.position_m + s.placement.position_m,
+                    ..*v
+                })
+            }
+            _ => None,
+        })
+    }
+
+    /// The solids, built (meshes shared, not read again).
+    pub fn build_solids(&self) -> crate::Result<Vec<crate::solid::Solid>> {
+        self.solids.iter().map(SolidSpec::build).collect()
     }
 
     /// Number of output frames after the initial one.

@@ -10,13 +10,15 @@
 //! and factors, divergence-free solve, non-pressure forces, CFL step, constant-density
 //! solve, positions, the same guard; their walls are Akinci 2012 boundary particles.
 
-use crate::boundary::{AkinciBoundary, PenaltyBoundary};
-use crate::emitter::{StreamEmitter, block_positions};
+use crate::boundary::koschier2017::DensityMaps;
+use crate::boundary::{PenaltyBoundary, confine};
+use crate::emitter::{StreamEmitter, block_positions, fill_positions};
 use crate::math::{Real, Vec3, deterministic_sum};
 use crate::neighbors::{NeighborMethod, NeighborSearch, NeighborStats, compare_with_exact};
 use crate::particles::{Particles, PermuteScratch};
 use crate::preset::LiquidModel;
 use crate::scene::{Scene, Source};
+use crate::solid::{Motion, Pose, RigidVelocity, Solid, SolidState};
 use crate::solver::{Dfsph, DfsphStepReport, Muller2003, land_on};
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -101,10 +103,10 @@ impl SolverStats {
 /// The solver of a run and the walls it uses beside the guard.
 #[derive(Debug)]
 enum Solver {
-    /// The `paper` preset.
-    Paper(Muller2003),
-    /// A DFSPH preset with its boundary particles.
-    Dfsph(Box<Dfsph>, AkinciBoundary),
+    /// The `paper` preset with its fixed particles' penalty.
+    Paper(Muller2003, PenaltyBoundary),
+    /// A DFSPH preset with its density maps.
+    Dfsph(Box<Dfsph>, DensityMaps),
 }
 
 /// Relative density error of the particles: (max, mean) of |ρ − ρ0|/ρ0.
@@ -190,7 +192,10 @@ pub struct Simulation {
     solver: Solver,
     rest_density: Real,
     search: NeighborSearch,
-    boundary: PenaltyBoundary,
+    solids: Vec<Solid>,
+    /// The solids' poses and velocities now, and at the end of the step being taken.
+    states: Vec<SolidState>,
+    next_states: Vec<SolidState>,
     emitters: Vec<StreamEmitter>,
     permute_scratch: PermuteScratch,
     reorder_order: Vec<u32>,
@@ -221,6 +226,17 @@ impl Watchdog {
             LiquidModel::Paper(p) => p.gravity_m_s2,
             LiquidModel::Dfsph(p) => p.gravity_m_s2,
         };
+        // Containers that move carry their liquid at their own speed.
+        let solid_speed = scene
+            .build_solids()
+            .map(|solids| {
+                solids
+                    .iter()
+                    .filter(|s| !s.motion.is_static())
+                    .map(|s| max_solid_speed(s, scene.duration_s))
+                    .fold(0.0, Real::max)
+            })
+            .unwrap_or(0.0);
         let b = scene.domain.bounds;
         let fall = (2.0 * g * (b.max.z - b.min.z)).max(0.0).sqrt();
         let source = scene
@@ -229,8 +245,9 @@ impl Watchdog {
             .map(|s| match s {
                 Source::Block { velocity_m_s, .. } => velocity_m_s.length(),
                 Source::Stream(spec) => spec.speed_m_s,
+                Source::Fill { .. } => 0.0,
             })
-            .fold(0.0, Real::max);
+            .fold(solid_speed, Real::max);
         let h = Vec3::splat(model.support_radius_m());
         Self {
             max_speed_m_s: 4.0 * (fall + source) + 1.0,
@@ -262,20 +279,31 @@ impl Simulation {
     /// ```
     pub fn new(scene: Scene) -> Result<Self> {
         scene.validate()?;
-        Ok(Self::new_checked(scene))
+        Self::new_checked(scene, &[])
+    }
+
+    /// A simulation of a scene built in code (not checked as a scene file) with liquid
+    /// at rest at `positions` besides its sources: the validation tanks.
+    pub(crate) fn with_particles(scene: Scene, positions: &[Vec3]) -> Result<Self> {
+        Self::new_checked(scene, positions)
     }
 
     /// [`Self::new`] for a scene known to be checked.
-    fn new_checked(scene: Scene) -> Self {
+    fn new_checked(scene: Scene, at_rest: &[Vec3]) -> Result<Self> {
         let model = scene.liquid.params;
         let rho0 = model.rest_density_kg_m3();
+        let solids = scene.build_solids()?;
+        let states: Vec<SolidState> = solids.iter().map(|s| s.state_at(0.0)).collect();
         let mut particles = Particles::new(model.particle_mass_kg());
-        particles.reserve(scene.particle_count());
+        particles.reserve(scene.particle_count() + at_rest.len());
+        for &x in at_rest {
+            particles.push(x, Vec3::ZERO, rho0);
+        }
         let spacing = model.rest_spacing_m();
         let mut emitters = Vec::new();
         for source in &scene.sources {
-            match *source {
-                Source::Block {
+            match source {
+                &Source::Block {
                     center_m,
                     count,
                     spacing_m,
@@ -286,40 +314,42 @@ impl Simulation {
                     }
                 }
                 Source::Stream(spec) => {
-                    emitters.push(StreamEmitter::new(spec, spacing));
+                    emitters.push(StreamEmitter::new(*spec, spacing));
+                }
+                Source::Fill { solid, count } => {
+                    if let Some((target, state)) =
+                        solids.iter().zip(&states).find(|(s, _)| &s.name == solid)
+                    {
+                        // At rest with its container (which may already move).
+                        for x in fill_positions(target, *count, spacing) {
+                            particles.push(x, state.velocity.at(&state.pose, x), rho0);
+                        }
+                    }
                 }
             }
         }
-        // The DFSPH presets keep the penalty walls only for their geometric guard.
-        let (stiffness, damping) = match &model {
-            LiquidModel::Paper(p) => (p.boundary_stiffness, p.boundary_damping),
-            LiquidModel::Dfsph(_) => (0.0, 0.0),
-        };
-        let boundary = PenaltyBoundary::new(
-            scene.vessel,
-            scene.domain,
-            scene.fixed_particles.spacing_m,
-            scene.fixed_particles.radius_m,
-            model.particle_radius_m(),
-            stiffness,
-            damping,
-        );
         let mut search = neighbor_search_for(&model, scene.neighbors);
         search.update(&particles.position);
         let solver = match model {
-            LiquidModel::Paper(params) => Solver::Paper(Muller2003::new(params)),
+            LiquidModel::Paper(params) => Solver::Paper(
+                Muller2003::new(params),
+                PenaltyBoundary::new(
+                    &solids,
+                    scene.fixed_particles.spacing_m,
+                    scene.fixed_particles.radius_m,
+                    model.particle_radius_m(),
+                    params.boundary_stiffness,
+                    params.boundary_damping,
+                ),
+            ),
             LiquidModel::Dfsph(params) => {
                 let dfsph = Dfsph::new(params);
-                let walls = AkinciBoundary::for_vessel(
-                    &scene.vessel,
-                    &scene.domain,
-                    params.particle_spacing_m,
-                    dfsph.kernel(),
-                );
-                Solver::Dfsph(Box::new(dfsph), walls)
+                let maps =
+                    DensityMaps::new(&solids, &states, dfsph.kernel(), params.particle_spacing_m);
+                Solver::Dfsph(Box::new(dfsph), maps)
             }
         };
-        Self {
+        Ok(Self {
             solver,
             rest_density: rho0,
             permute_scratch: PermuteScratch::default(),
@@ -327,17 +357,142 @@ impl Simulation {
             morton_keys: Vec::new(),
             particle_order: ParticleOrder::default(),
             watchdog: Watchdog::of(&scene),
+            next_states: states.clone(),
+            states,
+            solids,
             scene,
             particles,
             search,
-            boundary,
             emitters,
             time_s: 0.0,
             stats: RunStats {
                 min_time_step_s: f64::INFINITY,
                 ..Default::default()
             },
+        })
+    }
+
+    /// The solids.
+    pub fn solids(&self) -> &[Solid] {
+        &self.solids
+    }
+
+    /// The solids' poses and velocities now (in the order of [`Self::solids`]).
+    pub fn solid_states(&self) -> &[SolidState] {
+        &self.states
+    }
+
+    /// The index of the solid named `name`.
+    pub fn solid_index(&self, name: &str) -> Result<usize> {
+        self.solids.iter().position(|s| s.name == name).ok_or_else(|| {
+            let names: Vec<&str> = self.solids.iter().map(|s| s.name.as_str()).collect();
+            Error::invalid(
+                "<simulation>",
+                "solid",
+                format!("no solid `{name}`: the solids are {}", names.join(", ")),
+            )
+        })
+    }
+
+    /// Moves solid `name` from now on from `pose` with constant `velocity` (a controller
+    /// drives it between steps). Its walls move with it; the liquid follows.
+    pub fn set_solid_motion(
+        &mut self,
+        name: &str,
+        pose: Pose,
+        velocity: RigidVelocity,
+    ) -> Result<()> {
+        let k = self.solid_index(name)?;
+        let finite = pose.position_m.is_finite()
+            && pose.orientation.is_finite()
+            && velocity.linear_m_s.is_finite()
+            && velocity.angular_rad_s.is_finite();
+        if !finite || pose.orientation.length() < 1e-6 {
+            return Err(Error::invalid(
+                "<simulation>",
+                "pose",
+                "expected a finite position, a non-zero finite quaternion and finite velocities",
+            ));
         }
+        let pose = Pose {
+            orientation: pose.orientation.normalize(),
+            ..pose
+        };
+        self.solids[k].motion = Motion::Controlled {
+            from_s: self.time_s,
+            pose,
+            velocity,
+        };
+        self.refresh_solids();
+        Ok(())
+    }
+
+    /// Tilts solid `name` from now on: `angle_deg` about its tilt axis (the one of its
+    /// scene's tilt motion, or `pivot_m` and `axis` if given) from its placement,
+    /// changing at `rate_deg_s`.
+    pub fn set_solid_tilt(
+        &mut self,
+        name: &str,
+        angle_deg: f64,
+        rate_deg_s: f64,
+        pivot_and_axis: Option<(Vec3, Vec3)>,
+    ) -> Result<()> {
+        let k = self.solid_index(name)?;
+        let known = match &self.solids[k].motion {
+            Motion::Tilt { pivot_m, axis, .. } | Motion::ControlledTilt { pivot_m, axis, .. } => {
+                Some((*pivot_m, *axis))
+            }
+            _ => None,
+        };
+        let Some((pivot_m, axis)) = pivot_and_axis.or(known) else {
+            return Err(Error::invalid(
+                "<simulation>",
+                "solid",
+                format!("`{name}` has no tilt motion in its scene: give the pivot and the axis"),
+            ));
+        };
+        if !(angle_deg.is_finite() && rate_deg_s.is_finite() && pivot_m.is_finite())
+            || !axis.is_finite()
+            || axis.length() < 1e-6
+        {
+            return Err(Error::invalid(
+                "<simulation>",
+                "tilt",
+                "expected a finite angle, rate and pivot, and a non-zero axis",
+            ));
+        }
+        self.solids[k].motion = Motion::ControlledTilt {
+            pivot_m,
+            axis: axis.normalize(),
+            from_s: self.time_s,
+            angle_rad: angle_deg.to_radians(),
+            rate_rad_s: rate_deg_s.to_radians(),
+        };
+        self.refresh_solids();
+        Ok(())
+    }
+
+    /// The solids' states at the current time, after a change of motion; the watchdog
+    /// allows the speeds a controller now gives them.
+    fn refresh_solids(&mut self) {
+        let reach = self.scene.domain.bounds.size().length();
+        for solid in &self.solids {
+            let v = solid.state_at(self.time_s).velocity;
+            let speed = v.linear_m_s.length() + v.angular_rad_s.length() * reach;
+            self.watchdog.max_speed_m_s = self.watchdog.max_speed_m_s.max(4.0 * speed + 1.0);
+        }
+        for (solid, state) in self.solids.iter().zip(self.states.iter_mut()) {
+            *state = solid.state_at(self.time_s);
+        }
+        if let Solver::Dfsph(_, maps) = &mut self.solver {
+            maps.set_states(&self.states);
+        }
+    }
+
+    /// Signed distance from `p` to the nearest solid's material now (m), negative inside
+    /// it; a lower bound away from the surfaces, as surface reconstruction needs.
+    pub fn solid_distance(&self, p: Vec3) -> Real {
+        solid_distance(&self.solids, &self.states, p)
     }
 
     /// Chooses how the particles are kept ordered in memory from the next step on (for
@@ -387,16 +542,19 @@ impl Simulation {
         self.stats
     }
 
-    /// The walls (for the DFSPH presets: the guard's geometry, the penalty is off).
-    pub fn boundary(&self) -> &PenaltyBoundary {
-        &self.boundary
+    /// The fixed particles of the `paper` preset; `None` for the DFSPH presets.
+    pub fn penalty_walls(&self) -> Option<&PenaltyBoundary> {
+        match &self.solver {
+            Solver::Paper(_, walls) => Some(walls),
+            Solver::Dfsph(..) => None,
+        }
     }
 
-    /// The Akinci 2012 boundary particles of a DFSPH preset; `None` for `paper`.
-    pub fn boundary_particles(&self) -> Option<&AkinciBoundary> {
+    /// The density maps of a DFSPH preset; `None` for `paper`.
+    pub fn density_maps(&self) -> Option<&DensityMaps> {
         match &self.solver {
-            Solver::Dfsph(_, walls) => Some(walls),
-            Solver::Paper(_) => None,
+            Solver::Dfsph(_, maps) => Some(maps),
+            Solver::Paper(..) => None,
         }
     }
 
@@ -423,11 +581,11 @@ impl Simulation {
             return Err(self.diverged("positions are not finite or spread beyond the grid"));
         }
         match &mut self.solver {
-            Solver::Paper(solver) => {
+            Solver::Paper(solver, _) => {
                 solver.compute_density_pressure(&mut self.particles, &self.search)
             }
-            Solver::Dfsph(solver, walls) => {
-                solver.compute_density_and_factor(&mut self.particles, &self.search, walls)
+            Solver::Dfsph(solver, maps) => {
+                solver.compute_density_and_factor(&mut self.particles, &self.search, maps)
             }
         }
         Ok(())
@@ -552,27 +710,26 @@ impl Simulation {
         if self.stats.steps.is_multiple_of(REORDER_EVERY_STEPS) {
             self.reorder()?;
         }
+        let (solids, next, now) = (&self.solids, &mut self.next_states, self.time_s);
         let (dt, last) = match &mut self.solver {
-            Solver::Paper(solver) => {
+            Solver::Paper(solver, walls) => {
                 let p = &mut self.particles;
                 solver.compute_density_pressure(p, &self.search);
-                solver.compute_accelerations(p, &self.search, &self.boundary);
+                solver.compute_accelerations(p, &self.search, walls, solids, &self.states);
                 let stable = paper_time_step(solver, p, self.scene.time_step_s);
                 let (dt, last) = land_on(stable, t_end - self.time_s);
-                let boundary = &self.boundary;
                 self.stats.guard_corrections +=
-                    leapfrog(p, dt as Real, |x_prev, x, v| boundary.confine(x_prev, x, v));
+                    leapfrog(p, dt as Real, guard_at(solids, next, now + dt));
                 (dt, last)
             }
-            Solver::Dfsph(solver, walls) => {
-                let boundary = &self.boundary;
+            Solver::Dfsph(solver, maps) => {
                 let (dt, last, report) = solver.step(
                     &mut self.particles,
                     &self.search,
-                    walls,
+                    maps,
                     self.scene.time_step_s.map(f64::from),
                     t_end - self.time_s,
-                    |x_prev, x, v| boundary.confine(x_prev, x, v),
+                    |dt| guard_at(solids, next, now + dt),
                 );
                 self.stats
                     .solver
@@ -581,6 +738,10 @@ impl Simulation {
                 (dt, last)
             }
         };
+        std::mem::swap(&mut self.states, &mut self.next_states);
+        if let Solver::Dfsph(_, maps) = &mut self.solver {
+            maps.set_states(&self.states);
+        }
         // The last step of an interval lands on its end exactly, so frames are at exact
         // times and no sliver step follows.
         self.time_s = if last { t_end } else { self.time_s + dt };
@@ -642,4 +803,41 @@ impl Simulation {
         self.stats.max_density_error_seen = self.stats.max_density_error_seen.max(max_err);
         Ok(())
     }
+}
+
+/// Signed distance from `p` to the nearest of `solids` at `states` (m).
+pub fn solid_distance(solids: &[Solid], states: &[SolidState], p: Vec3) -> Real {
+    solids
+        .iter()
+        .zip(states)
+        .map(|(s, st)| s.shape.material_sdf(st.pose.to_local(p)))
+        .fold(Real::INFINITY, Real::min)
+}
+
+/// The fastest a point of `solid`'s box moves over `duration_s` (m/s), sampled.
+fn max_solid_speed(solid: &Solid, duration_s: f64) -> Real {
+    let Some(b) = solid.shape.local_bounds() else {
+        return 0.0;
+    };
+    let reach = b.size().length() + b.center().length();
+    (0..=256)
+        .map(|k| {
+            let v = solid.state_at(duration_s * k as f64 / 256.0).velocity;
+            v.linear_m_s.length() + v.angular_rad_s.length() * reach
+        })
+        .fold(0.0, Real::max)
+}
+
+/// The guard against `solids` where they are at time `t` (s): the states are put in
+/// `states`. A step guards against the solids at its end.
+fn guard_at<'a>(
+    solids: &'a [Solid],
+    states: &'a mut [SolidState],
+    t: f64,
+) -> impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync + 'a {
+    for (solid, state) in solids.iter().zip(states.iter_mut()) {
+        *state = solid.state_at(t);
+    }
+    let states: &'a [SolidState] = states;
+    move |_x_prev, x, v| confine(solids, states, x, v)
 }

@@ -14,15 +14,20 @@ pub struct RunSummary {
     pub scene: Scene,
     /// Particles at the end.
     pub particle_count: usize,
-    /// Fixed particles lining the vessel.
+    /// Fixed particles lining the solids (`paper`).
     pub fixed_particle_count: usize,
-    /// Akinci 2012 boundary particles on the walls and the floor (DFSPH presets; 0 for
-    /// `paper`).
+    /// Boundary particles (none: the DFSPH presets' walls are density maps).
     pub boundary_particle_count: usize,
-    /// Boundary particles per liquid particle at the end: above a few, the walls' share
-    /// of each step's work dominates (small scenes in large domains).
+    /// Boundary particles per liquid particle (none, as above).
     #[serde(default)]
     pub boundary_particles_per_liquid_particle: f64,
+    /// Grid nodes of the solids' density maps (DFSPH presets; 16 bytes each).
+    #[serde(default)]
+    pub density_map_nodes: usize,
+    /// The geometric guard's corrections per particle and step: the share of the work
+    /// the safety net did that the walls should have done.
+    #[serde(default)]
+    pub guard_corrections_per_particle_step: f64,
     /// Mean constant-density iterations per step (DFSPH presets; 0 for `paper`).
     pub density_iterations_mean: f64,
     /// Mean divergence-free iterations per step (DFSPH presets; 0 for `paper`).
@@ -39,9 +44,10 @@ pub struct RunSummary {
     pub total_mass_first_kg: f64,
     /// Total mass at the end (kg).
     pub total_mass_last_kg: f64,
-    /// Particles not in the vessel at the end (spilled over the rim, or never arrived).
+    /// Particles held by no container at the end (spilled, or never arrived).
     pub particles_outside_vessel: usize,
-    /// Particles inside the wall material at the end (always 0 unless something is wrong).
+    /// Particles inside a solid's material at the end (always 0 unless something is
+    /// wrong).
     pub particles_in_wall: usize,
     /// max |ρ − ρ0|/ρ0 at the end.
     pub max_density_error: f64,
@@ -97,18 +103,27 @@ impl RunSummary {
         let p = sim.particles();
         let rho0 = scene.liquid.params.rest_density_kg_m3();
         let (max_err, mean_err) = density_error(p, rho0);
-        let vessel = scene.vessel;
-        let outside = p.position.iter().filter(|&&x| !vessel.holds(x)).count();
-        let in_wall = p.position.iter().filter(|&&x| vessel.in_wall(x)).count();
+        let (solids, states) = (sim.solids(), sim.solid_states());
+        let outside = p
+            .position
+            .iter()
+            .filter(|&&x| !solids.iter().zip(states).any(|(s, st)| s.holds(st, x)))
+            .count();
+        let in_wall = p
+            .position
+            .iter()
+            .filter(|&&x| crate::simulation::solid_distance(solids, states, x) < 0.0)
+            .count();
         let n = p.len().max(1) as f64;
         Self {
             program: format!("pour {}", env!("CARGO_PKG_VERSION")),
             particle_count: p.len(),
-            fixed_particle_count: sim.boundary().fixed_count(),
-            boundary_particle_count: sim.boundary_particles().map_or(0, |b| b.len()),
-            boundary_particles_per_liquid_particle: sim.boundary_particles().map_or(0, |b| b.len())
-                as f64
-                / p.len().max(1) as f64,
+            fixed_particle_count: sim.penalty_walls().map_or(0, |w| w.fixed_count()),
+            boundary_particle_count: 0,
+            boundary_particles_per_liquid_particle: 0.0,
+            density_map_nodes: sim.density_maps().map_or(0, |m| m.node_count()),
+            guard_corrections_per_particle_step: sim.stats().guard_corrections as f64
+                / (sim.stats().steps.max(1) as f64 * p.len().max(1) as f64),
             density_iterations_mean: sim
                 .stats()
                 .solver

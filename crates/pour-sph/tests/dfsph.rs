@@ -14,7 +14,7 @@ fn run(name: &str, preset: Preset, particles: usize, duration_s: f64) -> Simulat
         ..Default::default()
     };
     let scene = Scene::built_in(name, &overrides).unwrap();
-    let vessel = scene.vessel;
+    let vessel = scene.vessel().expect("one vessel");
     let mut sim = Simulation::new(scene).unwrap();
     for frame in 1..=(duration_s * 25.0).round() as usize {
         sim.advance_to(frame as f64 / 25.0)

@@ -13,9 +13,10 @@ const SURFACE_VOLUME_TOLERANCE: f64 = 0.2;
 const REST_S: f64 = 8.0;
 
 /// The surface of the liquid at rest: closed, and enclosing the particles' volume.
-fn check_surface(name: &str, scene: &Scene, p: &pour_sph::particles::Particles) {
+fn check_surface(name: &str, sim: &Simulation) {
+    let (scene, p) = (sim.scene(), sim.particles());
     let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
-    let solid = |x: pour_sph::math::Vec3| scene.solid_distance(x);
+    let solid = |x: pour_sph::math::Vec3| sim.solid_distance(x);
     let mesh = reconstruct_surface(&p.position, &params, Some(&solid)).unwrap();
     assert!(
         mesh.is_closed_manifold(),
@@ -42,7 +43,7 @@ fn check_surface(name: &str, scene: &Scene, p: &pour_sph::particles::Particles) 
     let worst = mesh
         .vertices
         .iter()
-        .map(|&v| scene.solid_distance(v))
+        .map(|&v| sim.solid_distance(v))
         .fold(f32::INFINITY, f32::min);
     assert!(
         worst > -0.25 * params.cell_size_m,
@@ -56,7 +57,7 @@ fn run_to_rest(name: &str) {
         ..Default::default()
     };
     let scene = Scene::built_in(name, &overrides).unwrap();
-    let vessel = scene.vessel;
+    let vessel = scene.vessel().expect("one vessel");
     let n = scene.particle_count();
     let mut sim = Simulation::new(scene.clone()).unwrap();
     let mut peak_ke: f64 = 0.0;
@@ -106,7 +107,7 @@ fn run_to_rest(name: &str) {
         ke < 0.02 * peak_ke && v_rms < 0.15,
         "{name}: not at rest after {REST_S} s: KE {ke:.3} J of peak {peak_ke:.3} J, v_rms = {v_rms:.3} m/s"
     );
-    check_surface(name, &scene, p);
+    check_surface(name, &sim);
     // The paper's liquid compresses a lot (K = 1.5), but it stays a liquid.
     let max_rho = p.density.iter().copied().fold(0.0f32, f32::max);
     assert!(
@@ -144,7 +145,7 @@ fn liquid_rests_against_the_walls_not_off_them() {
         ..Default::default()
     };
     let scene = Scene::built_in("cube", &overrides).unwrap();
-    let vessel = scene.vessel;
+    let vessel = scene.vessel().expect("one vessel");
     let r = scene.liquid.params.particle_radius_m();
     let mut sim = Simulation::new(scene).unwrap();
     sim.advance_to(3.0).unwrap();

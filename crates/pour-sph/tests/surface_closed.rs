@@ -100,11 +100,11 @@ fn run_frames(
     let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
     let mut sim = Simulation::new(scene.clone()).expect("valid scene");
     let frames = (duration_s * fps).round() as usize;
-    let solid = |p: Vec3| scene.solid_distance(p);
     let mut bad = Vec::new();
     let mut meshed = 0;
     for frame in 0..=frames {
         sim.advance_to(frame as f64 / fps).expect("simulation step");
+        let solid = |p: Vec3| sim.solid_distance(p);
         let mesh = reconstruct_surface(&sim.particles().position, &params, Some(&solid))
             .expect("valid particles");
         meshed += usize::from(!mesh.is_empty());

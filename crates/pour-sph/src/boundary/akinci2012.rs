@@ -30,11 +30,9 @@
 //! a wall can also settle with its first layer on the wall surface, where the guard holds
 //! it, at ρ0 too; it then rests about half a spacing low — `docs/validation.md`, fill.)
 
-use crate::boundary::Domain;
 use crate::kernel::CubicSpline;
 use crate::math::{Aabb, Real, Vec3};
 use crate::neighbors::{NeighborMethod, NeighborSearch};
-use crate::vessel::Vessel;
 use rayon::prelude::*;
 
 /// Static boundary particles with their volumes, and a search over them.
@@ -43,6 +41,7 @@ pub struct AkinciBoundary {
     position: Vec<Vec3>,
     volume_m3: Vec<Real>,
     search: NeighborSearch,
+    kernel: CubicSpline,
 }
 
 impl AkinciBoundary {
@@ -74,27 +73,8 @@ impl AkinciBoundary {
             position,
             volume_m3,
             search,
+            kernel: *kernel,
         }
-    }
-
-    /// The boundary of a scene: the vessel's inner, outer and rim surfaces, the floor
-    /// of the domain (except under the vessel) and its four side walls up to its top,
-    /// sampled `spacing` (m) apart, each moved `spacing`/2 into the material.
-    pub fn for_vessel(
-        vessel: &Vessel,
-        domain: &Domain,
-        spacing: Real,
-        kernel: &CubicSpline,
-    ) -> Self {
-        let mut points = vessel.surface_points(spacing, 0.5 * spacing);
-        let t = vessel.wall_thickness_m;
-        let b = domain.bounds;
-        points.extend(
-            box_points(b, b.max.z - b.min.z, spacing)
-                .into_iter()
-                .filter(|&p| p.z > b.min.z || vessel.cavity_sdf(p) > t + 0.25 * spacing),
-        );
-        Self::new(points, spacing, kernel)
     }
 
     /// An open box: the floor and four side walls of `bounds` up to `height_m` above the
@@ -102,6 +82,11 @@ impl AkinciBoundary {
     /// material).
     pub fn for_box(bounds: Aabb, height_m: Real, spacing: Real, kernel: &CubicSpline) -> Self {
         Self::new(box_points(bounds, height_m, spacing), spacing, kernel)
+    }
+
+    /// The kernel the volumes are for.
+    pub fn kernel(&self) -> &CubicSpline {
+        &self.kernel
     }
 
     /// Number of boundary particles.

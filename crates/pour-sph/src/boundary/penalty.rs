@@ -12,11 +12,13 @@
 //! boundaries of Hoetzlein's "Fluids" code. The depths are averaged, not
 //! summed: a sum would multiply the stiffness by the number of fixed particles in reach.
 //!
-//! The floor and the sides of the simulation domain respond the same way, as planes.
+//! The floor and the sides of the simulation domain are plane solids and respond the
+//! same way, as planes. Each solid's response is computed in its own frame, to the
+//! particle's velocity relative to the solid: a moving container pushes.
 
 use crate::math::{Aabb, Real, Vec3};
 use crate::neighbors::UniformGrid;
-use crate::vessel::Vessel;
+use crate::solid::{Shape, Solid, SolidState};
 use serde::{Deserialize, Serialize};
 
 /// The region the liquid lives in: a floor (the plane the vessel stands on) and four side
@@ -28,13 +30,23 @@ pub struct Domain {
     pub bounds: Aabb,
 }
 
-/// Penalty walls: the vessel's fixed particles, the floor and the domain's sides.
+/// The penalty response of one solid: fixed particles lining it (in its own frame), or
+/// the plane itself.
+#[derive(Clone, Debug)]
+enum Lining {
+    Plane,
+    Fixed {
+        normal: Vec<Vec3>,
+        grid: UniformGrid,
+        count: usize,
+    },
+}
+
+/// Penalty walls: every solid's fixed particles (planes respond as planes), posed with
+/// their solid at each step.
 #[derive(Clone, Debug)]
 pub struct PenaltyBoundary {
-    vessel: Vessel,
-    domain: Domain,
-    fixed_normal: Vec<Vec3>,
-    grid: UniformGrid,
+    linings: Vec<Lining>,
     contact_radius: Real,
     particle_radius: Real,
     stiffness: Real,
@@ -42,27 +54,36 @@ pub struct PenaltyBoundary {
 }
 
 impl PenaltyBoundary {
-    /// Lines `vessel` with fixed particles `fixed_spacing` apart of radius `fixed_radius`
+    /// Lines `solids` with fixed particles `fixed_spacing` apart of radius `fixed_radius`
     /// (m), for liquid particles of radius `particle_radius` (m).
     pub fn new(
-        vessel: Vessel,
-        domain: Domain,
+        solids: &[Solid],
         fixed_spacing: Real,
         fixed_radius: Real,
         particle_radius: Real,
         stiffness: Real,
         damping: Real,
     ) -> Self {
-        let lining = vessel.lining(fixed_spacing, fixed_radius);
-        let positions: Vec<Vec3> = lining.iter().map(|f| f.position).collect();
         let contact_radius = fixed_radius + particle_radius;
-        let mut grid = UniformGrid::new(contact_radius);
-        grid.rebuild(&positions);
+        let linings = solids
+            .iter()
+            .map(|solid| match solid.shape {
+                Shape::Plane => Lining::Plane,
+                _ => {
+                    let lining = solid.shape.lining(fixed_spacing, fixed_radius);
+                    let positions: Vec<Vec3> = lining.iter().map(|f| f.position).collect();
+                    let mut grid = UniformGrid::new(contact_radius);
+                    grid.rebuild(&positions);
+                    Lining::Fixed {
+                        normal: lining.iter().map(|f| f.normal).collect(),
+                        grid,
+                        count: positions.len(),
+                    }
+                }
+            })
+            .collect();
         Self {
-            vessel,
-            domain,
-            fixed_normal: lining.iter().map(|f| f.normal).collect(),
-            grid,
+            linings,
             contact_radius,
             particle_radius,
             stiffness,
@@ -70,22 +91,20 @@ impl PenaltyBoundary {
         }
     }
 
-    /// The vessel.
-    pub fn vessel(&self) -> &Vessel {
-        &self.vessel
-    }
-
-    /// The domain.
-    pub fn domain(&self) -> &Domain {
-        &self.domain
-    }
-
     /// Number of fixed particles.
     pub fn fixed_count(&self) -> usize {
-        self.fixed_normal.len()
+        self.linings
+            .iter()
+            .map(|l| match l {
+                Lining::Plane => 0,
+                Lining::Fixed { count, .. } => *count,
+            })
+            .sum()
     }
 
-    /// The wall acceleration on a liquid particle at `x` moving at `v`.
+    /// The wall acceleration on a liquid particle at `x` moving at `v`, from every solid
+    /// of `solids` at `states`: each solid's response in its own frame, to the velocity
+    /// relative to the solid's material there.
     ///
     /// The penetration depth and the normal are blended over the fixed particles in
     /// contact, with weights w = (1 − q²/R²)²: with the nearest one alone, the depth
@@ -94,52 +113,72 @@ impl PenaltyBoundary {
     /// Only fixed particles facing the same way as the nearest one take part: a thin
     /// wall's inner and outer linings can coincide, and must not cancel.
     #[inline]
-    pub fn acceleration(&self, x: Vec3, v: Vec3) -> Vec3 {
+    pub fn acceleration(&self, solids: &[Solid], states: &[SolidState], x: Vec3, v: Vec3) -> Vec3 {
+        let mut a = Vec3::ZERO;
+        for ((lining, solid), state) in self.linings.iter().zip(solids).zip(states) {
+            let pose = &state.pose;
+            let local = pose.to_local(x);
+            let v_rel = if state.velocity.is_zero() {
+                pose.unrotate(v)
+            } else {
+                pose.unrotate(v - state.velocity.at(pose, x))
+            };
+            let a_local = match lining {
+                Lining::Plane => self.response(self.particle_radius - local.z, Vec3::Z, v_rel),
+                Lining::Fixed { normal, grid, .. } => {
+                    self.lined_response(&solid.shape, normal, grid, local, v_rel)
+                }
+            };
+            if a_local != Vec3::ZERO {
+                a += pose.rotate(a_local);
+            }
+        }
+        a
+    }
+
+    fn lined_response(
+        &self,
+        shape: &Shape,
+        fixed_normal: &[Vec3],
+        grid: &UniformGrid,
+        x: Vec3,
+        v: Vec3,
+    ) -> Vec3 {
         let r2 = self.contact_radius * self.contact_radius;
-        let mut nearest = (r2, usize::MAX);
         // Every fixed particle is in or on the wall, so none is in reach of a particle
         // farther than the contact radius from it: most particles skip the search.
-        let near_wall = self.vessel.wall_sdf(x) < self.contact_radius;
-        if near_wall {
-            self.grid.for_each_candidate(x, |b, x_b| {
-                let q2 = (x - x_b).length_squared();
-                if q2 < nearest.0 {
-                    nearest = (q2, b);
-                }
-            });
+        if shape.material_sdf(x) >= self.contact_radius {
+            return Vec3::ZERO;
+        }
+        let mut nearest = (r2, usize::MAX);
+        grid.for_each_candidate(x, |b, x_b| {
+            let q2 = (x - x_b).length_squared();
+            if q2 < nearest.0 {
+                nearest = (q2, b);
+            }
+        });
+        if nearest.1 == usize::MAX {
+            return Vec3::ZERO;
         }
         let (mut w_sum, mut depth, mut normal) = (0.0, 0.0, Vec3::ZERO);
-        if nearest.1 != usize::MAX {
-            let side = self.fixed_normal[nearest.1];
-            let inv_r2 = 1.0 / r2;
-            self.grid.for_each_candidate(x, |b, x_b| {
-                let q2 = (x - x_b).length_squared();
-                let n = self.fixed_normal[b];
-                if q2 < r2 && n.dot(side) > 0.5 {
-                    let w = 1.0 - q2 * inv_r2;
-                    let w = w * w;
-                    w_sum += w;
-                    depth += w * (self.contact_radius - n.dot(x - x_b));
-                    normal += w * n;
-                }
-            });
-        }
-        let mut a = Vec3::ZERO;
+        let side = fixed_normal[nearest.1];
+        let inv_r2 = 1.0 / r2;
+        grid.for_each_candidate(x, |b, x_b| {
+            let q2 = (x - x_b).length_squared();
+            let n = fixed_normal[b];
+            if q2 < r2 && n.dot(side) > 0.5 {
+                let w = 1.0 - q2 * inv_r2;
+                let w = w * w;
+                w_sum += w;
+                depth += w * (self.contact_radius - n.dot(x - x_b));
+                normal += w * n;
+            }
+        });
         if w_sum > 0.0 {
-            let n = normal.normalize_or_zero();
-            a += self.response(depth / w_sum, n, v);
+            self.response(depth / w_sum, normal.normalize_or_zero(), v)
+        } else {
+            Vec3::ZERO
         }
-        let (lo, hi, r) = (
-            self.domain.bounds.min,
-            self.domain.bounds.max,
-            self.particle_radius,
-        );
-        a += self.response(r - (x.z - lo.z), Vec3::Z, v);
-        a += self.response(r - (x.x - lo.x), Vec3::X, v);
-        a += self.response(r - (hi.x - x.x), -Vec3::X, v);
-        a += self.response(r - (x.y - lo.y), Vec3::Y, v);
-        a += self.response(r - (hi.y - x.y), -Vec3::Y, v);
-        a
     }
 
     /// Eq. (8) for penetration `d` along normal `n`.
@@ -151,50 +190,40 @@ impl PenaltyBoundary {
             Vec3::ZERO
         }
     }
+}
 
-    /// The guard behind the penalty: if a step took a particle from `x_prev` into the
-    /// wall material or out of the domain, it is put back on the surface of the side it
-    /// came from and its velocity into that surface is removed. Returns whether it acted.
-    pub fn confine(&self, x_prev: Vec3, x: &mut Vec3, v: &mut Vec3) -> bool {
-        let mut acted = false;
-        let t = self.vessel.wall_thickness_m;
+/// The geometric guard behind every wall response: a particle that a step took into a
+/// solid's material (or a solid moved onto) is put back on the nearest surface and its
+/// velocity into that surface, relative to the solid's, is removed. Returns whether it
+/// acted.
+pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Vec3) -> bool {
+    let mut acted = false;
+    for (solid, state) in solids.iter().zip(states) {
+        let pose = &state.pose;
+        let mut local = pose.to_local(*x);
+        let mut phi = solid.shape.material_sdf(local);
+        if phi >= 0.0 {
+            continue;
+        }
+        acted = true;
+        let mut n = Vec3::Z;
+        // The distance of a vessel's wall is a lower bound away from the surface: a few
+        // steps along the normal reach it.
         for _ in 0..4 {
-            if !self.vessel.in_wall(*x) {
+            if phi >= 0.0 {
                 break;
             }
-            acted = true;
-            let phi = self.vessel.cavity_sdf(*x);
-            let n = self.vessel.cavity_normal(*x);
-            if x_prev.z >= self.vessel.rim_z() {
-                x.z = self.vessel.rim_z();
-                v.z = v.z.max(0.0);
-            } else if self.vessel.cavity_sdf(x_prev) <= 0.5 * t {
-                *x -= n * phi;
-                let vn = v.dot(n);
-                if vn > 0.0 {
-                    *v -= n * vn;
-                }
-            } else {
-                *x += n * (t - phi);
-                let vn = v.dot(n);
-                if vn < 0.0 {
-                    *v -= n * vn;
-                }
-            }
+            n = solid.shape.material_normal(local);
+            local -= n * phi;
+            phi = solid.shape.material_sdf(local);
         }
-        let (lo, hi) = (self.domain.bounds.min, self.domain.bounds.max);
-        for axis in 0..3 {
-            if x[axis] < lo[axis] {
-                x[axis] = lo[axis];
-                v[axis] = v[axis].max(0.0);
-                acted = true;
-            }
-            if axis < 2 && x[axis] > hi[axis] {
-                x[axis] = hi[axis];
-                v[axis] = v[axis].min(0.0);
-                acted = true;
-            }
+        *x = pose.to_world(local);
+        let n_world = pose.rotate(n);
+        let wall_v = state.velocity.at(pose, *x);
+        let vn = (*v - wall_v).dot(n_world);
+        if vn < 0.0 {
+            *v -= n_world * vn;
         }
-        acted
     }
+    acted
 }

@@ -221,6 +221,8 @@ pub struct TimeStep {
     pub file: String,
     /// Simulated time (s).
     pub time_s: f64,
+    /// The part (several data sets at one time: one per solid).
+    pub part: u32,
 }
 
 /// Writes a ParaView collection (`.pvd`) of `steps`, atomically.
@@ -234,8 +236,9 @@ pub fn write_pvd(path: &Path, steps: &[TimeStep]) -> Result<()> {
         for s in steps {
             writeln!(
                 w,
-                "    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>",
+                "    <DataSet timestep=\"{}\" group=\"\" part=\"{}\" file=\"{}\"/>",
                 s.time_s,
+                s.part,
                 xml_escape(&s.file)
             )?;
         }

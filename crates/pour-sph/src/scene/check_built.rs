@@ -3,7 +3,9 @@
 //! bounds and the same messages (`<scene built in code>: field `vessel.radius_m`: …`).
 
 use super::raw::{RawColour, RawDomain, RawLiquid, RawScene, RawSource, RawVessel};
-use super::{Overrides, Scene, Source};
+use super::solids::{DOMAIN_NAMES, RawKey, RawMotion, RawSolid};
+use super::{Overrides, Scene, ShapeSpec, SolidSpec, Source};
+use crate::solid::Motion;
 use crate::vessel::VesselShape;
 use crate::{Error, Result};
 
@@ -11,7 +13,9 @@ use crate::{Error, Result};
 pub const BUILT_IN_CODE: &str = "<scene built in code>";
 
 /// The scene file `scene` stands for; an error for what a file cannot say.
-fn raw_of(scene: &Scene) -> Result<RawScene> {
+type Preloaded = Vec<(String, std::sync::Arc<crate::solid::MeshSolid>)>;
+
+fn raw_of(scene: &Scene) -> Result<(RawScene, Preloaded)> {
     let err = |field: &str, message: &str| Error::invalid(BUILT_IN_CODE, field, message);
     let params = toml::Table::try_from(scene.liquid.params)
         .map_err(|e| err("liquid.params", &format!("cannot be written as TOML: {e}")))?;
@@ -30,34 +34,35 @@ fn raw_of(scene: &Scene) -> Result<RawScene> {
         "water" | "red-wine" => RawColour::Named(scene.liquid.colour_name.clone()),
         _ => RawColour::Rgb(scene.liquid.colour_rgb),
     };
-    let v = &scene.vessel;
-    let mut vessel = RawVessel {
-        shape: Some(v.shape.name().to_string()),
-        wall_thickness_m: Some(v.wall_thickness_m),
-        position_m: Some(v.position_m.to_array()),
-        fixed_particle_spacing_m: Some(scene.fixed_particles.spacing_m),
-        fixed_particle_radius_m: Some(scene.fixed_particles.radius_m),
-        ..Default::default()
-    };
-    match v.shape {
-        VesselShape::Glass { radius_m, height_m } => {
-            vessel.radius_m = Some(radius_m);
-            vessel.height_m = Some(height_m);
+    let mut solid = Vec::new();
+    let mut vessel = None;
+    let mut preloaded = Vec::new();
+    for spec in &scene.solids {
+        if DOMAIN_NAMES.contains(&spec.name.as_str()) && spec.shape == ShapeSpec::Plane {
+            continue; // made again from the domain
         }
-        VesselShape::Bowl { radius_m } => vessel.radius_m = Some(radius_m),
-        VesselShape::Cube { width_m, height_m } => {
-            vessel.width_m = Some(width_m);
-            vessel.height_m = Some(height_m);
+        // The paper's vessel goes back into its `[vessel]` table.
+        let upright = spec.motion == Motion::Static
+            && spec.placement.orientation == glam::Quat::IDENTITY;
+        if let (ShapeSpec::Vessel(v), "vessel", true, None) =
+            (&spec.shape, spec.name.as_str(), upright, &vessel)
+        {
+            let r = raw_solid(spec, &mut preloaded)?;
+            vessel = Some(RawVessel {
+                shape: r.shape,
+                radius_m: r.radius_m,
+                height_m: r.height_m,
+                width_m: r.width_m,
+                bottom_width_m: r.bottom_width_m,
+                top_width_m: r.top_width_m,
+                wall_thickness_m: Some(v.wall_thickness_m),
+                position_m: Some(spec.placement.position_m.to_array()),
+                fixed_particle_spacing_m: Some(scene.fixed_particles.spacing_m),
+                fixed_particle_radius_m: Some(scene.fixed_particles.radius_m),
+            });
+            continue;
         }
-        VesselShape::Trapezoid {
-            bottom_width_m,
-            top_width_m,
-            height_m,
-        } => {
-            vessel.bottom_width_m = Some(bottom_width_m);
-            vessel.top_width_m = Some(top_width_m);
-            vessel.height_m = Some(height_m);
-        }
+        solid.push(raw_solid(spec, &mut preloaded)?);
     }
     let source = scene
         .sources
@@ -83,23 +88,38 @@ fn raw_of(scene: &Scene) -> Result<RawScene> {
                 start_s: Some(spec.start_s),
                 count: Some(spec.count),
             },
+            Source::Fill { ref solid, count } => RawSource::Fill {
+                solid: solid.clone(),
+                volume_m3: Some(count as f64 * (scene.liquid.params.rest_spacing_m() as f64).powi(3)),
+                volume_ml: None,
+                level_m: None,
+            },
         })
         .collect();
-    // A file's domain is centred on the vessel's axis and stands on its floor.
+    // A file's domain is centred on the solids and stands on the lowest one.
+    let mut around = crate::math::Aabb::EMPTY;
+    for spec in &scene.solids {
+        if let Ok(built) = spec.build()
+            && let Some(b) = super::solids::swept_bounds(&built, scene.duration_s)
+            && built.container
+        {
+            around = around.union(b);
+        }
+    }
     let b = scene.domain.bounds;
-    let axis = v.position_m;
+    let axis = around.center();
     let half = b.max.x - axis.x;
     let tol = 1e-4 * half.abs().max(1.0);
     let centred = [axis.x - b.min.x, b.max.y - axis.y, axis.y - b.min.y]
         .iter()
         .all(|h| (h - half).abs() <= tol);
-    if !(centred && (b.min.z - v.outer_bottom_z()).abs() <= tol) {
+    if !(centred && (b.min.z - around.min.z).abs() <= tol) {
         return Err(err(
             "domain",
-            "expected a box centred on the vessel's axis (equal half-widths in x and y) with its floor where the vessel stands",
+            "expected a box centred on the containers (equal half-widths in x and y) with its floor where the lowest stands",
         ));
     }
-    Ok(RawScene {
+    Ok((RawScene {
         name: Some(scene.name.clone()),
         description: Some(scene.description.clone()),
         duration_s: Some(scene.duration_s),
@@ -111,13 +131,113 @@ fn raw_of(scene: &Scene) -> Result<RawScene> {
             colour: Some(colour),
             params: Some(params),
         },
-        vessel: Some(vessel),
+        vessel,
+        solid,
         source,
         domain: RawDomain {
             half_width_m: Some(half),
             height_m: Some(b.max.z - b.min.z),
         },
         camera: scene.camera,
+    }, preloaded))
+}
+
+/// The `[[solid]]` table `spec` stands for; its mesh (if any) is kept in `preloaded`.
+fn raw_solid(
+    spec: &SolidSpec,
+    preloaded: &mut Vec<(String, std::sync::Arc<crate::solid::MeshSolid>)>,
+) -> Result<RawSolid> {
+    let p = spec.placement;
+    let (axis, angle) = p.orientation.to_axis_angle();
+    let keyframed = matches!(spec.motion, Motion::Keyframes { .. });
+    let mut raw = RawSolid {
+        name: Some(spec.name.clone()),
+        container: Some(spec.container),
+        position_m: (!keyframed).then(|| p.position_m.to_array()),
+        axis_angle_deg: (!keyframed && angle != 0.0)
+            .then(|| [axis.x, axis.y, axis.z, angle.to_degrees()]),
+        motion: Some(raw_motion(&spec.motion)?),
+        ..Default::default()
+    };
+    match &spec.shape {
+        ShapeSpec::Plane => raw.shape = Some("plane".into()),
+        ShapeSpec::Mesh(m) => {
+            raw.shape = Some("mesh".into());
+            raw.file = Some(m.resolved.clone());
+            raw.scale = Some(m.scale);
+            raw.offset_m = Some(m.offset_m.to_array());
+            if let Some(mesh) = &m.mesh {
+                preloaded.push((m.resolved.clone(), mesh.clone()));
+            }
+        }
+        ShapeSpec::Vessel(v) => {
+            raw.shape = Some(v.shape.name().to_string());
+            raw.wall_thickness_m = Some(v.wall_thickness_m);
+            match v.shape {
+                VesselShape::Glass { radius_m, height_m } => {
+                    raw.radius_m = Some(radius_m);
+                    raw.height_m = Some(height_m);
+                }
+                VesselShape::Bowl { radius_m } => raw.radius_m = Some(radius_m),
+                VesselShape::Cube { width_m, height_m } => {
+                    raw.width_m = Some(width_m);
+                    raw.height_m = Some(height_m);
+                }
+                VesselShape::Trapezoid {
+                    bottom_width_m,
+                    top_width_m,
+                    height_m,
+                } => {
+                    raw.bottom_width_m = Some(bottom_width_m);
+                    raw.top_width_m = Some(top_width_m);
+                    raw.height_m = Some(height_m);
+                }
+            }
+        }
+    }
+    Ok(raw)
+}
+
+/// The `[solid.motion]` table `motion` stands for.
+fn raw_motion(motion: &Motion) -> Result<RawMotion> {
+    let err = |m: &str| Error::invalid(BUILT_IN_CODE, "solid.motion", m);
+    Ok(match motion {
+        Motion::Static => RawMotion {
+            kind: Some("static".into()),
+            ..Default::default()
+        },
+        Motion::Tilt {
+            pivot_m,
+            axis,
+            angles,
+        } => RawMotion {
+            kind: Some("tilt".into()),
+            pivot_m: Some(pivot_m.to_array()),
+            axis: Some(axis.to_array()),
+            angles_deg: Some(angles.iter().map(|a| [a.time_s, a.angle_deg]).collect()),
+            ..Default::default()
+        },
+        Motion::Keyframes { keys } => RawMotion {
+            kind: Some("keyframes".into()),
+            keys: Some(
+                keys.iter()
+                    .map(|k| {
+                        let (axis, angle) = k.pose.orientation.to_axis_angle();
+                        RawKey {
+                            time_s: Some(k.time_s),
+                            position_m: Some(k.pose.position_m.to_array()),
+                            euler_deg: None,
+                            axis_angle_deg: (angle != 0.0)
+                                .then(|| [axis.x, axis.y, axis.z, angle.to_degrees()]),
+                        }
+                    })
+                    .collect(),
+            ),
+            ..Default::default()
+        },
+        Motion::Controlled { .. } | Motion::ControlledTilt { .. } => {
+            return Err(err("a motion set by a controller is not part of a scene"));
+        }
     })
 }
 
@@ -128,18 +248,22 @@ impl Scene {
     ///
     /// ```
     /// use pour_sph::scene::{Overrides, Scene};
+    /// use pour_sph::scene::ShapeSpec;
     /// use pour_sph::vessel::VesselShape;
     ///
     /// let mut scene = Scene::built_in("cube", &Overrides::default())?;
     /// assert!(scene.validate().is_ok());
-    /// scene.vessel.shape = VesselShape::Cube { width_m: -0.5, height_m: 0.3 };
+    /// if let ShapeSpec::Vessel(v) = &mut scene.solids[0].shape {
+    ///     v.shape = VesselShape::Cube { width_m: -0.5, height_m: 0.3 };
+    /// }
     /// let e = scene.validate().unwrap_err().to_string();
     /// assert!(e.contains("vessel.width_m"), "{e}");
     /// # Ok::<(), pour_sph::Error>(())
     /// ```
     pub fn validate(&self) -> Result<()> {
-        let raw = raw_of(self)?;
-        super::validate::resolve(raw, BUILT_IN_CODE, &Overrides::default()).map(|_| ())
+        let (raw, preloaded) = raw_of(self)?;
+        super::validate::resolve_with(raw, BUILT_IN_CODE, None, &preloaded, &Overrides::default())
+            .map(|_| ())
     }
 }
 
@@ -152,16 +276,19 @@ mod tests {
     #[test]
     fn every_built_in_scene_passes_and_round_trips_unchanged() {
         for preset in crate::preset::Preset::ALL {
-            for (name, _) in BUILT_IN {
+            for name in crate::scene::PAPER_SCENES {
                 let o = Overrides {
                     preset: Some(preset),
                     ..Default::default()
                 };
                 let scene = Scene::built_in(name, &o).unwrap();
                 scene.validate().unwrap();
-                let back = super::super::validate::resolve(
-                    raw_of(&scene).unwrap(),
+                let (raw, preloaded) = raw_of(&scene).unwrap();
+                let back = super::super::validate::resolve_with(
+                    raw,
                     "x",
+                    None,
+                    &preloaded,
                     &Overrides::default(),
                 )
                 .unwrap();
@@ -179,7 +306,11 @@ mod tests {
             ("fps", Box::new(|s| s.fps = f64::NAN)),
             (
                 "vessel.wall_thickness_m",
-                Box::new(|s| s.vessel.wall_thickness_m = 0.0),
+                Box::new(|s| {
+                    if let crate::scene::ShapeSpec::Vessel(v) = &mut s.solids[0].shape {
+                        v.wall_thickness_m = 0.0;
+                    }
+                }),
             ),
             (
                 "source[0].speed_m_s",

@@ -24,8 +24,11 @@ pub struct RawScene {
     /// The liquid.
     #[serde(default)]
     pub liquid: RawLiquid,
-    /// The vessel (required).
+    /// The vessel (a solid named `vessel`).
     pub vessel: Option<RawVessel>,
+    /// More solids.
+    #[serde(default)]
+    pub solid: Vec<super::solids::RawSolid>,
     /// The sources (at least one).
     #[serde(default)]
     pub source: Vec<RawSource>,
@@ -110,6 +113,17 @@ pub enum RawSource {
         /// Particles in all; default 2000.
         count: Option<usize>,
     },
+    /// Liquid at rest in a solid's cavity.
+    Fill {
+        /// The solid's name.
+        solid: String,
+        /// Volume (m³).
+        volume_m3: Option<f64>,
+        /// Volume (mL).
+        volume_ml: Option<f64>,
+        /// Level above the cavity's bottom (m).
+        level_m: Option<f32>,
+    },
 }
 
 /// Every field a `[[source]]` table may have, read as one flat table so that a wrong
@@ -132,6 +146,10 @@ struct SourceFields {
     radius_m: Option<f32>,
     rate_per_s: Option<f32>,
     start_s: Option<f32>,
+    solid: Option<String>,
+    volume_m3: Option<f64>,
+    volume_ml: Option<f64>,
+    level_m: Option<f32>,
 }
 
 impl<'de> Deserialize<'de> for RawSource {
@@ -159,6 +177,10 @@ impl<'de> Deserialize<'de> for RawSource {
                         ("radius_m", f.radius_m.is_some()),
                         ("rate_per_s", f.rate_per_s.is_some()),
                         ("start_s", f.start_s.is_some()),
+                        ("solid", f.solid.is_some()),
+                        ("volume_m3", f.volume_m3.is_some()),
+                        ("volume_ml", f.volume_ml.is_some()),
+                        ("level_m", f.level_m.is_some()),
                     ],
                     "block",
                 )?;
@@ -177,6 +199,10 @@ impl<'de> Deserialize<'de> for RawSource {
                         ("center_m", f.center_m.is_some()),
                         ("spacing_m", f.spacing_m.is_some()),
                         ("velocity_m_s", f.velocity_m_s.is_some()),
+                        ("solid", f.solid.is_some()),
+                        ("volume_m3", f.volume_m3.is_some()),
+                        ("volume_ml", f.volume_ml.is_some()),
+                        ("level_m", f.level_m.is_some()),
                     ],
                     "stream",
                 )?;
@@ -192,11 +218,42 @@ impl<'de> Deserialize<'de> for RawSource {
                     count: f.count,
                 })
             }
+            Some("fill") => {
+                stray(
+                    &[
+                        ("center_m", f.center_m.is_some()),
+                        ("count", f.count.is_some()),
+                        ("spacing_m", f.spacing_m.is_some()),
+                        ("velocity_m_s", f.velocity_m_s.is_some()),
+                        ("position_m", f.position_m.is_some()),
+                        ("direction", f.direction.is_some()),
+                        ("speed_m_s", f.speed_m_s.is_some()),
+                        ("radius_m", f.radius_m.is_some()),
+                        ("rate_per_s", f.rate_per_s.is_some()),
+                        ("start_s", f.start_s.is_some()),
+                    ],
+                    "fill",
+                )?;
+                let given = [f.volume_m3.is_some(), f.volume_ml.is_some(), f.level_m.is_some()];
+                if given.iter().filter(|&&g| g).count() != 1 {
+                    return Err(D::Error::custom(
+                        "a fill source needs exactly one of `volume_ml`, `volume_m3` or `level_m`",
+                    ));
+                }
+                Ok(RawSource::Fill {
+                    solid: f.solid.ok_or_else(|| {
+                        D::Error::custom("missing field `solid` (the name of the solid to fill)")
+                    })?,
+                    volume_m3: f.volume_m3,
+                    volume_ml: f.volume_ml,
+                    level_m: f.level_m,
+                })
+            }
             Some(other) => Err(D::Error::custom(format!(
-                "unknown kind `{other}`: expected \"block\" or \"stream\""
+                "unknown kind `{other}`: expected \"block\", \"stream\" or \"fill\""
             ))),
             None => Err(D::Error::custom(
-                "missing field `kind`: expected \"block\" or \"stream\"",
+                "missing field `kind`: expected \"block\", \"stream\" or \"fill\"",
             )),
         }
     }

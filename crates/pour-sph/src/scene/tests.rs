@@ -16,11 +16,11 @@ center_m = [0.0, 0.0, 0.9]
 
 #[test]
 fn built_in_scenes_load() {
-    for (name, _) in BUILT_IN {
+    for name in crate::scene::PAPER_SCENES {
         let s = Scene::built_in(name, &Overrides::default()).unwrap();
         assert_eq!(s.name, name);
         assert_eq!(s.particle_count(), 2000);
-        assert_eq!(s.vessel.shape.name(), name);
+        assert_eq!(s.vessel().unwrap().shape.name(), name);
     }
 }
 
@@ -32,7 +32,7 @@ fn defaults_are_filled_in() {
     assert_eq!(s.particle_count(), 2000);
     assert_eq!(s.liquid.params, LiquidModel::Paper(PaperParams::default()));
     assert_eq!(
-        s.vessel.shape,
+        s.vessel().unwrap().shape,
         crate::vessel::VesselShape::Cube {
             width_m: 0.5,
             height_m: 0.5

@@ -2,7 +2,8 @@
 //! a run needs, each failing with the file, the field and what is expected.
 
 use super::raw::{RawColour, RawScene, RawSource, RawVessel};
-use super::{FixedParticles, Liquid, Overrides, Scene, Source};
+use super::{FixedParticles, Liquid, Overrides, Scene, SolidSpec, Source};
+use crate::solid::Solid;
 use crate::boundary::Domain;
 use crate::emitter::{StreamEmitter, StreamSpec};
 use crate::math::{Aabb, Real, Vec3};
@@ -73,14 +74,14 @@ impl Checker<'_> {
         Ok(v)
     }
 
-    fn vec(&self, field: &str, v: [f32; 3], limit: f64) -> Result<Vec3> {
+    pub(super) fn vec(&self, field: &str, v: [f32; 3], limit: f64) -> Result<Vec3> {
         for (k, c) in v.iter().enumerate() {
             self.range(&format!("{field}[{k}]"), *c, -limit, limit, "m")?;
         }
         Ok(Vec3::from(v))
     }
 
-    fn required<T>(&self, field: &str, v: Option<T>, what: &str) -> Result<T> {
+    pub(super) fn required<T>(&self, field: &str, v: Option<T>, what: &str) -> Result<T> {
         v.ok_or_else(|| self.err(field, format!("missing: expected {what}")))
     }
 }
@@ -116,7 +117,23 @@ pub fn rounded(x: f64) -> String {
 }
 
 /// Fills in defaults, applies `overrides`, and checks everything.
-pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene> {
+pub fn resolve(
+    raw: RawScene,
+    file: &str,
+    dir: Option<&std::path::Path>,
+    overrides: &Overrides,
+) -> Result<Scene> {
+    resolve_with(raw, file, dir, &[], overrides)
+}
+
+/// [`resolve`] with meshes already read (by their resolved paths) taken as they are.
+pub(super) fn resolve_with(
+    raw: RawScene,
+    file: &str,
+    dir: Option<&std::path::Path>,
+    preloaded: &[(String, std::sync::Arc<crate::solid::MeshSolid>)],
+    overrides: &Overrides,
+) -> Result<Scene> {
     let c = Checker { file };
     let preset = overrides.preset.or(raw.liquid.preset).unwrap_or_default();
     let params = super::liquid::resolve_params(&c, preset, raw.liquid.params.as_ref())?;
@@ -166,8 +183,35 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
     }
     let neighbors = overrides.neighbors.or(raw.neighbors).unwrap_or_default();
 
-    let raw_vessel = c.required("vessel", raw.vessel.clone(), "a [vessel] table")?;
-    let (vessel, fixed_particles) = resolve_vessel(&c, &raw_vessel, &params)?;
+    let vessel = match &raw.vessel {
+        Some(rv) => Some(resolve_vessel(&c, "vessel", rv, &params)?),
+        None => None,
+    };
+    let fixed_particles = vessel.map(|(_, f)| f).unwrap_or(FixedParticles {
+        spacing_m: 0.012,
+        radius_m: 0.015,
+    });
+    // The vessel in its own frame (standing on the origin), placed where it stands.
+    let placed = vessel.map(|(v, _)| {
+        (
+            Vessel {
+                position_m: Vec3::ZERO,
+                ..v
+            },
+            crate::solid::Pose::at(v.position_m),
+        )
+    });
+    let mut solids = super::solids::resolve_solids(&c, &raw.solid, placed.as_ref(), &params, dir, preloaded)?;
+    if !solids.iter().any(|s| s.container) {
+        return Err(c.err(
+            "vessel",
+            "missing: expected a [vessel] table or a [[solid]] that holds liquid",
+        ));
+    }
+    let built = solids
+        .iter()
+        .map(SolidSpec::build)
+        .collect::<Result<Vec<_>>>()?;
 
     let time_step_s = match (raw.time_step_s, &params) {
         (Some(dt), LiquidModel::Paper(params)) => {
@@ -223,19 +267,19 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
             "missing: expected at least one [[source]] table (kind = \"block\" or \"stream\")",
         ));
     }
+    let mut raw_counts = Vec::with_capacity(raw.source.len());
     for (k, src) in raw.source.iter().enumerate() {
-        if raw_count(src) > MAX_PARTICLES {
+        let n = raw_count(&c, k, src, &built, spacing)?;
+        if n > MAX_PARTICLES {
             return Err(c.err(
                 &format!("source[{k}].count"),
-                format!(
-                    "{} particles: expected at most {MAX_PARTICLES}",
-                    raw_count(src)
-                ),
+                format!("{n} particles: expected at most {MAX_PARTICLES}"),
             ));
         }
+        raw_counts.push(n);
     }
     // Each count is at most MAX_PARTICLES and there are few sources: no overflow.
-    let raw_total: usize = raw.source.iter().map(raw_count).sum();
+    let raw_total: usize = raw_counts.iter().sum();
     let mut sources = Vec::new();
     let mut assigned = 0usize;
     for (k, s) in raw.source.iter().enumerate() {
@@ -243,9 +287,9 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
             // Shared in proportion; the last source takes the remainder.
             Some(total) if k + 1 == raw.source.len() => total.saturating_sub(assigned),
             Some(total) => {
-                ((raw_count(s) as f64 / raw_total.max(1) as f64) * total as f64).round() as usize
+                ((raw_counts[k] as f64 / raw_total.max(1) as f64) * total as f64).round() as usize
             }
-            None => raw_count(s),
+            None => raw_counts[k],
         };
         assigned += count;
         sources.push(resolve_source(&c, k, s, count, spacing)?);
@@ -295,10 +339,11 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
         ));
     }
 
-    let domain = resolve_domain(&c, &raw, &vessel, &sources, spacing)?;
+    let domain = resolve_domain(&c, &raw, &built, duration_s, &sources, spacing)?;
     for (k, s) in sources.iter().enumerate() {
-        check_source_placement(&c, k, s, &vessel, &domain, &params)?;
+        check_source_placement(&c, k, s, &built, &domain, &params)?;
     }
+    solids.extend(super::solids::domain_solids(&domain));
 
     let name = raw.name.clone().unwrap_or_else(|| "scene".to_string());
     let name_ok = !name.is_empty()
@@ -328,7 +373,7 @@ pub fn resolve(raw: RawScene, file: &str, overrides: &Overrides) -> Result<Scene
             colour_rgb: colour.1,
             params,
         },
-        vessel,
+        solids,
         fixed_particles,
         domain,
         sources,
@@ -374,10 +419,39 @@ pub const WATER: [f32; 3] = [0.55, 0.75, 0.85];
 /// Linear RGB of red wine: deep red.
 pub const RED_WINE: [f32; 3] = [0.35, 0.02, 0.06];
 
-fn raw_count(s: &RawSource) -> usize {
-    match s {
+fn raw_count(c: &Checker, k: usize, s: &RawSource, solids: &[Solid], spacing: Real) -> Result<usize> {
+    Ok(match s {
         RawSource::Block { count, .. } | RawSource::Stream { count, .. } => count.unwrap_or(2000),
-    }
+        RawSource::Fill {
+            solid,
+            volume_m3,
+            volume_ml,
+            level_m,
+        } => {
+            let f = |name: &str| format!("source[{k}].{name}");
+            let Some(target) = solids.iter().find(|x| &x.name == solid && x.container) else {
+                let names: Vec<&str> = solids.iter().filter(|x| x.container).map(|x| x.name.as_str()).collect();
+                return Err(c.err(&f("solid"), format!("no container `{solid}`: the scene's containers are {}", names.join(", "))));
+            };
+            let capacity = target.capacity();
+            let volume = match (volume_m3, volume_ml, level_m) {
+                (Some(v), _, _) => c.positive(&f("volume_m3"), *v, capacity, &format!("m³ (the cavity of `{solid}` holds {} m³)", rounded(capacity)))?,
+                (_, Some(v), _) => 1.0e-6 * c.positive(&f("volume_ml"), *v, capacity * 1.0e6, &format!("mL (the cavity of `{solid}` holds {} mL)", rounded(capacity * 1.0e6)))?,
+                (_, _, Some(level)) => {
+                    let depth = target.rim_z() - target.inner_bottom_z();
+                    c.positive(&f("level_m"), *level, depth as f64, &format!("m (the cavity of `{solid}` is {} m deep)", rounded(depth as f64)))?;
+                    target.volume_below(target.inner_bottom_z() + level)
+                }
+                _ => 0.0,
+            };
+            let n = (volume / (spacing as f64).powi(3)).round() as usize;
+            let room = crate::emitter::fill_positions(target, usize::MAX, spacing).len();
+            if n > room {
+                return Err(c.err(&f("solid"), format!("{n} particles at rest spacing do not fit in `{solid}`: there is room for {room} ({} mL)", rounded(room as f64 * (spacing as f64).powi(3) * 1.0e6))));
+            }
+            n.max(1)
+        }
+    })
 }
 
 fn check_params(c: &Checker, p: &PaperParams) -> Result<()> {
@@ -438,9 +512,9 @@ fn check_params(c: &Checker, p: &PaperParams) -> Result<()> {
     Ok(())
 }
 
-fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel, FixedParticles)> {
+pub(super) fn resolve_vessel(c: &Checker, prefix: &str, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel, FixedParticles)> {
     let shape_name = c.required(
-        "vessel.shape",
+        &format!("{prefix}.shape"),
         v.shape.as_deref(),
         "`glass`, `bowl`, `cube` or `trapezoid`",
     )?;
@@ -448,17 +522,17 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
     let unit = format!("m (a vessel must be at least two particle spacings, {min:.4} m, across)");
     let dim = |field: &str, x: Option<f32>| -> Result<f32> {
         let x = c.required(
-            &format!("vessel.{field}"),
+            &format!("{prefix}.{field}"),
             x,
             &format!("the {field} of a {shape_name}"),
         )?;
-        c.range(&format!("vessel.{field}"), x, min, 100.0, &unit)
+        c.range(&format!("{prefix}.{field}"), x, min, 100.0, &unit)
     };
     let unexpected = |fields: &[(&str, bool)]| -> Result<()> {
         for (name, present) in fields {
             if *present {
                 return Err(c.err(
-                    &format!("vessel.{name}"),
+                    &format!("{prefix}.{name}"),
                     format!("not a dimension of a {shape_name}"),
                 ));
             }
@@ -475,7 +549,7 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
             let radius_m = dim("radius_m", v.radius_m)?;
             let height_m = dim("height_m", v.height_m)?;
             if height_m < radius_m {
-                return Err(c.err("vessel.height_m", format!("{height_m} m is less than the radius {radius_m} m: a glass is at least as deep as its hemispherical bottom (use shape = \"bowl\")")));
+                return Err(c.err(&format!("{prefix}.height_m"), format!("{height_m} m is less than the radius {radius_m} m: a glass is at least as deep as its hemispherical bottom (use shape = \"bowl\")")));
             }
             VesselShape::Glass { radius_m, height_m }
         }
@@ -498,7 +572,7 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
             ])?;
             let width_m = dim("width_m", v.width_m)?;
             let height_m = match v.height_m {
-                Some(h) => c.range("vessel.height_m", h, min, 100.0, &unit)?,
+                Some(h) => c.range(&format!("{prefix}.height_m"), h, min, 100.0, &unit)?,
                 None => width_m,
             };
             VesselShape::Cube { width_m, height_m }
@@ -512,7 +586,7 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
             let top_width_m = dim("top_width_m", v.top_width_m)?;
             if top_width_m < bottom_width_m {
                 return Err(c.err(
-                    "vessel.top_width_m",
+                    &format!("{prefix}.top_width_m"),
                     format!("{top_width_m} m is less than the bottom width {bottom_width_m} m: the trapezoid vessel is an inverted frustum, wider at the top"),
                 ));
             }
@@ -524,22 +598,22 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
         }
         other => {
             return Err(c.err(
-                "vessel.shape",
+                &format!("{prefix}.shape"),
                 format!("unknown shape `{other}`: expected `glass`, `bowl`, `cube` or `trapezoid`"),
             ));
         }
     };
     let radius = c.positive(
-        "vessel.fixed_particle_radius_m",
+        &format!("{prefix}.fixed_particle_radius_m"),
         v.fixed_particle_radius_m.unwrap_or(0.015),
         1.0,
         "m",
     )?;
     let spacing = v.fixed_particle_spacing_m.unwrap_or(0.012);
-    c.range("vessel.fixed_particle_spacing_m", spacing, (0.25 * radius) as f64, (2.0 * radius) as f64, &format!(
+    c.range(&format!("{prefix}.fixed_particle_spacing_m"), spacing, (0.25 * radius) as f64, (2.0 * radius) as f64, &format!(
         "m (from a quarter of the fixed-particle radius {radius} m, so the lining stays a sensible size, to twice it, so that it has no holes)"))?;
     c.range(
-        "vessel.fixed_particle_radius_m",
+        &format!("{prefix}.fixed_particle_radius_m"),
         radius,
         (0.25 * p.particle_radius_m()) as f64,
         1.0,
@@ -547,12 +621,20 @@ fn resolve_vessel(c: &Checker, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel
     )?;
     let liquid_r = p.particle_radius_m();
     if radius + liquid_r <= spacing * 0.75 {
-        return Err(c.err("vessel.fixed_particle_spacing_m", "the lining would let particles through: spacing must be below 4/3 of fixed radius + particle radius"));
+        return Err(c.err(&format!("{prefix}.fixed_particle_spacing_m"), "the lining would let particles through: spacing must be below 4/3 of fixed radius + particle radius"));
     }
     let t = v.wall_thickness_m.unwrap_or(0.03);
-    c.range("vessel.wall_thickness_m", t, (2.0 * radius) as f64, 10.0, &format!(
-        "m (at least two fixed-particle radii, {:.4} m, so the inner and outer linings do not overlap)", 2.0 * radius))?;
-    let position_m = c.vec("vessel.position_m", v.position_m.unwrap_or([0.0; 3]), 1.0e4)?;
+    if let LiquidModel::Paper(_) = p {
+        c.range(&format!("{prefix}.wall_thickness_m"), t, (2.0 * radius) as f64, 10.0, &format!(
+            "m (at least two fixed-particle radii, {:.4} m, so the inner and outer linings do not overlap)", 2.0 * radius))?;
+    } else {
+        // Density maps need no lining; a wall thinner than a quarter spacing could be
+        // stepped through.
+        let min_t = 0.25 * p.rest_spacing_m() as f64;
+        c.range(&format!("{prefix}.wall_thickness_m"), t, min_t, 10.0, &format!(
+            "m (at least a quarter of the particle spacing, {}, so that no step goes through it)", rounded(min_t)))?;
+    }
+    let position_m = c.vec(&format!("{prefix}.position_m"), v.position_m.unwrap_or([0.0; 3]), 1.0e4)?;
     Ok((
         Vessel {
             shape,
@@ -644,13 +726,17 @@ fn resolve_source(
             }
             Source::Stream(spec)
         }
+        RawSource::Fill { solid, .. } => Source::Fill {
+            solid: solid.clone(),
+            count,
+        },
     })
 }
 
 /// Every place a source puts particles, roughly: for a block its lattice box, for a stream
 /// its nozzle disc.
-fn source_bounds(s: &Source) -> Aabb {
-    match *s {
+fn source_bounds(s: &Source) -> Option<Aabb> {
+    Some(match *s {
         Source::Block {
             center_m,
             count,
@@ -673,54 +759,74 @@ fn source_bounds(s: &Source) -> Aabb {
             max: position_m,
         }
         .padded(radius_m + 0.05),
-    }
+        // Inside a container, whose box the domain holds anyway.
+        Source::Fill { .. } => return None,
+    })
 }
 
+/// The domain: around the containers (as they move over the run) and the sources,
+/// 2.5 times the containers' half-width from their centre (at least 0.5 m) and 0.5 m
+/// above everything; its floor is the lowest solid's bottom.
 fn resolve_domain(
     c: &Checker,
     raw: &RawScene,
-    vessel: &Vessel,
+    solids: &[Solid],
+    duration_s: f64,
     sources: &[Source],
     spacing: Real,
 ) -> Result<Domain> {
-    let axis = vessel.position_m;
-    let default_half = (2.5 * vessel.outer_half_extent()).max(0.5);
+    let mut around = Aabb::EMPTY;
+    for s in solids {
+        if let Some(b) = super::solids::swept_bounds(s, duration_s) {
+            around = around.union(b);
+        }
+    }
+    let centre = around.center();
+    let outer_half = 0.5 * around.size().x.max(around.size().y);
+    let default_half = (2.5 * outer_half).max(0.5);
     let half = match raw.domain.half_width_m {
         Some(h) => c.range(
             "domain.half_width_m",
             h,
-            vessel.outer_half_extent() as f64 + 2.0 * spacing as f64,
+            outer_half as f64 + 2.0 * spacing as f64,
             1.0e3,
-            "m (the side walls must clear the vessel)",
+            "m (the side walls must clear the containers)",
         )?,
         None => default_half,
     };
-    let mut top = vessel.rim_z() + 0.5;
-    for s in sources {
-        let b = source_bounds(s);
+    let mut top = around.max.z + 0.5;
+    for b in sources.iter().filter_map(source_bounds) {
         top = top.max(b.max.z + 0.5);
     }
-    let floor = vessel.outer_bottom_z();
+    let floor = around.min.z;
     let height = match raw.domain.height_m {
         Some(h) => c.positive("domain.height_m", h, 1.0e3, "m")?,
         None => top - floor,
     };
     let bounds = Aabb {
-        min: Vec3::new(axis.x - half, axis.y - half, floor),
-        max: Vec3::new(axis.x + half, axis.y + half, floor + height),
+        min: Vec3::new(centre.x - half, centre.y - half, floor),
+        max: Vec3::new(centre.x + half, centre.y + half, floor + height),
     };
     let cells = (bounds.size() / spacing).ceil();
     if (cells.x as f64) * (cells.y as f64) * (cells.z as f64) > crate::neighbors::MAX_CELLS as f64 {
-        return Err(c.err("domain", "the domain (set by the vessel, the sources and [domain]) is too large for the particle size: it would need more than 2^27 grid cells"));
+        return Err(c.err("domain", "the domain (set by the solids, the sources and [domain]) is too large for the particle size: it would need more than 2^27 grid cells"));
     }
     Ok(Domain { bounds })
+}
+
+/// The distance from `x` to the nearest solid's material at time 0 (m).
+fn solid_distance_at_start(solids: &[Solid], x: Vec3) -> Real {
+    solids
+        .iter()
+        .map(|s| s.shape.material_sdf(s.state_at(0.0).pose.to_local(x)))
+        .fold(Real::INFINITY, Real::min)
 }
 
 fn check_source_placement(
     c: &Checker,
     k: usize,
     s: &Source,
-    vessel: &Vessel,
+    solids: &[Solid],
     domain: &Domain,
     p: &LiquidModel,
 ) -> Result<()> {
@@ -733,9 +839,9 @@ fn check_source_placement(
             ..
         } => {
             for x in crate::emitter::block_positions(*center_m, *count, *spacing_m) {
-                if vessel.in_wall(x) || vessel.wall_sdf(x) < p.particle_radius_m() {
+                if solid_distance_at_start(solids, x) < p.particle_radius_m() {
                     return Err(c.err(&format!("source[{k}].center_m"), format!(
-                        "the block puts a particle at {x:?}, in or touching the vessel's wall: move it clear of the wall")));
+                        "the block puts a particle at {x:?}, in or touching a solid: move it clear of the walls")));
                 }
                 if !inner.contains(x) {
                     return Err(c.err(
@@ -751,14 +857,16 @@ fn check_source_placement(
         Source::Stream(spec) => {
             let emitter = StreamEmitter::new(*spec, p.rest_spacing_m());
             for x in emitter.disc_points() {
-                if vessel.wall_sdf(x) < p.particle_radius_m() || !inner.contains(x) {
+                if solid_distance_at_start(solids, x) < p.particle_radius_m() || !inner.contains(x) {
                     return Err(c.err(
                         &format!("source[{k}].position_m"),
-                        format!("the nozzle's disc reaches {x:?}, in or touching the vessel's wall or outside the domain: move the nozzle or make radius_m smaller"),
+                        format!("the nozzle's disc reaches {x:?}, in or touching a solid or outside the domain: move the nozzle or make radius_m smaller"),
                     ));
                 }
             }
         }
+        // Placed in the cavity clear of the walls by construction.
+        Source::Fill { .. } => {}
     }
     Ok(())
 }

@@ -92,7 +92,7 @@ impl Simulation {
                 let [a, b] = d.warm_starts();
                 ([a.as_slice(), b.as_slice()], d.last_dt_s())
             }
-            Solver::Paper(_) => ([&[], &[]], None),
+            Solver::Paper(..) => ([&[], &[]], None),
         };
         let header = Header {
             scene: self.scene.clone(),

@@ -3,11 +3,13 @@
 //! viscous fluids" (IEEE TVCG 23(3)): the `water` and `wine` presets' solver.
 //!
 //! With the rest volume V = m/ρ0, the normalised density ρ̂_i = ρ_i/ρ0 =
-//! Σ_j V W_ij + Σ_b V_b W_ib (fluid j, Akinci boundary b, [`crate::boundary::akinci2012`])
-//! and its rate Dρ̂_i/Dt = Σ_j V (v_i − v_j)·∇W_ij + Σ_b V_b v_i·∇W_ib, a stiffness κ_i
-//! changes the velocities by
+//! Σ_j V W_ij + ρ̂_B(x_i) (fluid j; ρ̂_B the walls' share, from a boundary method of
+//! [`crate::boundary`]: density maps, [`crate::boundary::koschier2017`], or Akinci
+//! boundary particles, where ρ̂_B = Σ_b V_b W_ib) and its rate
+//! Dρ̂_i/Dt = Σ_j V (v_i − v_j)·∇W_ij + (v_i − v_B)·∇ρ̂_B (v_B the wall's velocity), a
+//! stiffness κ_i changes the velocities by
 //!
-//!   Δv_i = −Δt [Σ_j V (κ_i + κ_j) ∇W_ij + Σ_b V_b κ_i ∇W_ib]
+//!   Δv_i = −Δt [Σ_j V (κ_i + κ_j) ∇W_ij + κ_i ∇ρ̂_B]
 //!
 //! (pressure p_i = ρ0 κ_i; the boundary takes the particle's own pressure, with the one
 //! term p_i/ρ_i² of Akinci 2012 eq. 10, as SPlisHSPlasH's DFSPH does; the doubled term
@@ -37,7 +39,7 @@
 //! not depend on the thread count. The per-particle arrays, the neighbour lists included,
 //! grow only when particles are added, so a running simulation does not allocate.
 
-use crate::boundary::AkinciBoundary;
+use crate::boundary::FluidBoundary;
 use crate::kernel::CubicSpline;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
@@ -57,6 +59,10 @@ const SUM_CHUNK: usize = 4096;
 /// left out of the divergence-free solve: it is at a free surface or flying, where a
 /// divergence is expansion into air (SPlisHSPlasH uses 20 in 3D with h = 2 s).
 const MIN_NEIGHBOURS_FOR_DIVERGENCE: u32 = 20;
+
+/// Particles in a full neighbourhood at rest (4π/3 (h/s)³ for h = 2s): what a wall's
+/// whole density share stands for in neighbour counts.
+const FULL_NEIGHBOURHOOD: Real = 33.5;
 
 /// What one DFSPH step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -228,8 +234,16 @@ pub struct Dfsph {
     /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, in blocks of [`BLOCK`]
     /// particles: the solves' iterations read these instead of searching again.
     blocks: Vec<PairBlock>,
-    /// Σ_b V_b ∇W_ib over the boundary neighbours (1/m).
+    /// ∇ρ̂_B, the gradient of the walls' density share (1/m).
     boundary_gradient: Vec<Vec3>,
+    /// v_B·∇ρ̂_B, the walls' own share of the density rate (1/s).
+    boundary_flux: Vec<Real>,
+    /// ρ̂_B, the walls' share of the normalised density.
+    boundary_share: Vec<Real>,
+    /// The walls' share of a particle at rest against them ([`FluidBoundary::rest_contact_share`]).
+    contact_share: Real,
+    /// The current iteration's push off the walls alone, κ̃_w (as `kappa_step`).
+    kappa_wall: Vec<Real>,
     /// The current iteration's κ̃ = κ Δt² (density) or κ Δt (divergence).
     kappa_step: Vec<Real>,
     /// The constant-density solve's κ of the last step, summed over iterations (m²/s²):
@@ -262,6 +276,10 @@ impl Dfsph {
             neighbour_count: Vec::new(),
             blocks: Vec::new(),
             boundary_gradient: Vec::new(),
+            boundary_flux: Vec::new(),
+            boundary_share: Vec::new(),
+            contact_share: Real::INFINITY,
+            kappa_wall: Vec::new(),
             kappa_step: Vec::new(),
             kappa_density: Vec::new(),
             kappa_divergence: Vec::new(),
@@ -319,6 +337,9 @@ impl Dfsph {
             self.volume.resize(n, 0.0);
             self.neighbour_count.resize(n, 0);
             self.boundary_gradient.resize(n, Vec3::ZERO);
+            self.boundary_flux.resize(n, 0.0);
+            self.boundary_share.resize(n, 0.0);
+            self.kappa_wall.resize(n, 0.0);
             self.kappa_step.resize(n, 0.0);
             self.kappa_density.resize(n, 0.0);
             self.kappa_divergence.resize(n, 0.0);
@@ -338,10 +359,11 @@ impl Dfsph {
         &mut self,
         particles: &mut Particles,
         search: &NeighborSearch,
-        boundary: &AkinciBoundary,
+        boundary: &impl FluidBoundary,
     ) {
         let n = particles.len();
         self.resize(n);
+        self.contact_share = boundary.rest_contact_share();
         let n_blocks = n.div_ceil(BLOCK);
         if self.blocks.len() < n_blocks {
             self.blocks.resize_with(n_blocks, PairBlock::default);
@@ -359,9 +381,14 @@ impl Dfsph {
             .zip(particles.density.par_chunks_mut(BLOCK))
             .zip(self.boundary_gradient.par_chunks_mut(BLOCK))
             .zip(self.volume.par_chunks_mut(BLOCK))
+            .zip(self.boundary_flux.par_chunks_mut(BLOCK))
+            .zip(self.boundary_share.par_chunks_mut(BLOCK))
             .enumerate()
             .for_each(
-                |(b, ((((((block, alpha), rho_hat), count), rho), b_grad), vol))| {
+                |(
+                    b,
+                    ((((((((block, alpha), rho_hat), count), rho), b_grad), vol), b_flux), b_share),
+                )| {
                     let PairBlock { offsets, pairs } = block;
                     offsets.clear();
                     pairs.clear();
@@ -389,13 +416,13 @@ impl Dfsph {
                             }
                         });
                         offsets.push(pairs.len() as u32);
-                        let mut g_b = Vec3::ZERO;
-                        boundary.for_each_neighbor(x_i, |vb, r, q2| {
-                            let len = q2.sqrt();
-                            sum += vb * k.value(len);
-                            g_b += k.gradient(r, len) * vb;
-                            total += 1;
-                        });
+                        let walls = boundary.sample(x_i);
+                        let g_b = walls.gradient;
+                        sum += walls.density_hat;
+                        // The walls count as the neighbours their share stands for.
+                        total += (walls.density_hat * FULL_NEIGHBOURHOOD).round() as u32;
+                        b_flux[slot] = walls.flux_per_s;
+                        b_share[slot] = walls.density_hat;
                         let denominator = (grad + g_b).length_squared() + grad_sq;
                         *alpha = if denominator > 1.0e-6 {
                             1.0 / denominator
@@ -425,14 +452,22 @@ impl Dfsph {
     fn source_pass(&mut self, particles: &Particles, dt: Real, density: bool) -> f64 {
         let velocity = &particles.velocity;
         let (alpha, rho_hat, count) = (&self.alpha, &self.density_hat, &self.neighbour_count);
-        let (blocks, b_grad) = (&self.blocks, &self.boundary_gradient);
+        let (blocks, b_grad, b_flux, b_share) = (
+            &self.blocks,
+            &self.boundary_gradient,
+            &self.boundary_flux,
+            &self.boundary_share,
+        );
+        let contact = self.contact_share;
         self.kappa_step
             .par_iter_mut()
+            .zip(self.kappa_wall.par_iter_mut())
             .enumerate()
             .with_min_len(CHUNK)
-            .for_each(|(i, kappa)| {
+            .for_each(|(i, (kappa, kappa_w))| {
                 let v_i = velocity[i];
-                let mut rate = v_i.dot(b_grad[i]);
+                let wall_rate = v_i.dot(b_grad[i]) - b_flux[i];
+                let mut rate = wall_rate;
                 for p in pairs_of(blocks, i) {
                     rate += (v_i - velocity[p.j as usize]).dot(p.grad);
                 }
@@ -446,6 +481,25 @@ impl Dfsph {
                 // κ̃ = source·α; a particle with α = 0 has no neighbours to push, and
                 // the error below is recovered as κ̃/α over the others.
                 *kappa = source * alpha[i];
+                // The walls' own constraint: their share may not exceed that of a
+                // particle at rest against them, so that a particle with too few
+                // neighbours to be compressed (a lone drop) is kept off them too. It
+                // moves the particle alone (not its neighbours), by what the liquid's
+                // constraint does not already ask.
+                let excess = b_share[i] - contact;
+                let wall_source = if density {
+                    excess + dt * wall_rate
+                } else if excess >= 0.0 {
+                    wall_rate
+                } else {
+                    0.0
+                };
+                let g2 = b_grad[i].length_squared();
+                *kappa_w = if wall_source > source && g2 > 1.0e-6 {
+                    (wall_source - source) / g2
+                } else {
+                    0.0
+                };
             });
         let n = particles.len();
         if n == 0 {
@@ -453,7 +507,7 @@ impl Dfsph {
         }
         // The mean in fixed chunks summed in order (as `deterministic_sum`), into a kept
         // buffer so that iterating does not allocate.
-        let kappa = &self.kappa_step;
+        let (kappa, kappa_w, b_grad) = (&self.kappa_step, &self.kappa_wall, &self.boundary_gradient);
         self.partial_sums.resize(n.div_ceil(SUM_CHUNK), 0.0);
         self.partial_sums
             .par_iter_mut()
@@ -461,10 +515,11 @@ impl Dfsph {
             .for_each(|(c, out)| {
                 *out = (c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(n))
                     .map(|i| {
+                        let wall = (kappa_w[i] * b_grad[i].length_squared()) as f64;
                         if alpha[i] > 0.0 {
-                            (kappa[i] / alpha[i]) as f64
+                            (kappa[i] / alpha[i]) as f64 + wall
                         } else {
-                            0.0
+                            wall
                         }
                     })
                     .sum();
@@ -476,7 +531,7 @@ impl Dfsph {
     /// solve (κ̃ = κΔt²), or without the 1/Δt for the divergence solve (κ̃ = κΔt).
     /// Adds κ̃ to the running sum of the solve (`density` or divergence).
     fn velocity_pass(&mut self, particles: &mut Particles, scale: Real, density: bool) {
-        let kappa = &self.kappa_step;
+        let (kappa, kappa_w) = (&self.kappa_step, &self.kappa_wall);
         let (blocks, b_grad) = (&self.blocks, &self.boundary_gradient);
         let sums = if density {
             &mut self.kappa_density
@@ -491,7 +546,7 @@ impl Dfsph {
             .with_min_len(CHUNK)
             .for_each(|(i, (v_i, kappa_sum))| {
                 let k_i = kappa[i];
-                let mut dv = b_grad[i] * k_i;
+                let mut dv = b_grad[i] * (k_i + kappa_w[i]);
                 for p in pairs_of(blocks, i) {
                     dv += p.grad * (k_i + kappa[p.j as usize]);
                 }
@@ -523,6 +578,9 @@ impl Dfsph {
                 };
                 *k_prev = 0.0;
             });
+        // The warm start carries the liquid's pressure only; the walls' push is
+        // recomputed by the first iteration.
+        self.kappa_wall.iter_mut().for_each(|k| *k = 0.0);
         self.velocity_pass(particles, velocity_scale, density);
     }
 
@@ -738,16 +796,21 @@ impl Dfsph {
     /// from now: densities and factors for the current positions (`search` updated with
     /// them), then DFSPH's two solves or the Tait step, then the guard. The step is
     /// `fixed_dt_s` or the solver's CFL step, shortened to land on `remaining_s` in whole
-    /// steps. Returns (Δt, whether it is the last step, what the step did).
-    pub fn step(
+    /// steps. `guard_for(Δt)` gives the guard once the step's length is known (walls
+    /// that move are guarded where they are at the step's end). Returns (Δt, whether it
+    /// is the last step, what the step did).
+    pub fn step<G>(
         &mut self,
         particles: &mut Particles,
         search: &NeighborSearch,
-        boundary: &AkinciBoundary,
+        boundary: &impl FluidBoundary,
         fixed_dt_s: Option<f64>,
         remaining_s: f64,
-        guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
-    ) -> (f64, bool, DfsphStepReport) {
+        guard_for: impl FnOnce(f64) -> G,
+    ) -> (f64, bool, DfsphStepReport)
+    where
+        G: Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+    {
         self.compute_density_and_factor(particles, search, boundary);
         match self.params.pressure_solver {
             PressureSolver::Dfsph => {
@@ -761,7 +824,7 @@ impl Dfsph {
                 let (dt, last) = land_on(stable, remaining_s);
                 self.last_dt_s = Some(dt);
                 let (density_iterations, density_error, guard_corrections) =
-                    self.advance(particles, dt as Real, guard);
+                    self.advance(particles, dt as Real, guard_for(dt));
                 let report = DfsphStepReport {
                     divergence_iterations,
                     density_iterations,
@@ -784,7 +847,7 @@ impl Dfsph {
                 });
                 let (dt, last) = land_on(stable, remaining_s);
                 let (density_error, guard_corrections) =
-                    self.advance_tait(particles, dt as Real, &eos, guard);
+                    self.advance_tait(particles, dt as Real, &eos, guard_for(dt));
                 let report = DfsphStepReport {
                     density_error,
                     guard_corrections,

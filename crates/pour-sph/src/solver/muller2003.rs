@@ -11,6 +11,7 @@
 //! Both passes are gather loops: each particle writes only its own slots.
 
 use crate::boundary::PenaltyBoundary;
+use crate::solid::{Solid, SolidState};
 use crate::kernel::Muller2003Kernels;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
@@ -67,12 +68,15 @@ impl Muller2003 {
     }
 
     /// Accelerations of all particles from pressure, viscosity, surface tension, gravity
-    /// and the walls. Needs current densities and pressures.
+    /// and the walls (`boundary` lining `solids`, at `states`). Needs current densities
+    /// and pressures.
     pub fn compute_accelerations(
         &self,
         particles: &mut Particles,
         search: &NeighborSearch,
         boundary: &PenaltyBoundary,
+        solids: &[Solid],
+        states: &[SolidState],
     ) {
         let k = &self.kernels;
         let prm = &self.params;
@@ -94,6 +98,8 @@ impl Muller2003 {
             params: prm,
             search,
             boundary,
+            solids,
+            states,
             position,
             velocity,
             density,
@@ -128,6 +134,8 @@ struct ForcePass<'a> {
     params: &'a PaperParams,
     search: &'a NeighborSearch,
     boundary: &'a PenaltyBoundary,
+    solids: &'a [Solid],
+    states: &'a [SolidState],
     position: &'a [Vec3],
     velocity: &'a [Vec3],
     density: &'a [Real],
@@ -178,7 +186,7 @@ impl ForcePass<'_> {
                     force -= n * (prm.surface_tension_n_m * laplacian / n_len);
                 }
                 *n_out = n;
-                *acc = force / rho_i + gravity + self.boundary.acceleration(x_i, v_i);
+                *acc = force / rho_i + gravity + self.boundary.acceleration(self.solids, self.states, x_i, v_i);
             });
     }
 }

@@ -70,10 +70,10 @@ pub struct FillReport {
     pub vessels: Vec<FillResult>,
 }
 
-/// Runs every built-in scene.
+/// Runs every built-in scene of the paper, and the mesh cup ([`MESH_CUP`]).
 pub fn run(config: &FillConfig) -> Result<FillReport> {
     let mut vessels = Vec::new();
-    for (name, _) in crate::scene::BUILT_IN {
+    for name in crate::scene::PAPER_SCENES.into_iter().chain([MESH_CUP]) {
         vessels.push(run_one(name, config)?);
     }
     Ok(FillReport {
@@ -82,7 +82,34 @@ pub fn run(config: &FillConfig) -> Result<FillReport> {
     })
 }
 
-/// Runs one built-in scene.
+/// The name of the mesh case: the built-in cup mesh at four times its size (36 cm
+/// across, so that the presets' 2 cm particles are 18 across), a stream poured in.
+pub const MESH_CUP: &str = "mesh-cup";
+
+/// The mesh case's scene.
+fn mesh_cup_scene(overrides: &Overrides) -> Result<Scene> {
+    let text = r#"
+name = "mesh-cup"
+description = "A stream poured into a cup given as a triangle mesh"
+duration_s = 5.0
+[liquid]
+preset = "water"
+[[solid]]
+name = "cup"
+shape = "mesh"
+file = "meshes/cup.obj"
+scale = 4.0
+[[source]]
+kind = "stream"
+position_m = [0.04, 0.0, 0.62]
+speed_m_s = 1.5
+radius_m = 0.05
+count = 2000
+"#;
+    Scene::from_toml_in(text, "<fill validation: mesh cup>", None, overrides)
+}
+
+/// Runs one built-in scene (or [`MESH_CUP`]).
 pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
     let overrides = Overrides {
         particles: Some(config.particles),
@@ -90,28 +117,41 @@ pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
         preset: Some(config.preset),
         ..Default::default()
     };
-    let scene = Scene::built_in(name, &overrides)?;
-    let vessel = scene.vessel;
+    let scene = if name == MESH_CUP {
+        mesh_cup_scene(&overrides)?
+    } else {
+        Scene::built_in(name, &overrides)?
+    };
     let model = scene.liquid.params;
     let started = std::time::Instant::now();
     let mut sim = Simulation::new(scene)?;
     sim.advance_to(config.duration_s)?;
     sim.refresh_density()?;
     let wall_time_s = started.elapsed().as_secs_f64();
+    // The container: the first solid that holds liquid, measured in its own frame.
+    let k = sim
+        .solids()
+        .iter()
+        .position(|s| s.container)
+        .ok_or_else(|| crate::Error::invalid(name, "solid", "the fill check needs a container"))?;
+    let (vessel, state) = (&sim.solids()[k], sim.solid_states()[k]);
+    let inner_half = match &vessel.shape {
+        crate::solid::Shape::Vessel(v) => v.shape.inner_half_extent(),
+        _ => vessel.shape.local_bounds().map_or(0.0, |b| 0.5 * b.size().x.min(b.size().y)),
+    };
     let p = sim.particles();
     let s = model.rest_spacing_m();
     let rho0 = model.rest_density_kg_m3() as f64;
     let held: Vec<usize> = (0..p.len())
-        .filter(|&i| vessel.holds(p.position[i]))
+        .filter(|&i| vessel.holds(&state, p.position[i]))
         .collect();
     let volume = held.len() as f64 * p.mass_kg as f64 / rho0;
     let bin = 2.0 * s;
     let mut tops: BTreeMap<(i64, i64), Real> = BTreeMap::new();
-    let reach = 0.6 * vessel.shape.inner_half_extent();
+    let reach = 0.6 * inner_half;
     for &i in &held {
-        let x = p.position[i];
-        let off = x - vessel.position_m;
-        if off.x.abs() > reach || off.y.abs() > reach {
+        let x = state.pose.to_local(p.position[i]);
+        if x.x.abs() > reach || x.y.abs() > reach {
             continue;
         }
         let key = ((x.x / bin).floor() as i64, (x.y / bin).floor() as i64);
@@ -150,7 +190,11 @@ pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
         },
         mean_compression: rho_mean / rho0 - 1.0,
         final_specific_kinetic_energy_j_per_kg: p.kinetic_energy() / mass,
-        particles_in_wall: p.position.iter().filter(|&&x| vessel.in_wall(x)).count(),
+        particles_in_wall: p
+            .position
+            .iter()
+            .filter(|&&x| sim.solid_distance(x) < 0.0)
+            .count(),
         wall_time_s,
     })
 }

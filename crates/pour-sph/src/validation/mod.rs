@@ -3,7 +3,8 @@
 //!
 //! - [`dam_break`]: the collapse of a water column against Martin & Moyce 1952;
 //! - [`hydrostatic`]: a tank at rest: pressure against depth, density error, settling;
-//! - [`fill`]: a known volume in each vessel: resting fill height against the geometry.
+//! - [`fill`]: a known volume in each vessel: resting fill height against the geometry;
+//! - [`tilt`]: a cup of water tilted and held: the volume it keeps against the geometry.
 //!
 //! [`tank`] is the box tank the first two use.
 
@@ -11,6 +12,7 @@ pub mod dam_break;
 pub mod fill;
 pub mod hydrostatic;
 pub mod tank;
+pub mod tilt;
 
 use serde::{Deserialize, Serialize};
 

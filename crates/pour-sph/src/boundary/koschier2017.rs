@@ -1,0 +1,418 @@
+//! Density maps of Koschier & Bender 2017, "Density maps for improved SPH boundary
+//! handling" (SCA 2017): the boundary's share of a liquid particle's density as a field
+//! precomputed in the solid's own frame,
+//!
+//!   ρ̂_B(x) = ∫ γ(y) W(x − y) dy,   ρ̂_i = Σ_j V W_ij + ρ̂_B(x_i),
+//!
+//! with γ = 1 in the material and 0 outside. Its gradient ∇ρ̂_B takes the place of
+//! Σ_b V_b ∇W_ib of boundary particles in DFSPH's factor, its pressure term and its
+//! density rate, where the wall's own velocity enters as (v_i − v_B)·∇ρ̂_B. A moving
+//! solid carries its map: the particle is taken into the solid's frame, so any shape
+//! in any pose costs one interpolation per solid within reach.
+//!
+//! How we compute it (ours, not the paper's cubic Lagrange grid): on a grid of spacing
+//! h/4 in the solid's frame, γ is sampled from the material's signed distance φ with a
+//! linear ramp across one cell (the cell's share of material for a flat surface),
+//! γ = clamp(½ − (φ + δ)/Δ, 0, 1); the map and its gradient at each node are the
+//! discrete convolutions Σ_m γ_m W(x_n − x_m) / Σ_m W(x_n − x_m) (and ∇W), normalised
+//! so that a node deep in the material has exactly 1; between nodes both are
+//! interpolated trilinearly. A plane (a floor, a wall of the domain) has the exact
+//! profile P(d) = ∫_{d+δ}^{h} w(u) du of its distance d, with w(u) = 2π ∫_{|u|}^{h}
+//! W(r) r dr the kernel's planar marginal.
+//!
+//! The offset δ (our calibration): the surface the density sees is moved δ into the
+//! material so that the first layer of a cubic lattice of spacing s resting against a
+//! flat wall (its centres s/2 from the wall) has ρ̂ = 1 exactly, as inside the liquid:
+//! 1 − Σ_lattice V W = P(s/2). Particles closer to the wall than s/2 are then
+//! compressed (ρ̂ grows by ≈ 0.3 between s/2 and the surface), so the pressure solve
+//! keeps them off it by itself.
+
+use super::{BoundarySample, FluidBoundary};
+use crate::kernel::CubicSpline;
+use crate::math::{Aabb, Real, Vec3};
+use crate::solid::{Shape, Solid, SolidState};
+use rayon::prelude::*;
+
+/// Sub-intervals per support radius of the plane profile's table.
+const PROFILE_STEPS: usize = 512;
+
+/// The boundary's density share ρ̂_B and its gradient at a point (local frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MapSample {
+    /// ρ̂_B (dimensionless: density over ρ0).
+    pub density_hat: Real,
+    /// ∇ρ̂_B (1/m).
+    pub gradient: Vec3,
+}
+
+/// ρ̂_B of a half-space against the signed distance d (m): a table over [−h, h].
+#[derive(Clone, Debug)]
+pub struct PlaneProfile {
+    h: Real,
+    /// (P, dP/dd) at d = −h + k·2h/steps.
+    table: Vec<(Real, Real)>,
+}
+
+impl PlaneProfile {
+    /// The profile of the kernel `kernel` for a surface moved `offset` (m) into the
+    /// material.
+    pub fn new(kernel: &CubicSpline, offset: Real) -> Self {
+        let h = kernel.h as f64;
+        // w(u) = 2π ∫_{|u|}^{h} W(r) r dr, by the midpoint rule on a fine grid.
+        let fine = 4 * PROFILE_STEPS;
+        let marginal = |u: f64| -> f64 {
+            let a = u.abs();
+            if a >= h {
+                return 0.0;
+            }
+            let dr = (h - a) / fine as f64;
+            (0..fine)
+                .map(|k| {
+                    let r = a + (k as f64 + 0.5) * dr;
+                    kernel.value(r as Real) as f64 * r * dr
+                })
+                .sum::<f64>()
+                * std::f64::consts::TAU
+        };
+        // P(d) = ∫_{d+δ}^{h} w(u) du: the half-space's share at distance d + δ.
+        let steps = 2 * PROFILE_STEPS;
+        let dd = 2.0 * h / steps as f64;
+        let delta = offset as f64;
+        let value = |d: f64| plane_share(kernel, (d + delta) as Real) as f64;
+        let table = (0..=steps)
+            .into_par_iter()
+            .map(|k| {
+                let d = -h + k as f64 * dd;
+                (value(d) as Real, -marginal(d + delta) as Real)
+            })
+            .collect();
+        Self {
+            h: kernel.h,
+            table,
+        }
+    }
+
+    /// (P(d), dP/dd) at signed distance `d` (m), linear between table entries; 1 and 0
+    /// beyond the ends.
+    #[inline]
+    pub fn at(&self, d: Real) -> (Real, Real) {
+        let steps = self.table.len() - 1;
+        let f = (d + self.h) / (2.0 * self.h) * steps as Real;
+        if f <= 0.0 {
+            return (self.table[0].0, self.table[0].1);
+        }
+        if f >= steps as Real {
+            return (0.0, 0.0);
+        }
+        let k = f as usize;
+        let t = f - k as Real;
+        let (a, b) = (self.table[k], self.table[k + 1]);
+        (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
+    }
+}
+
+/// The offset δ (m) for which the first layer of a cubic lattice of spacing `s` against
+/// a flat wall has ρ̂ = 1 (module docs), by bisection.
+pub fn wall_offset(kernel: &CubicSpline, s: Real) -> Real {
+    let reach = (kernel.h / s).ceil() as i32 + 1;
+    let v = (s * s * s) as f64;
+    let x0 = Vec3::new(0.0, 0.0, 0.5 * s);
+    let mut fluid = 0.0f64;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            for l in 0..=reach {
+                let x = Vec3::new(i as Real, j as Real, l as Real + 0.5) * s;
+                fluid += v * kernel.value((x0 - x).length()) as f64;
+            }
+        }
+    }
+    let target = (1.0 - fluid).max(0.0) as Real;
+    let (mut lo, mut hi) = (-0.5 * s, kernel.h);
+    // P(s/2) falls as δ grows: coarse profiles are enough for the bisection.
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        let p = plane_share(kernel, 0.5 * s + mid);
+        if p > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// ∫_{u0}^{h} w(u) du: the share of a half-space whose surface is `u0` (m) away.
+fn plane_share(kernel: &CubicSpline, u0: Real) -> Real {
+    let h = kernel.h as f64;
+    let u0 = (u0 as f64).max(-h);
+    // In spherical shells: the cap of each shell beyond the plane.
+    let n = 2000;
+    let dr = h / n as f64;
+    let mut sum = 0.0;
+    for k in 0..n {
+        let r = (k as f64 + 0.5) * dr;
+        // Fraction of the sphere of radius r beyond the plane at distance u0.
+        let frac = if u0 >= r {
+            0.0
+        } else if u0 <= -r {
+            1.0
+        } else {
+            0.5 * (1.0 - u0 / r)
+        };
+        sum += frac * 4.0 * std::f64::consts::PI * r * r * kernel.value(r as Real) as f64 * dr;
+    }
+    sum as Real
+}
+
+/// A density map on a grid in a solid's frame.
+#[derive(Clone, Debug)]
+pub struct GridMap {
+    origin: Vec3,
+    inv_cell: Real,
+    dims: [usize; 3],
+    /// (ρ̂_B, ∇ρ̂_B) per node, x fastest.
+    nodes: Vec<[Real; 4]>,
+    bounds: Aabb,
+}
+
+impl GridMap {
+    /// The map of `shape` (bounded) for `kernel`, its surface moved `offset` (m) in.
+    pub fn new(shape: &Shape, bounds: Aabb, kernel: &CubicSpline, offset: Real) -> Self {
+        let h = kernel.h;
+        let cell = 0.25 * h;
+        let reach = 4i32;
+        let b = bounds.padded(h + 2.0 * cell);
+        let size = b.size();
+        let dims = [0, 1, 2].map(|a| (size[a] / cell).ceil() as usize + 1);
+        let [nx, ny, nz] = dims;
+        let node = |i: usize, j: usize, k: usize| {
+            b.min + Vec3::new(i as Real, j as Real, k as Real) * cell
+        };
+        // Material distance and share at every node.
+        let phi: Vec<Real> = (0..nx * ny * nz)
+            .into_par_iter()
+            .map(|n| {
+                let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
+                shape.material_sdf(node(i, j, k))
+            })
+            .collect();
+        let gamma: Vec<Real> = phi
+            .par_iter()
+            .map(|&p| (0.5 - (p + offset) / cell).clamp(0.0, 1.0))
+            .collect();
+        // The stencil: offsets within the support, with W and ∇W (of x_n − x_m).
+        let mut stencil = Vec::new();
+        let mut full = 0.0f64;
+        for dk in -reach..=reach {
+            for dj in -reach..=reach {
+                for di in -reach..=reach {
+                    let r = Vec3::new(di as Real, dj as Real, dk as Real) * cell;
+                    let len = r.length();
+                    let w = kernel.value(len);
+                    if w > 0.0 {
+                        full += w as f64;
+                        // r is x_m − x_n: the gradient at x_n is ∇W(x_n − x_m).
+                        stencil.push((di, dj, dk, w, kernel.gradient(-r, len)));
+                    }
+                }
+            }
+        }
+        let norm = (1.0 / full) as Real;
+        let band = h + 2.0 * cell;
+        let nodes: Vec<[Real; 4]> = (0..nx * ny * nz)
+            .into_par_iter()
+            .map(|n| {
+                let p = phi[n];
+                if p > band {
+                    return [0.0; 4];
+                }
+                if p < -band {
+                    return [1.0, 0.0, 0.0, 0.0];
+                }
+                let (i, j, k) = ((n % nx) as i32, ((n / nx) % ny) as i32, (n / (nx * ny)) as i32);
+                let (mut v, mut g) = (0.0, Vec3::ZERO);
+                for &(di, dj, dk, w, grad) in &stencil {
+                    let (a, b2, c) = (i + di, j + dj, k + dk);
+                    // Outside the grid is beyond the band: no material.
+                    if a < 0 || b2 < 0 || c < 0 {
+                        continue;
+                    }
+                    let (a, b2, c) = (a as usize, b2 as usize, c as usize);
+                    if a >= nx || b2 >= ny || c >= nz {
+                        continue;
+                    }
+                    let s = gamma[a + nx * (b2 + ny * c)];
+                    if s > 0.0 {
+                        v += s * w;
+                        g += grad * s;
+                    }
+                }
+                let g = g * norm;
+                [v * norm, g.x, g.y, g.z]
+            })
+            .collect();
+        Self {
+            origin: b.min,
+            inv_cell: 1.0 / cell,
+            dims,
+            nodes,
+            bounds: b,
+        }
+    }
+
+    /// Number of grid nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The map at local point `p`, trilinear; zero outside the grid.
+    #[inline]
+    pub fn at(&self, p: Vec3) -> MapSample {
+        if !self.bounds.contains(p) {
+            return MapSample::default();
+        }
+        let f = (p - self.origin) * self.inv_cell;
+        let [nx, ny, nz] = self.dims;
+        let i = (f.x as usize).min(nx - 2);
+        let j = (f.y as usize).min(ny - 2);
+        let k = (f.z as usize).min(nz - 2);
+        let t = f - Vec3::new(i as Real, j as Real, k as Real);
+        let mut out = [0.0; 4];
+        for (dk, wz) in [(0, 1.0 - t.z), (1, t.z)] {
+            for (dj, wy) in [(0, 1.0 - t.y), (1, t.y)] {
+                let row = nx * (j + dj + ny * (k + dk));
+                let w = wz * wy;
+                let (a, b) = (self.nodes[row + i], self.nodes[row + i + 1]);
+                for c in 0..4 {
+                    out[c] += w * (a[c] * (1.0 - t.x) + b[c] * t.x);
+                }
+            }
+        }
+        MapSample {
+            density_hat: out[0],
+            gradient: Vec3::new(out[1], out[2], out[3]),
+        }
+    }
+}
+
+/// A solid's density map: a plane's exact profile or a grid.
+#[derive(Clone, Debug)]
+pub enum DensityMap {
+    /// A half-space z < 0 (local).
+    Plane(PlaneProfile),
+    /// A bounded shape.
+    Grid(GridMap),
+}
+
+impl DensityMap {
+    /// ρ̂_B and its gradient at local point `p`.
+    #[inline]
+    pub fn at(&self, p: Vec3) -> MapSample {
+        match self {
+            DensityMap::Plane(profile) => {
+                let (value, slope) = profile.at(p.z);
+                MapSample {
+                    density_hat: value,
+                    gradient: Vec3::new(0.0, 0.0, slope),
+                }
+            }
+            DensityMap::Grid(grid) => grid.at(p),
+        }
+    }
+}
+
+/// Every solid's density map, posed: the boundary of the DFSPH presets.
+#[derive(Clone, Debug)]
+pub struct DensityMaps {
+    maps: Vec<DensityMap>,
+    states: Vec<SolidState>,
+    contact_share: Real,
+}
+
+impl DensityMaps {
+    /// The maps of `solids` for `kernel` and rest spacing `spacing` (m), posed at
+    /// `states`.
+    pub fn new(solids: &[Solid], states: &[SolidState], kernel: &CubicSpline, spacing: Real) -> Self {
+        let offset = wall_offset(kernel, spacing);
+        let maps = solids
+            .iter()
+            .map(|s| match s.shape.local_bounds() {
+                None => DensityMap::Plane(PlaneProfile::new(kernel, offset)),
+                Some(bounds) => DensityMap::Grid(GridMap::new(&s.shape, bounds, kernel, offset)),
+            })
+            .collect();
+        Self {
+            maps,
+            states: states.to_vec(),
+            contact_share: PlaneProfile::new(kernel, offset).at(0.5 * spacing).0,
+        }
+    }
+
+    /// Poses the maps (one state per solid, in the solids' order).
+    pub fn set_states(&mut self, states: &[SolidState]) {
+        self.states.clear();
+        self.states.extend_from_slice(states);
+    }
+
+    /// Number of grid nodes over all maps (memory: 16 bytes each).
+    pub fn node_count(&self) -> usize {
+        self.maps
+            .iter()
+            .map(|m| match m {
+                DensityMap::Plane(_) => 0,
+                DensityMap::Grid(g) => g.node_count(),
+            })
+            .sum()
+    }
+}
+
+impl FluidBoundary for DensityMaps {
+    fn rest_contact_share(&self) -> Real {
+        self.contact_share
+    }
+
+    #[inline]
+    fn sample(&self, x: Vec3) -> BoundarySample {
+        let mut out = BoundarySample::default();
+        for (map, state) in self.maps.iter().zip(&self.states) {
+            let pose = &state.pose;
+            let s = map.at(pose.to_local(x));
+            if s.density_hat <= 0.0 && s.gradient == Vec3::ZERO {
+                continue;
+            }
+            let gradient = pose.rotate(s.gradient);
+            out.density_hat += s.density_hat;
+            out.gradient += gradient;
+            if !state.velocity.is_zero() {
+                out.flux_per_s += state.velocity.at(pose, x).dot(gradient);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn probe_numbers() {
+        let s = 0.02;
+        let k = CubicSpline::new(2.0 * s);
+        let d = wall_offset(&k, s);
+        let p = PlaneProfile::new(&k, d);
+        eprintln!("offset {d}  P(-s/2) {:?} P(0) {:?} P(s/4) {:?} P(s/2) {:?} P(s) {:?}", p.at(-0.5*s), p.at(0.0), p.at(0.25*s), p.at(0.5*s), p.at(s));
+        let v = crate::vessel::Vessel { shape: crate::vessel::VesselShape::Cube { width_m: 0.4, height_m: 0.3 }, position_m: Vec3::ZERO, wall_thickness_m: 0.03 };
+        let shape = Shape::Vessel(v);
+        let g = GridMap::new(&shape, v.bounds(), &k, d);
+        let c = Vec3::new(0.0, -0.2, 0.03);
+        for (a, b) in [(0.0, 0.0), (0.5, 0.5), (0.5, 1.5), (1.5, 0.5), (0.25, 0.25)] {
+            let x = c + Vec3::new(0.0, a * s, b * s);
+            eprintln!("corner +{a}s,+{b}s: {:?} sdf {}", g.at(x), shape.material_sdf(x));
+        }
+        for z in [0.0, 0.25, 0.5, 1.0] {
+            let x = Vec3::new(0.0, 0.0, 0.03 + z * s);
+            eprintln!("grid at {z}s above floor: {:?}", g.at(x));
+        }
+    }
+}

@@ -1,0 +1,193 @@
+//! Solids that move: containers carry their liquid, no particle is ever inside a solid's
+//! material (recomputed from the motions, not from the simulation's own state), mass is
+//! conserved, the read-outs add up, and results do not depend on the thread count.
+
+use pour_sph::math::Vec3;
+use pour_sph::scene::{Overrides, Scene};
+use pour_sph::simulation::Simulation;
+
+/// Two cups of the built-in mesh; `source` filled with `ml` and moved by `motion`.
+fn two_cups(spacing: f32, ml: f64, duration: f64, motion: &str) -> Scene {
+    let text = format!(
+        r#"
+name = "cups"
+duration_s = {duration}
+fps = 10
+[liquid]
+preset = "water"
+[liquid.params]
+particle_spacing_m = {spacing}
+[[solid]]
+name = "target"
+shape = "mesh"
+file = "meshes/cup.obj"
+[[solid]]
+name = "source"
+shape = "mesh"
+file = "meshes/cup.obj"
+{motion}
+[[source]]
+kind = "fill"
+solid = "source"
+volume_ml = {ml}
+[domain]
+half_width_m = 0.3
+height_m = 0.4
+"#
+    );
+    Scene::from_toml_in(&text, "<test>", None, &Overrides::default()).expect("valid scene")
+}
+
+/// The cup-to-cup motion, shortened: lift, carry, tilt to 100°.
+const POUR: &str = r#"
+[solid.motion]
+kind = "keyframes"
+keys = [
+    { time_s = 0.0, position_m = [-0.16, 0.0, 0.0], euler_deg = [0.0, 0.0, 0.0] },
+    { time_s = 0.5, position_m = [-0.14, 0.0, 0.15], euler_deg = [0.0, 30.0, 0.0] },
+    { time_s = 1.0, position_m = [-0.126, 0.0, 0.212], euler_deg = [0.0, 100.0, 0.0] },
+]
+"#;
+
+#[test]
+fn a_pour_keeps_every_particle_out_of_every_solid_and_the_read_outs_add_up() {
+    let scene = two_cups(0.006, 200.0, 1.6, POUR);
+    let solids = scene.build_solids().unwrap();
+    let mut sim = Simulation::new(scene.clone()).unwrap();
+    let n0 = sim.particles().len();
+    let mass0 = sim.particles().total_mass();
+    assert!(n0 > 500, "{n0} particles");
+    let mut worst = f32::INFINITY;
+    let mut moved_into_target = 0;
+    for frame in 0..=16 {
+        let t = frame as f64 * 0.1;
+        sim.advance_to(t).unwrap();
+        // The solids where their motions put them at t, recomputed here.
+        let states: Vec<_> = solids.iter().map(|s| s.state_at(t)).collect();
+        for &x in &sim.particles().position {
+            let d = pour_sph::simulation::solid_distance(&solids, &states, x);
+            worst = worst.min(d);
+        }
+        let r = sim.readout();
+        assert_eq!(sim.particles().len(), n0, "particles lost at t = {t}");
+        assert!((sim.particles().total_mass() - mass0).abs() < 1e-9 * mass0);
+        let held: usize = r.containers.iter().map(|c| c.held_particles).sum();
+        assert_eq!(
+            held + r.airborne_particles + r.spilled_particles,
+            r.total_particles,
+            "t = {t}"
+        );
+        let m3: f64 = r.containers.iter().map(|c| c.held_m3).sum();
+        assert!((m3 + r.airborne_m3 + r.spilled_m3 - r.total_m3).abs() < 1e-12);
+        moved_into_target = r.containers[0].held_particles;
+    }
+    assert!(
+        worst > -1e-5,
+        "a particle is {worst} m inside a solid's material"
+    );
+    assert!(
+        moved_into_target > n0 / 10,
+        "only {moved_into_target} of {n0} particles reached the target cup"
+    );
+    // The walls held the liquid by themselves: the guard is a safety net.
+    let share = sim.stats().guard_corrections as f64 / (sim.stats().steps as f64 * n0 as f64);
+    assert!(share < 1e-3, "the guard acted on {share} of particle-steps");
+}
+
+#[test]
+fn a_moving_cup_carries_its_liquid() {
+    let carry = r#"
+[solid.motion]
+kind = "keyframes"
+keys = [
+    { time_s = 0.0, position_m = [-0.16, 0.0, 0.0] },
+    { time_s = 1.0, position_m = [-0.16, 0.12, 0.05] },
+]
+"#;
+    let scene = two_cups(0.006, 200.0, 1.5, carry);
+    let mut sim = Simulation::new(scene).unwrap();
+    let mean_y = |sim: &Simulation| {
+        let p = &sim.particles().position;
+        p.iter().map(|x| x.y as f64).sum::<f64>() / p.len() as f64
+    };
+    let y0 = mean_y(&sim);
+    sim.advance_to(1.5).unwrap();
+    let r = sim.readout();
+    let held = r.containers[1].held_particles;
+    assert_eq!(r.containers[1].name, "source");
+    assert!(
+        held as f64 >= 0.98 * r.total_particles as f64,
+        "the cup kept {held} of {}",
+        r.total_particles
+    );
+    let dy = mean_y(&sim) - y0;
+    assert!((dy - 0.12).abs() < 0.01, "the liquid moved {dy} m, the cup 0.12 m");
+}
+
+#[test]
+fn the_same_bytes_for_one_and_two_threads_with_moving_solids() {
+    let run = |threads: usize| {
+        let scene = two_cups(0.008, 150.0, 0.6, POUR);
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut sim = Simulation::new(scene).unwrap();
+                sim.advance_to(0.6).unwrap();
+                sim.particles()
+                    .position
+                    .iter()
+                    .flat_map(|x| x.to_array().map(f32::to_bits))
+                    .collect::<Vec<u32>>()
+            })
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn a_fill_source_puts_the_volume_at_rest_in_the_cavity() {
+    let scene = two_cups(0.006, 200.0, 0.1, "");
+    let sim = Simulation::new(scene).unwrap();
+    let p = sim.particles();
+    let s = 0.006f64;
+    // 200 mL at rest spacing, to within one particle.
+    let volume = p.len() as f64 * s.powi(3);
+    assert!((volume - 200e-6).abs() <= s.powi(3), "{volume} m³");
+    assert!(p.velocity.iter().all(|v| *v == Vec3::ZERO));
+    let r = sim.readout();
+    assert_eq!(r.containers[1].held_particles, p.len());
+    // The fill height read out is the geometry's for that volume.
+    assert!(r.containers[1].fill_height_m > 0.0);
+}
+
+#[test]
+fn a_mesh_that_is_not_closed_is_refused_with_the_file_and_an_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    // A cube with its top missing (10 triangles).
+    let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+               f 1 3 2\nf 1 4 3\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+    let mesh = dir.path().join("open.obj");
+    std::fs::write(&mesh, obj).unwrap();
+    let text = r#"
+[liquid]
+preset = "water"
+[[solid]]
+name = "box"
+shape = "mesh"
+file = "open.obj"
+scale = 0.5
+[[source]]
+kind = "block"
+center_m = [0.25, 0.25, 0.8]
+count = 8
+"#;
+    let scene_path = dir.path().join("scene.toml");
+    std::fs::write(&scene_path, text).unwrap();
+    let e = Scene::from_file(&scene_path, &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("open.obj"), "{e}");
+    assert!(e.contains("solid[0].file"), "{e}");
+    assert!(e.contains("edge"), "{e}");
+}
