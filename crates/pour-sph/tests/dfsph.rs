@@ -51,7 +51,7 @@ fn every_built_in_scene_runs_with_water() {
         );
         assert_eq!(s.density_solves_at_limit, 0, "{name}: {s:?}");
         let summary = RunSummary::of(&mut sim, 1, 0.0);
-        assert!(summary.boundary_particle_count > 1000, "{name}");
+        assert!(summary.density_map_nodes > 1000, "{name}");
         assert!(summary.density_iterations_mean >= 2.0, "{name}");
         assert_eq!(summary.particles_in_wall, 0, "{name}");
         let json = serde_json::to_string(&summary).unwrap();
@@ -80,7 +80,7 @@ fn every_built_in_scene_runs_with_the_tait_equation() {
         );
         let summary = RunSummary::of(&mut sim, 1, 0.0);
         assert_eq!(summary.particles_in_wall, 0, "{name}");
-        assert!(summary.boundary_particle_count > 1000, "{name}");
+        assert!(summary.density_map_nodes > 1000, "{name}");
     }
 }
 

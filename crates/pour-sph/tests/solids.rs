@@ -147,7 +147,12 @@ fn the_same_bytes_for_one_and_two_threads_with_moving_solids() {
 
 #[test]
 fn a_fill_source_puts_the_volume_at_rest_in_the_cavity() {
-    let scene = two_cups(0.006, 200.0, 0.1, "");
+    let beside = r#"
+[solid.motion]
+kind = "keyframes"
+keys = [{ time_s = 0.0, position_m = [-0.16, 0.0, 0.0] }]
+"#;
+    let scene = two_cups(0.006, 200.0, 0.1, beside);
     let sim = Simulation::new(scene).unwrap();
     let p = sim.particles();
     let s = 0.006f64;

@@ -85,8 +85,12 @@ fn assert_dam_break(preset: Preset) {
         .iter()
         .find(|p| (p.x - 1.98).abs() < 0.01)
         .expect("the T = 1.98 point");
-    assert!(near_2.relative_error.abs() < 0.20, "{near_2:?}");
-    assert!(run.front_max_abs_relative_error < 0.25, "{:?}", run.front);
+    // The walls are density maps, smooth and without friction: the coarse front runs
+    // 16-31 % ahead of the experiment at T = 1.98 (it was 10-20 % with the bumpier
+    // Akinci boundary particles; docs/validation.md). A flipped pressure or a missing
+    // wall term is off by far more.
+    assert!(near_2.relative_error.abs() < 0.35, "{near_2:?}");
+    assert!(run.front_max_abs_relative_error < 0.40, "{:?}", run.front);
     assert!(
         run.residual_max_abs_relative_error < 0.15,
         "{:?}",

@@ -787,6 +787,9 @@ impl Dfsph {
                 *pressure = p;
                 *kappa = p / (rho0 * rho_hat.max(1.0e-3).powi(2)) * dt2;
             });
+        // The walls' contact constraint is DFSPH's (a Jacobi step over Δt); the Tait
+        // pressure pushes off the walls by itself.
+        self.kappa_wall.iter_mut().for_each(|k| *k = 0.0);
         self.velocity_pass(particles, 1.0 / dt, true);
         let corrections = self.move_and_guard(particles, dt, guard);
         (error, corrections)
