@@ -1,0 +1,187 @@
+"""pour: SPH simulation of liquid poured into vessels, from Python.
+
+`Scene` loads and edits scenes, `Simulation` runs one and reads its particles as numpy
+arrays, writes frame files and pictures, and gives the read-outs (volume held, spilled,
+in the air). Errors are `PourError` (`SceneError`, `SimulationError`), `OSError` and
+`ValueError`.
+"""
+
+import os
+import pathlib
+from typing import List, Optional, Sequence, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Path = Union[str, "os.PathLike[str]"]
+
+class PourError(Exception):
+    """Base class of the errors of `pour` (besides `OSError` for files and `ValueError`
+    for bad arguments)."""
+
+class SceneError(PourError):
+    """A scene is wrong: the message names the file (or `<built-in NAME>`, `<python>`),
+    the field and what is expected."""
+
+class SimulationError(PourError):
+    """The simulation became unstable (non-finite state, impossible speeds, liquid
+    through the floor): the message says at which step and the likely cause."""
+
+class ContainerReadout(TypedDict):
+    """One container's read-out."""
+
+    name: str
+    held_m3: float
+    held_ml: float
+    fill_height_m: float
+    held_particles: int
+
+class Readout(TypedDict):
+    """The read-outs of one moment; held + airborne + spilled = total."""
+
+    time_s: float
+    containers: List[ContainerReadout]
+    airborne_m3: float
+    airborne_particles: int
+    spilled_m3: float
+    spilled_ml: float
+    spilled_particles: int
+    total_m3: float
+    total_particles: int
+
+class ParticleColumns(TypedDict):
+    """The columns of the frame files, rows in order of creation."""
+
+    position: npt.NDArray[np.float32]
+    velocity: npt.NDArray[np.float32]
+    density: npt.NDArray[np.float32]
+    pressure: npt.NDArray[np.float32]
+    id: npt.NDArray[np.uint32]
+
+class Scene:
+    """A checked scene: what to simulate, with every default filled in.
+
+    Setting `particles`, `preset`, `duration_s` or `fps` applies the override of the
+    same name of `pour run` and checks the scene again at once, raising `SceneError`
+    (and keeping the earlier values) if the result is not valid. A `Simulation` takes a
+    copy: editing a scene afterwards does not change a running simulation.
+    """
+
+    @staticmethod
+    def built_in(name: str) -> "Scene":
+        """The built-in scene `name`; `SceneError` for an unknown name."""
+    @staticmethod
+    def built_in_names() -> List[str]:
+        """The names of the built-in scenes."""
+    @staticmethod
+    def from_file(path: _Path) -> "Scene":
+        """Reads and checks a scene file; `OSError` if unreadable, `SceneError` if invalid."""
+    @staticmethod
+    def from_toml(text: str, file: str = "<python>") -> "Scene":
+        """Parses and checks scene TOML text; `file` names it in error messages."""
+    @property
+    def name(self) -> str:
+        """The scene's short name."""
+    @property
+    def description(self) -> str:
+        """One line on what the scene shows."""
+    @property
+    def particles(self) -> int:
+        """Total particle count of all sources (settable, as `pour run --particles`)."""
+    @particles.setter
+    def particles(self, count: int) -> None: ...
+    @property
+    def preset(self) -> str:
+        """The liquid preset: `paper`, `water`, `wine` or `water-wcsph` (settable)."""
+    @preset.setter
+    def preset(self, name: str) -> None: ...
+    @property
+    def duration_s(self) -> float:
+        """Simulated time of a run (s) (settable, as `pour run --duration`)."""
+    @duration_s.setter
+    def duration_s(self, seconds: float) -> None: ...
+    @property
+    def fps(self) -> float:
+        """Output frames per second of simulated time (settable, as `pour run --fps`)."""
+    @fps.setter
+    def fps(self, fps: float) -> None: ...
+    @property
+    def frame_count(self) -> int:
+        """Frames after the initial one: frame k is at k / fps <= duration_s."""
+    @property
+    def particle_radius_m(self) -> float:
+        """Radius of a liquid particle (m)."""
+    def to_json(self) -> str:
+        """The resolved scene as JSON (as `summary.json` records it; not a scene file)."""
+
+class Simulation:
+    """A running simulation of one scene.
+
+    Particle arrays are copies in the engine's memory order (see `ids`). To reproduce
+    `pour run` exactly, advance frame by frame:
+    `for k in range(1, scene.frame_count + 1): sim.advance_to(k / scene.fps)`.
+    Stepping releases the GIL; a call on the same simulation from another thread
+    meanwhile raises `RuntimeError`.
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        """Sets up `scene` at time zero (densities computed, as frame 0 of `pour run`)."""
+    @property
+    def scene(self) -> Scene:
+        """A copy of the scene this simulation runs."""
+    def step(self, t_end: Optional[float] = None) -> None:
+        """One adaptive step, not past `t_end` (default: a full step, t_end = infinity)."""
+    def advance_to(self, t: float) -> None:
+        """Advances to time `t` (s) exactly, GIL released; `SimulationError` if unstable."""
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+    @property
+    def steps(self) -> int:
+        """Steps taken."""
+    @property
+    def particle_count(self) -> int:
+        """Number of particles present."""
+    @property
+    def sources_done(self) -> bool:
+        """Whether every source has delivered all its particles."""
+    @property
+    def positions(self) -> npt.NDArray[np.float32]:
+        """Positions (m), (n, 3) float32, memory order; a copy."""
+    @property
+    def velocities(self) -> npt.NDArray[np.float32]:
+        """Velocities (m/s), (n, 3) float32, memory order; a copy."""
+    @property
+    def densities(self) -> npt.NDArray[np.float32]:
+        """Densities (kg/m^3), (n,) float32, memory order; a copy."""
+    @property
+    def pressures(self) -> npt.NDArray[np.float32]:
+        """Pressures (Pa), (n,) float32, memory order; a copy."""
+    @property
+    def ids(self) -> npt.NDArray[np.uint32]:
+        """Each row's particle number in order of creation, (n,) uint32."""
+    def positions_by_id(self) -> npt.NDArray[np.float32]:
+        """Positions (m), (n, 3) float32, row k = particle k; a copy."""
+    def particles_by_id(self) -> ParticleColumns:
+        """Every column of the frame files, rows in order of creation; copies."""
+    def readouts(self) -> Readout:
+        """The read-outs now (held, airborne, spilled, total), as `readouts.csv` has them."""
+    # LATER (engine work in progress): kinematic control of the scene's solids,
+    #   def set_pose(self, solid: str, position, quaternion, velocity=None,
+    #                angular_velocity=None) -> None
+    #   def set_tilt(self, solid: str, angle_deg: float, rate_deg_s: float) -> None
+    def write_frame(
+        self,
+        folder: _Path,
+        index: Optional[int] = None,
+        formats: Sequence[str] = ("vtu", "ply"),
+        surface: bool = True,
+    ) -> List[pathlib.Path]:
+        """Writes particles/, surface/ and solids/ files of the current frame as `pour run`
+        names them; returns the paths written."""
+    def render_png(
+        self, path: _Path, width: Optional[int] = None, height: Optional[int] = None
+    ) -> None:
+        """Renders the liquid surface in the vessel to a PNG, as `pour run` renders frames."""

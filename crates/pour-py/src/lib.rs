@@ -1,0 +1,784 @@
+//! # pour-py
+//!
+//! The Python module `pour`: scenes, simulations, particle arrays (numpy), frame files,
+//! pictures and read-outs of the `pour` engine ([`pour_sph`], [`pour_render`]), built
+//! with maturin (`pip install ./crates/pour-py`). The Python-facing documentation is in
+//! the docstrings below and in the type stub `pour.pyi`; the README's "Python" section
+//! has an example and the measured costs.
+//!
+//! Errors come back as Python exceptions carrying the engine's messages:
+//! [`pour_sph::Error::InvalidInput`] and [`pour_sph::Error::Parse`] as `pour.SceneError`,
+//! [`pour_sph::Error::Diverged`] as `pour.SimulationError` (both subclasses of
+//! `pour.PourError`), [`pour_sph::Error::Io`] as `OSError` (with its errno, so a missing
+//! file is a `FileNotFoundError`).
+//!
+//! The simulation steps with the GIL released, so other Python threads run meanwhile.
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2};
+use pour_sph::io::ParticleFrame;
+use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
+use pour_sph::math::{Aabb, Vec3};
+use pour_sph::preset::Preset;
+use pour_sph::scene::{Overrides, Source};
+use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+create_exception!(
+    pour,
+    PourError,
+    PyException,
+    "Base class of the errors of `pour` (besides `OSError` for files and `ValueError` for bad arguments)."
+);
+create_exception!(
+    pour,
+    SceneError,
+    PourError,
+    "A scene is wrong: the message names the file (or `<built-in NAME>`, `<python>`), the field and what is expected."
+);
+create_exception!(
+    pour,
+    SimulationError,
+    PourError,
+    "The simulation became unstable (non-finite state, impossible speeds, liquid through the floor): the message says at which step and the likely cause."
+);
+
+/// The Python exception for an engine error.
+fn engine_error(e: pour_sph::Error) -> PyErr {
+    match e {
+        pour_sph::Error::InvalidInput { .. } | pour_sph::Error::Parse { .. } => {
+            SceneError::new_err(e.to_string())
+        }
+        pour_sph::Error::Diverged { .. } => SimulationError::new_err(e.to_string()),
+        pour_sph::Error::Io { path, error } => os_error(&path, &error),
+    }
+}
+
+/// The Python exception for a renderer error.
+fn render_error(e: pour_render::Error) -> PyErr {
+    match e {
+        pour_render::Error::Io { path, error } => os_error(&path, &error),
+        other => PourError::new_err(other.to_string()),
+    }
+}
+
+/// `OSError(errno, message, path)`: Python picks the subclass from the errno
+/// (`FileNotFoundError`, `PermissionError`, ...).
+fn os_error(path: &Path, error: &std::io::Error) -> PyErr {
+    match error.raw_os_error() {
+        Some(errno) => {
+            // Python prints `[Errno N] MESSAGE: 'PATH'`: the message without Rust's
+            // ` (os error N)`.
+            let text = error.to_string();
+            let suffix = format!(" (os error {errno})");
+            let message = text.strip_suffix(&suffix).unwrap_or(&text).to_string();
+            PyOSError::new_err((errno, message, path.display().to_string()))
+        }
+        None => PyOSError::new_err(format!("{}: {error}", path.display())),
+    }
+}
+
+/// An error about an override or a scene name in Python's words: the engine names them
+/// as `pour run` takes them (`<command line>: field `--duration``), Python code sets
+/// `Scene.duration_s`.
+fn in_python_words(e: pour_sph::Error) -> pour_sph::Error {
+    match e {
+        pour_sph::Error::InvalidInput {
+            file,
+            field,
+            message,
+        } => {
+            let field = match field.as_str() {
+                "--particles" => "particles".to_string(),
+                "--duration" => "duration_s".to_string(),
+                "--fps" => "fps".to_string(),
+                "--preset" => "preset".to_string(),
+                "--neighbors" => "neighbors".to_string(),
+                _ => field,
+            };
+            let file = if file == "<command line>" {
+                "<python>".to_string()
+            } else {
+                file
+            };
+            pour_sph::Error::InvalidInput {
+                file,
+                field,
+                message,
+            }
+        }
+        other => other,
+    }
+}
+
+/// Where a scene's TOML text comes from, kept so that edits re-resolve it.
+#[derive(Clone, Debug)]
+enum Origin {
+    /// A built-in scene by name.
+    BuiltIn(String),
+    /// TOML text; `file` names it in error messages (a path or `<python>`).
+    Toml { text: String, file: String },
+}
+
+/// A checked scene: what to simulate, with every default filled in.
+///
+/// Load one with `Scene.built_in(name)`, `Scene.from_file(path)` or
+/// `Scene.from_toml(text)`. `particles`, `preset`, `duration_s` and `fps` can be set:
+/// each is the override of the same name of `pour run` (`--particles`, `--preset`,
+/// `--duration`, `--fps`) and the scene is checked again at once, raising `SceneError`
+/// (and keeping its earlier values) if the result is not a valid scene. A `Simulation`
+/// takes a copy: editing a scene afterwards does not change a running simulation.
+#[pyclass(module = "pour")]
+#[derive(Clone, Debug)]
+struct Scene {
+    origin: Origin,
+    overrides: Overrides,
+    resolved: pour_sph::scene::Scene,
+}
+
+impl Scene {
+    /// Resolves `origin` with `overrides`.
+    fn resolve(origin: &Origin, overrides: &Overrides) -> pour_sph::Result<pour_sph::scene::Scene> {
+        match origin {
+            Origin::BuiltIn(name) => pour_sph::scene::Scene::built_in(name, overrides),
+            Origin::Toml { text, file } => pour_sph::scene::Scene::from_toml(text, file, overrides),
+        }
+        .map_err(in_python_words)
+    }
+
+    fn new(origin: Origin, overrides: Overrides) -> PyResult<Self> {
+        let resolved = Self::resolve(&origin, &overrides).map_err(engine_error)?;
+        Ok(Self {
+            origin,
+            overrides,
+            resolved,
+        })
+    }
+
+    /// Applies `change` to the overrides and re-resolves; unchanged on error.
+    fn edit(&mut self, change: impl FnOnce(&mut Overrides)) -> PyResult<()> {
+        let mut overrides = self.overrides;
+        change(&mut overrides);
+        self.resolved = Self::resolve(&self.origin, &overrides).map_err(engine_error)?;
+        self.overrides = overrides;
+        Ok(())
+    }
+}
+
+#[pymethods]
+impl Scene {
+    /// The built-in scene `name` (`glass`, `bowl`, `cube`, `trapezoid`; see
+    /// `Scene.built_in_names()`). Raises `SceneError` for an unknown name.
+    #[staticmethod]
+    fn built_in(name: &str) -> PyResult<Self> {
+        Self::new(Origin::BuiltIn(name.to_string()), Overrides::default())
+    }
+
+    /// The names of the built-in scenes.
+    #[staticmethod]
+    fn built_in_names() -> Vec<&'static str> {
+        pour_sph::scene::BUILT_IN.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// Reads and checks the scene file at `path` (a `str` or `os.PathLike`). Raises
+    /// `OSError` if it cannot be read and `SceneError` (with the file, the field and the
+    /// line) if it is not a valid scene.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        // The engine's reader first: its size limit, UTF-8 check and messages.
+        let resolved = pour_sph::scene::Scene::from_file(&path, &Overrides::default())
+            .map_err(engine_error)?;
+        let text = std::fs::read_to_string(&path).map_err(|e| os_error(&path, &e))?;
+        Ok(Self {
+            origin: Origin::Toml {
+                text,
+                file: path.display().to_string(),
+            },
+            overrides: Overrides::default(),
+            resolved,
+        })
+    }
+
+    /// Parses and checks a scene from TOML text (the format of scene files, README
+    /// "Scene files"). `file` names the text in error messages (default `<python>`).
+    /// Raises `SceneError`, e.g. for `Scene.from_toml("duration_s = -1")`.
+    #[staticmethod]
+    #[pyo3(signature = (text, file = "<python>"))]
+    fn from_toml(text: &str, file: &str) -> PyResult<Self> {
+        Self::new(
+            Origin::Toml {
+                text: text.to_string(),
+                file: file.to_string(),
+            },
+            Overrides::default(),
+        )
+    }
+
+    /// The scene's short name (the default output folder of `pour run`).
+    #[getter]
+    fn name(&self) -> &str {
+        &self.resolved.name
+    }
+
+    /// One line on what the scene shows.
+    #[getter]
+    fn description(&self) -> &str {
+        &self.resolved.description
+    }
+
+    /// Total particle count of all sources. Setting it shares the new total among the
+    /// sources in proportion to their counts, as `pour run --particles`.
+    #[getter]
+    fn particles(&self) -> usize {
+        self.resolved.particle_count()
+    }
+
+    #[setter]
+    fn set_particles(&mut self, count: usize) -> PyResult<()> {
+        self.edit(|o| o.particles = Some(count))
+    }
+
+    /// The liquid preset's name: `paper`, `water`, `wine` or `water-wcsph`. Setting it
+    /// replaces the scene's preset (with its defaults), as `pour run --preset`.
+    #[getter]
+    fn preset(&self) -> &'static str {
+        self.resolved.liquid.preset.name()
+    }
+
+    #[setter]
+    fn set_preset(&mut self, name: &str) -> PyResult<()> {
+        let preset = Preset::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+            SceneError::new_err(format!(
+                "<python>: field `preset`: `{name}`: expected one of {}",
+                names.join(", ")
+            ))
+        })?;
+        self.edit(|o| o.preset = Some(preset))
+    }
+
+    /// Simulated time of a run (s), as `pour run --duration`.
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.resolved.duration_s
+    }
+
+    #[setter]
+    fn set_duration_s(&mut self, seconds: f64) -> PyResult<()> {
+        self.edit(|o| o.duration_s = Some(seconds))
+    }
+
+    /// Output frames per second of simulated time, as `pour run --fps`.
+    #[getter]
+    fn fps(&self) -> f64 {
+        self.resolved.fps
+    }
+
+    #[setter]
+    fn set_fps(&mut self, fps: f64) -> PyResult<()> {
+        self.edit(|o| o.fps = Some(fps))
+    }
+
+    /// Number of frames after the initial one: frame k is at k / fps ≤ duration_s.
+    #[getter]
+    fn frame_count(&self) -> usize {
+        self.resolved.frame_count()
+    }
+
+    /// Radius of a liquid particle (m): half the rest spacing.
+    #[getter]
+    fn particle_radius_m(&self) -> f32 {
+        self.resolved.liquid.params.particle_radius_m()
+    }
+
+    /// The resolved scene (every default filled in, overrides applied) as JSON, as a
+    /// run's `summary.json` records it. For reading: it is not a scene file.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(&self.resolved).map_err(|e| PourError::new_err(e.to_string()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scene(name={:?}, preset={:?}, particles={}, duration_s={}, fps={})",
+            self.resolved.name,
+            self.preset(),
+            self.particles(),
+            self.resolved.duration_s,
+            self.resolved.fps
+        )
+    }
+}
+
+/// How long the simulation runs between two looks for Ctrl-C (the GIL is taken back
+/// for each look).
+const SIGNAL_CHECK_EVERY: Duration = Duration::from_millis(50);
+
+/// A running simulation of one scene.
+///
+/// `Simulation(scene)` sets it up at time zero (blocks placed, densities computed, as
+/// frame 0 of `pour run`). `advance_to(t)` and `step()` move it on with the GIL
+/// released. The particle arrays (`positions`, `velocities`, `densities`,
+/// `pressures`, `ids`) are new numpy arrays copied from the engine at each read, in
+/// the engine's memory order (it reorders particles for speed every 16 steps); `ids`
+/// gives each row's particle number in order of creation, and `positions_by_id()` /
+/// `particles_by_id()` give rows in that order, as the frame files have them.
+///
+/// To reproduce `pour run` exactly, advance frame by frame, `for k in range(1,
+/// scene.frame_count + 1): sim.advance_to(k / scene.fps)`: steps are shortened to land
+/// on each target time, so `advance_to(2.0)` in one call takes other steps than
+/// `pour run` takes with its frames in between.
+///
+/// While a call runs with the GIL released, another thread's call on the same
+/// simulation raises `RuntimeError` (already borrowed) instead of waiting.
+#[pyclass(module = "pour")]
+struct Simulation {
+    sim: pour_sph::simulation::Simulation,
+    scene: Scene,
+}
+
+// The engine's simulation moves into the closure that runs with the GIL released (and
+// PyO3 shares a `#[pyclass]` between threads): it must be `Send` and `Sync`. It is:
+// plain vectors and boxed solvers, no `Rc` or `Cell`. Checked here, at compile time.
+const _: () = {
+    const fn send_and_sync<T: Send + Sync>() {}
+    send_and_sync::<pour_sph::simulation::Simulation>();
+};
+
+/// The particles' vectors as an (n, 3) float32 array (copied).
+fn vectors<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f32>> {
+    let flat: Vec<f32> = v.iter().flat_map(|x| x.to_array()).collect();
+    let array = Array2::from_shape_vec((v.len(), 3), flat).expect("n × 3 values");
+    PyArray2::from_owned_array(py, array)
+}
+
+/// `values[slots[k]]` for every k, as a numpy array.
+fn gather<'py, T: numpy::Element + Copy>(
+    py: Python<'py>,
+    values: &[T],
+    slots: &[u32],
+) -> Bound<'py, PyArray1<T>> {
+    PyArray1::from_vec(py, slots.iter().map(|&s| values[s as usize]).collect())
+}
+
+/// The look of the scene's liquid (as `pour run` chooses it).
+fn liquid_look(scene: &pour_sph::scene::Scene) -> pour_render::LiquidLook {
+    match scene.liquid.colour_name.as_str() {
+        "red-wine" => pour_render::LiquidLook::red_wine(),
+        "water" => pour_render::LiquidLook::water(),
+        _ => {
+            let c = scene.liquid.colour_rgb;
+            let srgb = pour_render::shading::linear_to_srgb;
+            pour_render::LiquidLook::from_rgb([srgb(c[0]), srgb(c[1]), srgb(c[2])])
+        }
+    }
+}
+
+/// Where the liquid comes from, for the camera to keep in view (as `pour run`).
+fn pour_box(scene: &pour_sph::scene::Scene) -> Aabb {
+    let mut b = scene.vessel.bounds();
+    for s in &scene.sources {
+        let p = match *s {
+            Source::Block { center_m, .. } => center_m,
+            Source::Stream(spec) => spec.position_m,
+        };
+        b = b.grow(p);
+    }
+    b
+}
+
+/// The formats of a `formats` argument (the names of `pour run --formats`).
+fn parse_formats(
+    formats: &[String],
+) -> PyResult<(Vec<pour_sph::io::ParticleFormat>, Vec<MeshFormat>)> {
+    let mut particles = Vec::new();
+    let mut meshes = Vec::new();
+    for f in formats {
+        let (p, m) = match f.as_str() {
+            "vtu" => (
+                Some(pour_sph::io::ParticleFormat::Vtu),
+                Some(MeshFormat::Vtu),
+            ),
+            "ply" => (
+                Some(pour_sph::io::ParticleFormat::Ply),
+                Some(MeshFormat::Ply),
+            ),
+            "obj" => (None, Some(MeshFormat::Obj)),
+            "bgeo" => (Some(pour_sph::io::ParticleFormat::Bgeo), None),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "format `{other}`: expected `vtu`, `ply`, `obj` or `bgeo`"
+                )));
+            }
+        };
+        if let Some(p) = p.filter(|p| !particles.contains(p)) {
+            particles.push(p);
+        }
+        if let Some(m) = m.filter(|m| !meshes.contains(m)) {
+            meshes.push(m);
+        }
+    }
+    Ok((particles, meshes))
+}
+
+impl Simulation {
+    /// The liquid's surface now, kept off the vessel's wall and the floor (as `pour run`,
+    /// from the particles in memory order).
+    fn surface(&self) -> pour_sph::Result<TriangleMesh> {
+        let scene = self.sim.scene();
+        let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
+        let solid = |p: Vec3| scene.solid_distance(p);
+        reconstruct_surface(&self.sim.particles().position, &params, Some(&solid))
+    }
+
+    /// Steps until `t_end` (or one step if `one`), with the GIL released, taking it back
+    /// every [`SIGNAL_CHECK_EVERY`] to let Ctrl-C (KeyboardInterrupt) through.
+    fn run(&mut self, py: Python<'_>, t_end: f64, one: bool) -> PyResult<()> {
+        loop {
+            let sim = &mut self.sim;
+            let done = py.detach(|| -> pour_sph::Result<bool> {
+                if one {
+                    sim.step(t_end)?;
+                    return Ok(true);
+                }
+                let started = Instant::now();
+                // The loop of `Simulation::advance_to` (and of `pour run`).
+                while sim.time_s() < t_end - 1e-12 {
+                    sim.step(t_end)?;
+                    if started.elapsed() > SIGNAL_CHECK_EVERY {
+                        return Ok(sim.time_s() >= t_end - 1e-12);
+                    }
+                }
+                Ok(true)
+            });
+            if done.map_err(engine_error)? {
+                return Ok(());
+            }
+            py.check_signals()?;
+        }
+    }
+}
+
+#[pymethods]
+impl Simulation {
+    /// Sets up `scene` at time zero: blocks placed, emitters ready, walls lined, and the
+    /// densities and pressures computed (as frame 0 of `pour run`). Raises
+    /// `SceneError` if the scene cannot run.
+    #[new]
+    fn py_new(py: Python<'_>, scene: &Scene) -> PyResult<Self> {
+        let resolved = scene.resolved.clone();
+        let sim = py
+            .detach(|| -> pour_sph::Result<_> {
+                let mut sim = pour_sph::simulation::Simulation::new(resolved)?;
+                sim.refresh_density()?;
+                Ok(sim)
+            })
+            .map_err(engine_error)?;
+        Ok(Self {
+            sim,
+            scene: scene.clone(),
+        })
+    }
+
+    /// A copy of the scene this simulation runs.
+    #[getter]
+    fn scene(&self) -> Scene {
+        self.scene.clone()
+    }
+
+    /// One adaptive step (the solver's stable time step), with the GIL released. With
+    /// `t_end` (s) the step is shortened so as not to pass it, and so that the time up
+    /// to it is met in whole equal steps, as `advance_to` and `pour run` step;
+    /// without, it is a full step (`t_end` = infinity): stepping with `step()` alone
+    /// lands on no frame time. Raises `SimulationError` if the run became unstable.
+    #[pyo3(signature = (t_end = None))]
+    fn step(&mut self, py: Python<'_>, t_end: Option<f64>) -> PyResult<()> {
+        let t_end = t_end.unwrap_or(f64::INFINITY);
+        if t_end.is_nan() {
+            return Err(PyValueError::new_err("t_end is NaN"));
+        }
+        self.run(py, t_end, true)
+    }
+
+    /// Advances to time `t` (s) exactly, in as many steps as stability needs, with the
+    /// GIL released (other Python threads run meanwhile; Ctrl-C stops it between two
+    /// steps). Nothing happens if `t` is not after the current time. Raises
+    /// `SimulationError` if the run became unstable, `ValueError` if `t` is not finite.
+    fn advance_to(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
+        if !t.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "t = {t}: expected a finite time"
+            )));
+        }
+        self.run(py, t, false)
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time_s()
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.sim.stats().steps
+    }
+
+    /// Number of particles present (streams add theirs as they pour).
+    #[getter]
+    fn particle_count(&self) -> usize {
+        self.sim.particles().len()
+    }
+
+    /// Whether every source has delivered all its particles.
+    #[getter]
+    fn sources_done(&self) -> bool {
+        self.sim.sources_done()
+    }
+
+    /// Positions (m), shape (n, 3) float32, in memory order (see `ids`). A new array
+    /// (a copy) at each read: about 0.1 ms for 100 000 particles (README "Python").
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        vectors(py, &self.sim.particles().position)
+    }
+
+    /// Velocities (m/s), shape (n, 3) float32, in memory order (see `ids`); a copy.
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        vectors(py, &self.sim.particles().velocity)
+    }
+
+    /// Densities (kg/m³), shape (n,) float32, in memory order (see `ids`); a copy.
+    #[getter]
+    fn densities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.sim.particles().density)
+    }
+
+    /// Pressures (Pa), shape (n,) float32, in memory order (see `ids`); a copy.
+    #[getter]
+    fn pressures<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.sim.particles().pressure)
+    }
+
+    /// Each row's particle number in order of creation, shape (n,) uint32: row i of
+    /// `positions` etc. is particle `ids[i]`. The order changes as the engine
+    /// reorders particles in memory; the numbers stay with their particles.
+    #[getter]
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        let p = self.sim.particles();
+        if p.id.len() == p.len() {
+            PyArray1::from_slice(py, &p.id)
+        } else {
+            PyArray1::from_vec(py, (0..p.len() as u32).collect())
+        }
+    }
+
+    /// Positions (m), shape (n, 3) float32, row k being particle k in order of creation
+    /// (the rows of the frame files); a copy.
+    fn positions_by_id<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let p = self.sim.particles();
+        let slots = p.slots_by_id();
+        let picked: Vec<Vec3> = slots.iter().map(|&s| p.position[s as usize]).collect();
+        vectors(py, &picked)
+    }
+
+    /// Every column of the frame files, rows in order of creation: a dict of numpy
+    /// arrays `position` (n, 3), `velocity` (n, 3), `density` (n,), `pressure` (n,),
+    /// `id` (n,); copies.
+    fn particles_by_id<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let p = self.sim.particles();
+        let slots = p.slots_by_id();
+        let pick = |v: &[Vec3]| -> Vec<Vec3> { slots.iter().map(|&s| v[s as usize]).collect() };
+        let d = PyDict::new(py);
+        d.set_item("position", vectors(py, &pick(&p.position)))?;
+        d.set_item("velocity", vectors(py, &pick(&p.velocity)))?;
+        d.set_item("density", gather(py, &p.density, &slots))?;
+        d.set_item("pressure", gather(py, &p.pressure, &slots))?;
+        let ids: Vec<u32> = if p.id.len() == p.len() {
+            slots.iter().map(|&s| p.id[s as usize]).collect()
+        } else {
+            (0..p.len() as u32).collect()
+        };
+        d.set_item("id", PyArray1::from_vec(py, ids))?;
+        Ok(d)
+    }
+
+    /// The read-outs now, as `pour run` writes them to `readouts.csv`: a dict with
+    /// `time_s`, `containers` (a list of dicts: `name`, `held_m3`, `held_ml`,
+    /// `fill_height_m`, `held_particles`), `airborne_m3`, `airborne_particles`,
+    /// `spilled_m3`, `spilled_ml`, `spilled_particles`, `total_m3`, `total_particles`.
+    /// Held + airborne + spilled = total, in particles and in m³. Today the one
+    /// container is the scene's vessel.
+    fn readouts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        // LATER: the engine's read-outs of every solid (several containers, a tilted
+        // pourer) come from the engine in the same shape; this method then returns them.
+        let r = pour_sph::readout::readout(
+            self.sim.scene(),
+            &self.sim.particles().position,
+            self.sim.time_s(),
+        );
+        let d = PyDict::new(py);
+        d.set_item("time_s", r.time_s)?;
+        let containers = PyList::empty(py);
+        for c in &r.containers {
+            let cd = PyDict::new(py);
+            cd.set_item("name", &c.name)?;
+            cd.set_item("held_m3", c.held_m3)?;
+            cd.set_item("held_ml", c.held_ml)?;
+            cd.set_item("fill_height_m", c.fill_height_m)?;
+            cd.set_item("held_particles", c.held_particles)?;
+            containers.append(cd)?;
+        }
+        d.set_item("containers", containers)?;
+        d.set_item("airborne_m3", r.airborne_m3)?;
+        d.set_item("airborne_particles", r.airborne_particles)?;
+        d.set_item("spilled_m3", r.spilled_m3)?;
+        d.set_item("spilled_ml", r.spilled_ml)?;
+        d.set_item("spilled_particles", r.spilled_particles)?;
+        d.set_item("total_m3", r.total_m3)?;
+        d.set_item("total_particles", r.total_particles)?;
+        Ok(d)
+    }
+
+    // LATER (engine work in progress elsewhere; nothing here until it lands):
+    // kinematic control of the scene's solids, forwarding to the engine's solid API:
+    //   sim.set_pose(solid, position, quaternion, velocity=None, angular_velocity=None)
+    //   sim.set_tilt(solid, angle_deg, rate_deg_s)
+    // `solid` is a solid's name in the scene; positions in m, quaternions (x, y, z, w),
+    // velocities in m/s and rad/s; errors as `SceneError` for an unknown solid.
+
+    /// Writes the current frame into `folder` with the names `pour run` uses:
+    /// `particles/frame_NNNNN.EXT` (rows in order of creation, columns position,
+    /// velocity, density, pressure, id), and with `surface=True` the reconstructed
+    /// surface `surface/frame_NNNNN.EXT`, plus the vessel `solids/vessel.EXT` if not
+    /// there yet. `index` is the frame number NNNNN (default: `round(time * fps)`);
+    /// `formats` are names of `pour run --formats` (`vtu`, `ply`, `obj`, `bgeo`, each
+    /// where it applies; default `vtu` and `ply`, as `pour run`). The files are those of
+    /// `pour run` at the same state, byte for byte; the run's other files (collections,
+    /// manifest, `readouts.csv`, pictures) are not written. Returns the paths written.
+    /// Raises `OSError` if a file cannot be written.
+    #[pyo3(signature = (folder, index = None, formats = vec!["vtu".to_string(), "ply".to_string()], surface = true))]
+    fn write_frame(
+        &self,
+        py: Python<'_>,
+        folder: PathBuf,
+        index: Option<usize>,
+        formats: Vec<String>,
+        surface: bool,
+    ) -> PyResult<Vec<PathBuf>> {
+        let (particle_formats, mesh_formats) = parse_formats(&formats)?;
+        let time_s = self.sim.time_s();
+        let index = index.unwrap_or_else(|| (time_s * self.sim.scene().fps).round() as usize);
+        let name = format!("frame_{index:05}");
+        py.detach(|| -> pour_sph::Result<Vec<PathBuf>> {
+            let mut written = Vec::new();
+            let mkdir =
+                |dir: &Path| std::fs::create_dir_all(dir).map_err(|e| pour_sph::Error::io(dir, e));
+            if !particle_formats.is_empty() {
+                let frame = ParticleFrame::of(self.sim.particles());
+                mkdir(&folder.join("particles"))?;
+                for f in &particle_formats {
+                    let path = folder
+                        .join("particles")
+                        .join(format!("{name}.{}", f.extension()));
+                    frame.write(&path, time_s)?;
+                    written.push(path);
+                }
+            }
+            if surface && !mesh_formats.is_empty() {
+                let mesh = self.surface()?;
+                mkdir(&folder.join("surface"))?;
+                mkdir(&folder.join("solids"))?;
+                // LATER: every solid of the scene, at its pose; today the fixed vessel.
+                let mut wall = None;
+                for f in &mesh_formats {
+                    let path = folder
+                        .join("surface")
+                        .join(format!("{name}.{}", f.extension()));
+                    write_mesh_at(&path, &mesh, Some(time_s))?;
+                    written.push(path);
+                    let solid = folder
+                        .join("solids")
+                        .join(format!("vessel.{}", f.extension()));
+                    if !solid.exists() {
+                        let wall =
+                            wall.get_or_insert_with(|| self.sim.scene().vessel.wall_mesh(96));
+                        write_mesh_at(&solid, wall, None)?;
+                        written.push(solid);
+                    }
+                }
+            }
+            Ok(written)
+        })
+        .map_err(engine_error)
+    }
+
+    /// Renders the current liquid surface in the scene's vessel to a PNG at `path`, as
+    /// `pour run` renders its frames (the scene's camera, framing the vessel and the
+    /// sources; adaptive anti-aliasing), `width` × `height` pixels (default the scene's
+    /// camera size, else 960 × 720). Takes seconds at full size; the GIL is released.
+    /// Raises `OSError` if the file cannot be written.
+    #[pyo3(signature = (path, width = None, height = None))]
+    fn render_png(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        width: Option<u32>,
+        height: Option<u32>,
+    ) -> PyResult<()> {
+        let scene = self.sim.scene();
+        let mut camera = scene.camera;
+        camera.width_px = Some(width.or(camera.width_px).unwrap_or(960).max(2));
+        camera.height_px = Some(height.or(camera.height_px).unwrap_or(720).max(2));
+        let settings = pour_render::RenderSettings {
+            camera,
+            frame_box_m: Some(pour_box(scene)),
+            antialiasing: pour_render::Antialiasing::default(),
+        };
+        py.detach(|| -> PyResult<()> {
+            let mesh = self.surface().map_err(engine_error)?;
+            // LATER: every solid of the scene; today the scene's vessel.
+            let image = pour_render::render_surface(
+                &scene.vessel,
+                &liquid_look(scene),
+                Some(&mesh),
+                &settings,
+            );
+            image.write_png(&path).map_err(render_error)
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Simulation(scene={:?}, time={} s, steps={}, particles={})",
+            self.sim.scene().name,
+            self.sim.time_s(),
+            self.sim.stats().steps,
+            self.sim.particles().len()
+        )
+    }
+}
+
+/// `pour`: SPH simulation of liquid poured into vessels, from Python.
+///
+/// `Scene` loads and edits scenes, `Simulation` runs one and reads its particles as
+/// numpy arrays, writes frame files and pictures, and gives the read-outs (volume held,
+/// spilled, in the air). Errors are `PourError` (`SceneError`, `SimulationError`),
+/// `OSError` and `ValueError`.
+#[pymodule]
+fn pour(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("PourError", py.get_type::<PourError>())?;
+    m.add("SceneError", py.get_type::<SceneError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add_class::<Scene>()?;
+    m.add_class::<Simulation>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
