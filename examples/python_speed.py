@@ -5,8 +5,9 @@
 
 1. Stepping: the same scene run by `pour run` (wall: its `simulate` stage time from
    summary.json, the steps and the frame copies, files written on another thread; CPU:
-   the process's, less that of a run of one frame) and from Python (`advance_to` frame by frame, as `pour run` steps, in a fresh Python
-   process as `pour run` is one), best of `--repeat` runs each, alternating. With
+   the process's, less that of a run of one frame) and from Python (`advance_to`
+   frame by frame, as `pour run` steps, in a fresh Python process as `pour run` is
+   one; wall and CPU time around that loop), best of `--repeat` runs each, alternating. With
    `--threads N` both use N worker threads (`pour --threads N`; RAYON_NUM_THREADS for
    the module, read at its first simulation).
 2. Reads: `sim.positions` and the other arrays for `--read-particles` particles
@@ -115,14 +116,17 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--read-particles", type=int, default=100_000)
-    ap.add_argument("--threads", type=int, default=None, help="worker threads of both (default: all cores)")
+    ap.add_argument(
+        "--threads", type=int, default=None, help="worker threads of both (default: all cores)"
+    )
     args = ap.parse_args()
     threads = []
     if args.threads:
         threads = ["--threads", str(args.threads)]
         os.environ["RAYON_NUM_THREADS"] = str(args.threads)
 
-    print(f"pour {pour.__version__}, numpy {np.__version__}, threads {args.threads or os.cpu_count()}")
+    n_threads = args.threads or os.cpu_count()
+    print(f"pour {pour.__version__}, numpy {np.__version__}, threads {n_threads}")
     for preset in args.presets.split(","):
         cli_wall, cli_cpu, py_wall, py_cpu, steps = [], [], [], [], 0
         with tempfile.TemporaryDirectory() as tmp:

@@ -161,9 +161,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         metavar="ADDRESS",
         help="address of a running Dask scheduler (tcp://HOST:8786); default: a local cluster",
     )
-    ap.add_argument("--workers", type=int, default=2, help="local cluster's worker processes (default 2)")
-    ap.add_argument("--scene", default="cube", help="built-in scene(s), comma-separated (default cube)")
-    ap.add_argument("--particles", default="300,600", help="total particle counts (default 300,600)")
+    ap.add_argument(
+        "--workers", type=int, default=2, help="local cluster's worker processes (default 2)"
+    )
+    ap.add_argument(
+        "--scene", default="cube", help="built-in scene(s), comma-separated (default cube)"
+    )
+    ap.add_argument(
+        "--particles", default="300,600", help="total particle counts (default 300,600)"
+    )
     ap.add_argument("--presets", default="paper,water", help="liquid presets (default paper,water)")
     ap.add_argument("--durations", default="0.5", help="simulated times in s (default 0.5)")
     ap.add_argument(

@@ -176,11 +176,11 @@ class Simulation:
         self,
         folder: _Path,
         index: Optional[int] = None,
-        formats: Sequence[str] = ("vtu", "ply"),
+        formats: Optional[Sequence[str]] = None,
         surface: bool = True,
     ) -> List[pathlib.Path]:
         """Writes particles/, surface/ and solids/ files of the current frame as `pour run`
-        names them; returns the paths written."""
+        names them (formats default: `vtu` and `ply`); returns the paths written."""
     def render_png(
         self, path: _Path, width: Optional[int] = None, height: Optional[int] = None
     ) -> None:

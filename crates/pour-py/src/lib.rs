@@ -659,19 +659,20 @@ impl Simulation {
     /// surface `surface/frame_NNNNN.EXT`, plus the vessel `solids/vessel.EXT` if not
     /// there yet. `index` is the frame number NNNNN (default: `round(time * fps)`);
     /// `formats` are names of `pour run --formats` (`vtu`, `ply`, `obj`, `bgeo`, each
-    /// where it applies; default `vtu` and `ply`, as `pour run`). The files are those of
-    /// `pour run` at the same state, byte for byte; the run's other files (collections,
-    /// manifest, `readouts.csv`, pictures) are not written. Returns the paths written.
-    /// Raises `OSError` if a file cannot be written.
-    #[pyo3(signature = (folder, index = None, formats = vec!["vtu".to_string(), "ply".to_string()], surface = true))]
+    /// where it applies; `None`: `vtu` and `ply`, as `pour run`). The files are those
+    /// of `pour run` at the same state, byte for byte; the run's other files
+    /// (collections, manifest, `readouts.csv`, pictures) are not written. Returns the
+    /// paths written. Raises `OSError` if a file cannot be written.
+    #[pyo3(signature = (folder, index = None, formats = None, surface = true))]
     fn write_frame(
         &self,
         py: Python<'_>,
         folder: PathBuf,
         index: Option<usize>,
-        formats: Vec<String>,
+        formats: Option<Vec<String>>,
         surface: bool,
     ) -> PyResult<Vec<PathBuf>> {
+        let formats = formats.unwrap_or_else(|| vec!["vtu".into(), "ply".into()]);
         let (particle_formats, mesh_formats) = parse_formats(&formats)?;
         let time_s = self.sim.time_s();
         let index = index.unwrap_or_else(|| (time_s * self.sim.scene().fps).round() as usize);

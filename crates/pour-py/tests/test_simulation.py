@@ -69,19 +69,22 @@ def test_read_outs_add_up(preset):
     s.preset = preset
     s.particles = 800
     sim = pour.Simulation(s)
-    seen = set()
+    held_seen = airborne_seen = 0
     for t in (0.3, 0.8, 1.5):
         sim.advance_to(t)
         r = sim.readouts()
         (c,) = r["containers"]
         assert c["name"] == "vessel" and r["time_s"] == t
-        assert c["held_particles"] + r["airborne_particles"] + r["spilled_particles"] == r["total_particles"]
-        assert r["total_particles"] == sim.particle_count
-        assert math.isclose(c["held_m3"] + r["airborne_m3"] + r["spilled_m3"], r["total_m3"], rel_tol=1e-12)
-        assert math.isclose(c["held_ml"], c["held_m3"] * 1e6) and math.isclose(r["spilled_ml"], r["spilled_m3"] * 1e6)
-        assert c["fill_height_m"] >= 0
-        seen |= {k for k in ("held_particles",) if c[k]} | {k for k in ("airborne_particles", "spilled_particles") if r[k]}
-    assert {"held_particles", "airborne_particles"} <= seen, seen
+        held, airborne, spilled = c["held_particles"], r["airborne_particles"], r["spilled_particles"]
+        assert held + airborne + spilled == r["total_particles"] == sim.particle_count
+        volumes = c["held_m3"] + r["airborne_m3"] + r["spilled_m3"]
+        assert math.isclose(volumes, r["total_m3"], rel_tol=1e-12)
+        assert math.isclose(c["held_ml"], c["held_m3"] * 1e6)
+        assert math.isclose(r["spilled_ml"], r["spilled_m3"] * 1e6)
+        assert c["fill_height_m"] >= 0 and (c["fill_height_m"] > 0) == (held > 0)
+        held_seen, airborne_seen = held_seen + held, airborne_seen + airborne
+    # The pour was caught on its way and in the glass, not only in one place.
+    assert held_seen > 0 and airborne_seen > 0
 
 
 def test_an_unstable_run_raises_simulation_error_naming_the_parameter(scenes_dir):
