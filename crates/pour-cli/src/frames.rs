@@ -195,7 +195,7 @@ impl FrameSink {
         }
         let settings = RenderSettings {
             camera,
-            frame_box_m: Some(pour_box(scene)),
+            frame_box_m: Some(scene.subject_bounds()),
             antialiasing: if choice.preview {
                 pour_render::Antialiasing::Off
             } else {
@@ -829,26 +829,6 @@ pub fn liquid_look(scene: &Scene) -> LiquidLook {
             LiquidLook::from_rgb([srgb(c[0]), srgb(c[1]), srgb(c[2])])
         }
     }
-}
-
-/// Where the liquid comes from, for the camera to keep in view.
-fn pour_box(scene: &Scene) -> Aabb {
-    let mut b = Aabb::EMPTY;
-    for solid in scene.build_solids().unwrap_or_default() {
-        if solid.container
-            && let Some(swept) = pour_sph::scene::solids::swept_bounds(&solid, scene.duration_s)
-        {
-            b = b.union(swept);
-        }
-    }
-    for s in &scene.sources {
-        match *s {
-            Source::Block { center_m, .. } => b = b.grow(center_m),
-            Source::Stream(spec) => b = b.grow(spec.position_m),
-            Source::Fill { .. } => {}
-        }
-    }
-    b
 }
 
 /// What summary.json records of the pictures' camera.

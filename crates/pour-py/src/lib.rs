@@ -18,9 +18,9 @@ use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2};
 use pour_sph::io::ParticleFrame;
 use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
-use pour_sph::math::{Aabb, Vec3};
+use pour_sph::math::Vec3;
 use pour_sph::preset::Preset;
-use pour_sph::scene::{Overrides, Source};
+use pour_sph::scene::Overrides;
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyOSError, PyValueError};
@@ -378,19 +378,6 @@ fn liquid_look(scene: &pour_sph::scene::Scene) -> pour_render::LiquidLook {
     }
 }
 
-/// Where the liquid comes from, for the camera to keep in view (as `pour run`).
-fn pour_box(scene: &pour_sph::scene::Scene) -> Aabb {
-    let mut b = scene.vessel.bounds();
-    for s in &scene.sources {
-        let p = match *s {
-            Source::Block { center_m, .. } => center_m,
-            Source::Stream(spec) => spec.position_m,
-        };
-        b = b.grow(p);
-    }
-    b
-}
-
 /// The formats of a `formats` argument (the names of `pour run --formats`).
 fn parse_formats(
     formats: &[String],
@@ -431,7 +418,7 @@ impl Simulation {
     fn surface(&self) -> pour_sph::Result<TriangleMesh> {
         let scene = self.sim.scene();
         let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
-        let solid = |p: Vec3| scene.solid_distance(p);
+        let solid = |p: Vec3| self.sim.solid_distance(p);
         reconstruct_surface(&self.sim.particles().position, &params, Some(&solid))
     }
 
@@ -613,16 +600,11 @@ impl Simulation {
     /// `time_s`, `containers` (a list of dicts: `name`, `held_m3`, `held_ml`,
     /// `fill_height_m`, `held_particles`), `airborne_m3`, `airborne_particles`,
     /// `spilled_m3`, `spilled_ml`, `spilled_particles`, `total_m3`, `total_particles`.
-    /// Held + airborne + spilled = total, in particles and in m³. Today the one
-    /// container is the scene's vessel.
+    /// Held + airborne + spilled = total, in particles and in m³. One entry per
+    /// container of the scene (every solid that holds liquid), in the scene's order,
+    /// each measured in its own frame at its pose now.
     fn readouts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        // LATER: the engine's read-outs of every solid (several containers, a tilted
-        // pourer) come from the engine in the same shape; this method then returns them.
-        let r = pour_sph::readout::readout(
-            self.sim.scene(),
-            &self.sim.particles().position,
-            self.sim.time_s(),
-        );
+        let r = self.sim.readout();
         let d = PyDict::new(py);
         d.set_item("time_s", r.time_s)?;
         let containers = PyList::empty(py);
@@ -646,12 +628,92 @@ impl Simulation {
         Ok(d)
     }
 
-    // LATER (engine work in progress elsewhere; nothing here until it lands):
-    // kinematic control of the scene's solids, forwarding to the engine's solid API:
-    //   sim.set_pose(solid, position, quaternion, velocity=None, angular_velocity=None)
-    //   sim.set_tilt(solid, angle_deg, rate_deg_s)
-    // `solid` is a solid's name in the scene; positions in m, quaternions (x, y, z, w),
-    // velocities in m/s and rad/s; errors as `SceneError` for an unknown solid.
+    /// The solids: a list of dicts with `name`, `container` (whether read-outs count
+    /// it), `moves` (whether its motion is not static), `position` (m, its frame's
+    /// origin), `quaternion` (x, y, z, w), `velocity` (m/s) and `angular_velocity`
+    /// (rad/s, world), now.
+    fn solids<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for (solid, state) in self.sim.solids().iter().zip(self.sim.solid_states()) {
+            let d = PyDict::new(py);
+            d.set_item("name", &solid.name)?;
+            d.set_item("container", solid.container)?;
+            d.set_item("moves", !solid.motion.is_static())?;
+            d.set_item("position", state.pose.position_m.to_array())?;
+            d.set_item("quaternion", state.pose.orientation.to_array())?;
+            d.set_item("velocity", state.velocity.linear_m_s.to_array())?;
+            d.set_item("angular_velocity", state.velocity.angular_rad_s.to_array())?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// Moves solid `solid` (its name) from now on: its frame's origin at `position` (m)
+    /// turned by `quaternion` (x, y, z, w; normalised here), moving from there with
+    /// `velocity` (m/s) and turning about its origin with `angular_velocity` (rad/s,
+    /// world), constant until the next call. The next steps move its walls with those
+    /// velocities exactly (the liquid feels the walls' speed). A pose far from the
+    /// current one is a jump: move in small steps, or set velocities. Raises
+    /// `SceneError` for an unknown solid or non-finite values.
+    #[pyo3(signature = (solid, position, quaternion, velocity = None, angular_velocity = None))]
+    fn set_pose(
+        &mut self,
+        solid: &str,
+        position: [f32; 3],
+        quaternion: [f32; 4],
+        velocity: Option<[f32; 3]>,
+        angular_velocity: Option<[f32; 3]>,
+    ) -> PyResult<()> {
+        let pose = pour_sph::solid::Pose {
+            position_m: Vec3::from(position),
+            orientation: glam::Quat::from_array(quaternion),
+        };
+        let v = pour_sph::solid::RigidVelocity {
+            linear_m_s: Vec3::from(velocity.unwrap_or([0.0; 3])),
+            angular_rad_s: Vec3::from(angular_velocity.unwrap_or([0.0; 3])),
+        };
+        self.sim
+            .set_solid_motion(solid, pose, v)
+            .map_err(engine_error)
+    }
+
+    /// Tilts solid `solid` from now on to `angle_deg` (degrees from its placement,
+    /// about its tilt axis), changing at `rate_deg_s` (degrees per second) until the
+    /// next call. The axis and pivot are those of the solid's tilt motion in the scene,
+    /// or `pivot` (m) and `axis` if given. Returns nothing; raises `SceneError` if the
+    /// solid is unknown or has no tilt axis and none is given.
+    #[pyo3(signature = (solid, angle_deg, rate_deg_s = 0.0, pivot = None, axis = None))]
+    fn set_tilt(
+        &mut self,
+        solid: &str,
+        angle_deg: f64,
+        rate_deg_s: f64,
+        pivot: Option<[f32; 3]>,
+        axis: Option<[f32; 3]>,
+    ) -> PyResult<()> {
+        let given = match (pivot, axis) {
+            (Some(p), Some(a)) => Some((Vec3::from(p), Vec3::from(a))),
+            (None, None) => None,
+            _ => {
+                return Err(PyValueError::new_err(
+                    "give both `pivot` and `axis`, or neither",
+                ));
+            }
+        };
+        self.sim
+            .set_solid_tilt(solid, angle_deg, rate_deg_s, given)
+            .map_err(engine_error)
+    }
+
+    /// The tilt angle (degrees) and its rate (degrees per second) of solid `solid` now,
+    /// or `None` if it does not tilt.
+    fn tilt(&self, solid: &str) -> PyResult<Option<(f64, f64)>> {
+        let k = self.sim.solid_index(solid).map_err(engine_error)?;
+        Ok(self.sim.solids()[k]
+            .motion
+            .tilt_at(self.sim.time_s())
+            .map(|(a, r)| (a.to_degrees(), r.to_degrees())))
+    }
 
     /// Writes the current frame into `folder` with the names `pour run` uses:
     /// `particles/frame_NNNNN.EXT` (rows in order of creation, columns position,
@@ -696,22 +758,40 @@ impl Simulation {
                 let mesh = self.surface()?;
                 mkdir(&folder.join("surface"))?;
                 mkdir(&folder.join("solids"))?;
-                // LATER: every solid of the scene, at its pose; today the fixed vessel.
-                let mut wall = None;
                 for f in &mesh_formats {
                     let path = folder
                         .join("surface")
                         .join(format!("{name}.{}", f.extension()));
                     write_mesh_at(&path, &mesh, Some(time_s))?;
                     written.push(path);
-                    let solid = folder
-                        .join("solids")
-                        .join(format!("vessel.{}", f.extension()));
-                    if !solid.exists() {
-                        let wall =
-                            wall.get_or_insert_with(|| self.sim.scene().vessel.wall_mesh(96));
-                        write_mesh_at(&solid, wall, None)?;
-                        written.push(solid);
+                }
+                // Every solid at its pose now: a solid that does not move once
+                // (`solids/NAME.EXT`), one that moves per frame
+                // (`solids/NAME/frame_NNNNN.EXT`), as `pour run` does for ParaView.
+                let sim = &self.sim;
+                for (solid, state) in sim.solids().iter().zip(sim.solid_states()) {
+                    let Some(mut posed) = solid.shape.render_mesh() else {
+                        continue;
+                    };
+                    for v in &mut posed.vertices {
+                        *v = state.pose.to_world(*v);
+                    }
+                    for n in &mut posed.normals {
+                        *n = state.pose.rotate(*n);
+                    }
+                    for f in &mesh_formats {
+                        let path = if solid.motion.is_static() {
+                            folder.join("solids").join(format!("{}.{}", solid.name, f.extension()))
+                        } else {
+                            let dir = folder.join("solids").join(&solid.name);
+                            mkdir(&dir)?;
+                            dir.join(format!("{name}.{}", f.extension()))
+                        };
+                        if solid.motion.is_static() && path.exists() {
+                            continue;
+                        }
+                        write_mesh_at(&path, &posed, None)?;
+                        written.push(path);
                     }
                 }
             }
@@ -739,14 +819,22 @@ impl Simulation {
         camera.height_px = Some(height.or(camera.height_px).unwrap_or(720).max(2));
         let settings = pour_render::RenderSettings {
             camera,
-            frame_box_m: Some(pour_box(scene)),
+            frame_box_m: Some(scene.subject_bounds()),
             antialiasing: pour_render::Antialiasing::default(),
         };
         py.detach(|| -> PyResult<()> {
             let mesh = self.surface().map_err(engine_error)?;
-            // LATER: every solid of the scene; today the scene's vessel.
+            // The renderer draws the scene's vessel (a scene without one: the liquid).
+            let vessel = scene.vessel().unwrap_or(pour_sph::vessel::Vessel {
+                shape: pour_sph::vessel::VesselShape::Cube {
+                    width_m: 0.02,
+                    height_m: 0.02,
+                },
+                position_m: scene.domain.bounds.min - Vec3::splat(1.0),
+                wall_thickness_m: 0.004,
+            });
             let image = pour_render::render_surface(
-                &scene.vessel,
+                &vessel,
                 &liquid_look(scene),
                 Some(&mesh),
                 &settings,

@@ -270,6 +270,27 @@ impl Scene {
         })
     }
 
+    /// What pictures of the scene keep in view: the box the containers sweep over the
+    /// run, and where the sources put liquid.
+    pub fn subject_bounds(&self) -> crate::math::Aabb {
+        let mut b = crate::math::Aabb::EMPTY;
+        for solid in self.build_solids().unwrap_or_default() {
+            if solid.container
+                && let Some(swept) = solids::swept_bounds(&solid, self.duration_s)
+            {
+                b = b.union(swept);
+            }
+        }
+        for s in &self.sources {
+            match *s {
+                Source::Block { center_m, .. } => b = b.grow(center_m),
+                Source::Stream(spec) => b = b.grow(spec.position_m),
+                Source::Fill { .. } => {}
+            }
+        }
+        b
+    }
+
     /// The solids, built (meshes shared, not read again).
     pub fn build_solids(&self) -> crate::Result<Vec<crate::solid::Solid>> {
         self.solids.iter().map(SolidSpec::build).collect()
