@@ -1,10 +1,11 @@
-//! Writes sample pictures of each vessel with red wine or water at rest:
+//! Writes sample pictures of each vessel with red wine or water at rest, the particle
+//! view, and several solids (a tilted glass above another, an opaque block):
 //! `cargo run --release -p pour-render --example samples -- OUT_DIR`.
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use pour_render::{
-    LiquidLook, ParticleStyle, RenderSettings, render_particles, render_surface,
-    rest::liquid_at_rest,
+    LiquidLook, ParticleStyle, RenderSettings, SolidMaterial, SolidSurface, Stage,
+    render_particles, render_surface, render_surface_solids, rest::liquid_at_rest,
 };
 use pour_sph::vessel::{Vessel, VesselShape};
 
@@ -96,5 +97,56 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     render_particles(&vessel, &positions, &style, &settings)
         .write_png(out.join("particles.png"))?;
+    // A glass of wine, a second glass tilted 60° over it, and an opaque block.
+    let glass = Vessel {
+        shape: VesselShape::Glass {
+            radius_m: 0.12,
+            height_m: 0.3,
+        },
+        position_m: Vec3::ZERO,
+        wall_thickness_m: 0.012,
+    };
+    let mut tilted = SolidSurface::from_vessel(&glass);
+    let turn = Quat::from_rotation_y(-60f32.to_radians());
+    let mesh = tilted.mesh.to_mut();
+    for v in &mut mesh.vertices {
+        *v = turn * (*v - Vec3::new(0.0, 0.0, 0.15)) + Vec3::new(0.22, 0.0, 0.42);
+    }
+    for n in &mut mesh.normals {
+        *n = turn * *n;
+    }
+    let block = SolidSurface {
+        material: SolidMaterial::Opaque {
+            colour_linear_rgb: [0.05, 0.12, 0.5],
+        },
+        ..SolidSurface::from_vessel(&Vessel {
+            shape: VesselShape::Cube {
+                width_m: 0.16,
+                height_m: 0.1,
+            },
+            position_m: Vec3::new(-0.25, 0.2, 0.0),
+            wall_thickness_m: 0.08,
+        })
+    };
+    let stage = Stage::new(vec![SolidSurface::from_vessel(&glass), tilted, block]);
+    let wine = liquid_at_rest(&glass, 0.4 * glass.capacity());
+    let start = std::time::Instant::now();
+    let image = render_surface_solids(
+        &stage.solids,
+        stage.floor_z_m,
+        &LiquidLook::red_wine(),
+        Some(&wine),
+        &settings,
+    );
+    println!(
+        "solids: {} triangles, {:.3} s",
+        stage
+            .solids
+            .iter()
+            .map(|s| s.mesh.triangles.len())
+            .sum::<usize>(),
+        start.elapsed().as_secs_f64()
+    );
+    image.write_png(out.join("solids.png"))?;
     Ok(())
 }

@@ -1,14 +1,19 @@
-//! A bounding volume hierarchy over boxes (binned surface-area heuristic, Wald 2007),
-//! with the triangle mesh and the particle spheres built on it.
+//! A bounding volume hierarchy over boxes: built binary by the binned surface-area
+//! heuristic (Wald 2007), then collapsed to four children per node (Dammertz et al.
+//! 2008), whose boxes one SIMD pass tests together: half the depth of the binary tree,
+//! and most of a traversal's work done four at a time.
 
-use glam::Vec3;
-use pour_sph::surface::TriangleMesh;
+use glam::{Vec3, Vec4};
 
 /// Most primitives in a leaf.
-const LEAF_SIZE: usize = 4;
+const LEAF_SIZE: usize = 2;
 /// Candidate split planes per axis and node.
 const BINS: usize = 12;
+/// Entries of a traversal's stack: each level of the tree pushes at most three more
+/// than it pops. Deeper trees (from degenerate input) lose what does not fit.
+const STACK: usize = 64;
 
+/// A node of the binary tree, as built.
 #[derive(Clone, Copy, Debug)]
 struct Node {
     min: Vec3,
@@ -20,10 +25,90 @@ struct Node {
     count: u32,
 }
 
+/// A node of the four-wide tree: its children's boxes side by side, on exactly two
+/// cache lines.
+#[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
+struct Wide {
+    /// Lowest x, y, z, then highest x, y, z of the four children. An empty slot has
+    /// lowest +∞ and highest −∞, which no ray meets and no point is near.
+    bounds: [Vec4; 6],
+    /// Interior child: its index in `wide`; leaf: its first primitive in `order`.
+    child: [u32; 4],
+    /// Primitives of a leaf child; 0 for an interior child.
+    count: [u32; 4],
+}
+
+impl Wide {
+    const EMPTY: Wide = Wide {
+        bounds: [
+            Vec4::INFINITY,
+            Vec4::INFINITY,
+            Vec4::INFINITY,
+            Vec4::NEG_INFINITY,
+            Vec4::NEG_INFINITY,
+            Vec4::NEG_INFINITY,
+        ],
+        child: [0; 4],
+        count: [0; 4],
+    };
+
+    fn set(&mut self, lane: usize, n: &Node, child: u32) {
+        for axis in 0..3 {
+            self.bounds[axis][lane] = n.min[axis];
+            self.bounds[axis + 3][lane] = n.max[axis];
+        }
+        self.child[lane] = child;
+        self.count[lane] = n.count;
+    }
+}
+
+/// A ray set up for the four-wide box test.
+struct WideRay {
+    origin: [Vec4; 3],
+    inv: [Vec4; 3],
+    /// Per axis, the index in `Wide::bounds` of the face the ray meets first.
+    near: [usize; 3],
+}
+
+impl WideRay {
+    fn new(o: Vec3, d: Vec3) -> WideRay {
+        // Finite: an infinite reciprocal would make 0·∞ = NaN for a ray in the plane
+        // of a face, parallel to it; ±10³⁰ still sends every other offset far away.
+        let inv = d.recip().clamp(Vec3::splat(-1e30), Vec3::splat(1e30));
+        WideRay {
+            origin: [0, 1, 2].map(|a| Vec4::splat(o[a])),
+            inv: [0, 1, 2].map(|a| Vec4::splat(inv[a])),
+            near: [0, 1, 2].map(|a| if inv[a] >= 0.0 { a } else { a + 3 }),
+        }
+    }
+
+    /// Where the ray enters each child's box, and a bit mask of the boxes it meets
+    /// before `t_max` (slab test, Kay & Kajiya 1986).
+    #[inline(always)]
+    fn test(&self, w: &Wide, t_max: f32) -> (Vec4, u32) {
+        let slab = |a: usize| {
+            let n = self.near[a];
+            let f = if n < 3 { n + 3 } else { n - 3 };
+            (
+                (w.bounds[n] - self.origin[a]) * self.inv[a],
+                (w.bounds[f] - self.origin[a]) * self.inv[a],
+            )
+        };
+        let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+        let t0 = x0.max(y0).max(z0).max(Vec4::ZERO);
+        let t1 = x1.min(y1).min(z1).min(Vec4::splat(t_max));
+        (t0, t0.cmple(t1).bitmask())
+    }
+}
+
 /// A BVH over primitives given by their boxes; `order` lists primitives leaf by leaf.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Bvh {
+    /// The binary tree, for building and joining trees.
     nodes: Vec<Node>,
+    /// The four-wide tree, for queries; its root is `wide[0]`.
+    wide: Vec<Wide>,
     order: Vec<u32>,
 }
 
@@ -37,6 +122,7 @@ impl Bvh {
     pub(crate) fn build(boxes: &[(Vec3, Vec3)]) -> Bvh {
         let mut bvh = Bvh {
             nodes: Vec::with_capacity(2 * boxes.len() / LEAF_SIZE + 1),
+            wide: Vec::new(),
             order: (0..boxes.len() as u32).collect(),
         };
         if boxes.is_empty() {
@@ -101,7 +187,138 @@ impl Bvh {
             stack.push((left + 1, start + mid, end));
             stack.push((left, start, start + mid));
         }
+        bvh.widen();
         bvh
+    }
+
+    /// The box around all primitives (`None` without any).
+    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.nodes.first().map(|n| (n.min, n.max))
+    }
+
+    /// One hierarchy over several built apart (e.g. in parallel), whose primitives are
+    /// numbered part after part: a small top tree over the parts' roots, split at the
+    /// median centre along the widest axis, with the parts' trees below it unchanged.
+    pub(crate) fn combine(parts: &[&Bvh]) -> Bvh {
+        let parts: Vec<&Bvh> = parts
+            .iter()
+            .copied()
+            .filter(|p| !p.nodes.is_empty())
+            .collect();
+        let mut out = Bvh::default();
+        if parts.is_empty() {
+            return out;
+        }
+        // A binary tree over k leaves has 2k − 1 nodes; the parts' nodes follow.
+        let top = 2 * parts.len() - 1;
+        out.nodes = vec![parts[0].nodes[0]; top];
+        let mut offsets = Vec::with_capacity(parts.len());
+        let (mut nodes, mut prims) = (top as u32, 0u32);
+        for p in &parts {
+            offsets.push((nodes, prims));
+            out.order.extend(p.order.iter().map(|&k| k + prims));
+            nodes += p.nodes.len() as u32;
+            prims += p.order.len() as u32;
+        }
+        let shift = |n: Node, (nodes, prims): (u32, u32)| Node {
+            first: n.first + if n.count > 0 { prims } else { nodes },
+            ..n
+        };
+        for (p, &off) in parts.iter().zip(&offsets) {
+            out.nodes.extend(p.nodes.iter().map(|&n| shift(n, off)));
+        }
+        let mut next = 1usize;
+        let mut stack = vec![(0usize, (0..parts.len()).collect::<Vec<usize>>())];
+        while let Some((slot, mut set)) = stack.pop() {
+            if let [i] = set[..] {
+                out.nodes[slot] = shift(parts[i].nodes[0], offsets[i]);
+                continue;
+            }
+            let centre = |i: usize| 0.5 * (parts[i].nodes[0].min + parts[i].nodes[0].max);
+            let (mut min, mut max) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+            let (mut cmin, mut cmax) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+            for &i in &set {
+                min = min.min(parts[i].nodes[0].min);
+                max = max.max(parts[i].nodes[0].max);
+                cmin = cmin.min(centre(i));
+                cmax = cmax.max(centre(i));
+            }
+            let e = cmax - cmin;
+            let axis = if e.x >= e.y && e.x >= e.z {
+                0
+            } else if e.y >= e.z {
+                1
+            } else {
+                2
+            };
+            set.sort_by(|&a, &b| centre(a)[axis].total_cmp(&centre(b)[axis]).then(a.cmp(&b)));
+            let right = set.split_off(set.len() / 2);
+            out.nodes[slot] = Node {
+                min,
+                max,
+                first: next as u32,
+                count: 0,
+            };
+            stack.push((next, set));
+            stack.push((next + 1, right));
+            next += 2;
+        }
+        out.widen();
+        out
+    }
+
+    /// Renumbers the primitives in leaf order, so that leaves index arrays reordered by
+    /// the returned permutation directly; returns the old index of each new one.
+    pub(crate) fn take_leaf_order(&mut self) -> Vec<u32> {
+        let order = std::mem::take(&mut self.order);
+        self.order = (0..order.len() as u32).collect();
+        order
+    }
+
+    /// Collapses the binary tree into `wide`: each wide node takes a binary node's
+    /// children and opens the largest interior one among them until it has four.
+    fn widen(&mut self) {
+        self.wide.clear();
+        let Some(root) = self.nodes.first().copied() else {
+            return;
+        };
+        self.wide.push(Wide::EMPTY);
+        if root.count > 0 {
+            self.wide[0].set(0, &root, root.first);
+            return;
+        }
+        let mut stack = vec![(0usize, 0usize)];
+        while let Some((binary, slot)) = stack.pop() {
+            let first = self.nodes[binary].first as usize;
+            let (mut kids, mut n) = ([first, first + 1, 0, 0], 2);
+            while n < 4 {
+                let open = (0..n)
+                    .filter(|&i| self.nodes[kids[i]].count == 0)
+                    .max_by(|&a, &b| {
+                        let size =
+                            |i: usize| area(self.nodes[kids[i]].min, self.nodes[kids[i]].max);
+                        size(a).total_cmp(&size(b))
+                    });
+                let Some(i) = open else { break };
+                let left = self.nodes[kids[i]].first as usize;
+                kids[i] = left;
+                kids[n] = left + 1;
+                n += 1;
+            }
+            let mut w = Wide::EMPTY;
+            for (lane, &k) in kids[..n].iter().enumerate() {
+                let node = self.nodes[k];
+                if node.count > 0 {
+                    w.set(lane, &node, node.first);
+                } else {
+                    let index = self.wide.len();
+                    self.wide.push(Wide::EMPTY);
+                    w.set(lane, &node, index as u32);
+                    stack.push((k, index));
+                }
+            }
+            self.wide[slot] = w;
+        }
     }
 
     /// The nearest primitive hit before `t_max` along `o + t·d`: `hit(primitive,
@@ -111,103 +328,199 @@ impl Bvh {
         &self,
         o: Vec3,
         d: Vec3,
-        mut t_max: f32,
+        t_max: f32,
         mut hit: impl FnMut(u32, f32) -> Option<f32>,
     ) -> Option<(u32, f32)> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let inv = d.recip();
-        // Most rays miss the whole mesh: one box test, before the stack is set up.
-        slab(&self.nodes[0], o, inv, t_max)?;
         let mut best = None;
-        let mut stack = [0u32; 64];
-        let mut top = 1usize;
+        self.traverse(o, d, t_max, |p, t_max| match hit(p, t_max) {
+            Some(t) => {
+                best = Some((p, t));
+                t
+            }
+            None => t_max,
+        });
+        best
+    }
+
+    /// Visits the primitives in the leaves the ray `o + t·d` meets before `t_max`,
+    /// nearer boxes first: `visit(primitive, t_max)` returns the new `t_max`, beyond
+    /// which nothing more is visited.
+    pub(crate) fn traverse(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        mut t_max: f32,
+        mut visit: impl FnMut(u32, f32) -> f32,
+    ) {
+        let Some(root) = self.wide.first() else {
+            return;
+        };
+        let ray = WideRay::new(o, d);
+        // Most rays miss the whole mesh: one test, before the stack is set up.
+        let (t0, mask) = ray.test(root, t_max);
+        if mask == 0 {
+            return;
+        }
+        // Each entry keeps (child, primitives if a leaf, where the ray enters its box),
+        // so that boxes behind a hit found after they were pushed are skipped unopened.
+        let mut stack = [(0u32, 0u32, 0.0f32); STACK];
+        let mut top = push_sorted(&mut stack, 0, root, t0, mask);
         while top > 0 {
             top -= 1;
-            let node = self.nodes[stack[top] as usize];
-            if node.count > 0 {
-                let first = node.first as usize;
-                for &p in &self.order[first..first + node.count as usize] {
-                    if let Some(t) = hit(p, t_max) {
-                        t_max = t;
-                        best = Some((p, t));
+            let (i, count, t_near) = stack[top];
+            if t_near > t_max {
+                continue;
+            }
+            if count > 0 {
+                for &p in &self.order[i as usize..(i + count) as usize] {
+                    t_max = visit(p, t_max);
+                }
+                continue;
+            }
+            let w = &self.wide[i as usize];
+            let (t0, mask) = ray.test(w, t_max);
+            top = push_sorted(&mut stack, top, w, t0, mask);
+        }
+    }
+
+    /// Calls `visit(primitive)` for every primitive in a leaf whose box the ray meets
+    /// before `t_max`, in no particular order, until `visit` returns `false`.
+    pub(crate) fn each(&self, o: Vec3, d: Vec3, t_max: f32, mut visit: impl FnMut(u32) -> bool) {
+        let Some(root) = self.wide.first() else {
+            return;
+        };
+        let ray = WideRay::new(o, d);
+        let (_, mask) = ray.test(root, t_max);
+        if mask == 0 {
+            return;
+        }
+        let mut stack = [(0u32, 0u32); STACK];
+        let mut top = 0usize;
+        let push = |stack: &mut [(u32, u32); STACK], top: &mut usize, w: &Wide, mask: u32| {
+            for lane in 0..4 {
+                if mask & (1 << lane) != 0 && *top < STACK {
+                    stack[*top] = (w.child[lane], w.count[lane]);
+                    *top += 1;
+                }
+            }
+        };
+        push(&mut stack, &mut top, root, mask);
+        while top > 0 {
+            top -= 1;
+            let (i, count) = stack[top];
+            if count > 0 {
+                for &p in &self.order[i as usize..(i + count) as usize] {
+                    if !visit(p) {
+                        return;
                     }
                 }
                 continue;
             }
-            let (l, r) = (node.first as usize, node.first as usize + 1);
-            let tl = slab(&self.nodes[l], o, inv, t_max);
-            let tr = slab(&self.nodes[r], o, inv, t_max);
-            // Visit the nearer child first so that the farther is usually culled.
-            let mut push = |i: usize| {
-                if top < stack.len() {
-                    stack[top] = i as u32;
-                    top += 1;
-                }
-            };
-            match (tl, tr) {
-                (Some(a), Some(b)) if a <= b => {
-                    push(r);
-                    push(l);
-                }
-                (Some(_), Some(_)) => {
-                    push(l);
-                    push(r);
-                }
-                (Some(_), None) => push(l),
-                (None, Some(_)) => push(r),
-                (None, None) => {}
+            let w = &self.wide[i as usize];
+            let (_, mask) = ray.test(w, t_max);
+            push(&mut stack, &mut top, w, mask);
+        }
+    }
+
+    /// The least `distance_squared(primitive)` below `limit_squared` (or
+    /// `limit_squared`), visiting only boxes nearer than the best found so far divided
+    /// by `slack` (≥ 1): the result is at most `slack` times the least.
+    pub(crate) fn nearest_point(
+        &self,
+        p: Vec3,
+        limit_squared: f32,
+        slack: f32,
+        mut distance_squared: impl FnMut(u32) -> f32,
+    ) -> f32 {
+        let mut best = limit_squared;
+        let Some(root) = self.wide.first() else {
+            return best;
+        };
+        let point = [p.x, p.y, p.z].map(Vec4::splat);
+        // Squared distances from `p` to the four boxes, scaled by `slack`.
+        let near = |w: &Wide| {
+            let mut d2 = Vec4::ZERO;
+            for (a, &q) in point.iter().enumerate() {
+                let e = (w.bounds[a] - q).max(q - w.bounds[a + 3]).max(Vec4::ZERO);
+                d2 += e * e;
             }
-        }
-        best
-    }
-
-    /// The box around all primitives (`None` without any).
-    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        self.nodes.first().map(|n| (n.min, n.max))
-    }
-
-    /// Calls `visit(primitive)` for every primitive in a leaf whose box the ray meets
-    /// before `t_max`, in no particular order.
-    pub(crate) fn each(&self, o: Vec3, d: Vec3, t_max: f32, mut visit: impl FnMut(u32)) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        let inv = d.recip();
-        if slab(&self.nodes[0], o, inv, t_max).is_none() {
-            return;
-        }
-        let mut stack = [0u32; 64];
-        let mut top = 1usize;
+            d2 * slack
+        };
+        let d2 = near(root);
+        let mut stack = [(0u32, 0u32, 0.0f32); STACK];
+        let mut top = push_sorted(
+            &mut stack,
+            0,
+            root,
+            d2,
+            d2.cmplt(Vec4::splat(best)).bitmask(),
+        );
         while top > 0 {
             top -= 1;
-            let node = self.nodes[stack[top] as usize];
-            if node.count > 0 {
-                let first = node.first as usize;
-                for &p in &self.order[first..first + node.count as usize] {
-                    visit(p);
+            let (i, count, d) = stack[top];
+            if d >= best {
+                continue;
+            }
+            if count > 0 {
+                for &k in &self.order[i as usize..(i + count) as usize] {
+                    best = best.min(distance_squared(k));
                 }
                 continue;
             }
-            for i in [node.first, node.first + 1] {
-                if top < stack.len() && slab(&self.nodes[i as usize], o, inv, t_max).is_some() {
-                    stack[top] = i;
-                    top += 1;
-                }
-            }
+            let w = &self.wide[i as usize];
+            let d2 = near(w);
+            top = push_sorted(
+                &mut stack,
+                top,
+                w,
+                d2,
+                d2.cmplt(Vec4::splat(best)).bitmask(),
+            );
         }
+        best
     }
 }
 
-/// Entry parameter of the ray into the node's box, if it meets it before `t_max`.
-#[inline]
-fn slab(n: &Node, o: Vec3, inv: Vec3, t_max: f32) -> Option<f32> {
-    let a = (n.min - o) * inv;
-    let b = (n.max - o) * inv;
-    let t0 = a.min(b).max_element().max(0.0);
-    let t1 = a.max(b).min_element().min(t_max);
-    (t0 <= t1).then_some(t0)
+/// Bits set in each 4-bit mask (the baseline x86-64 target has no `popcnt`).
+const BITS: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
+
+/// Pushes the children of `w` in `mask` onto `stack` above `top`, the nearest (least
+/// `key`) last so that it is visited first; returns the new top.
+#[inline(always)]
+fn push_sorted(
+    stack: &mut [(u32, u32, f32); STACK],
+    mut top: usize,
+    w: &Wide,
+    key: Vec4,
+    mask: u32,
+) -> usize {
+    let mask = mask & 15;
+    let n = BITS[mask as usize] as usize;
+    if n == 0 || top + n > STACK {
+        return top;
+    }
+    let keys = key.to_array();
+    let entry = |lane: usize| (w.child[lane], w.count[lane], keys[lane]);
+    if n == 1 {
+        stack[top] = entry(mask.trailing_zeros() as usize);
+        return top + 1;
+    }
+    // The others in lane order, then the nearest: ordering those behind it as well
+    // costs more than it saves.
+    let mut nearest = mask.trailing_zeros() as usize;
+    for lane in nearest + 1..4 {
+        if mask & (1 << lane) != 0 && keys[lane] < keys[nearest] {
+            nearest = lane;
+        }
+    }
+    for lane in 0..4 {
+        if mask & (1 << lane) != 0 && lane != nearest {
+            stack[top] = entry(lane);
+            top += 1;
+        }
+    }
+    stack[top] = entry(nearest);
+    top + 1
 }
 
 /// The binned-SAH split `(axis, plane)` of these primitives, if one beats a leaf.
@@ -260,324 +573,88 @@ fn best_split(
     best.map(|(_, axis, plane)| (axis, plane))
 }
 
-/// A triangle in the form Möller & Trumbore (1997) intersect fastest.
-#[derive(Clone, Copy, Debug)]
-struct Tri {
-    v0: Vec3,
-    e1: Vec3,
-    e2: Vec3,
-}
-
-impl Tri {
-    /// Möller–Trumbore: the ray parameter and barycentric `(u, v)` of a hit after
-    /// `t_min` and before `t_max`.
-    #[inline]
-    fn hit(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
-        let pv = d.cross(self.e2);
-        let det = self.e1.dot(pv);
-        if det.abs() < 1e-14 {
-            return None;
-        }
-        let inv_det = 1.0 / det;
-        let tv = o - self.v0;
-        let u = tv.dot(pv) * inv_det;
-        if !(0.0..=1.0).contains(&u) {
-            return None;
-        }
-        let qv = tv.cross(self.e1);
-        let v = d.dot(qv) * inv_det;
-        if v < 0.0 || u + v > 1.0 {
-            return None;
-        }
-        let t = self.e2.dot(qv) * inv_det;
-        (t > t_min && t < t_max).then_some((t, u, v))
-    }
-}
-
-/// A hit on the liquid mesh.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct MeshHit {
-    /// Ray parameter (m).
-    pub t: f32,
-    /// Smooth (interpolated) unit normal, pointing out of the liquid.
-    pub normal: Vec3,
-    /// Whether the ray enters the liquid here (it meets the triangle's front side).
-    pub entering: bool,
-}
-
-/// The liquid surface prepared for ray queries.
-pub(crate) struct MeshAccel<'a> {
-    mesh: &'a TriangleMesh,
-    bvh: Bvh,
-    tris: Vec<Tri>,
-    /// Original triangle index of each entry of `tris`.
-    ids: Vec<u32>,
-}
-
-impl<'a> MeshAccel<'a> {
-    /// Builds the hierarchy, skipping triangles with bad indices or non-finite vertices.
-    pub(crate) fn new(mesh: &'a TriangleMesh) -> MeshAccel<'a> {
-        let mut tris = Vec::with_capacity(mesh.triangles.len());
-        let mut ids = Vec::with_capacity(mesh.triangles.len());
-        let mut boxes = Vec::with_capacity(mesh.triangles.len());
-        for (i, t) in mesh.triangles.iter().enumerate() {
-            let Some([a, b, c]) = t
-                .map(|k| mesh.vertices.get(k as usize).copied())
-                .into_iter()
-                .collect::<Option<Vec<_>>>()
-                .map(|v| [v[0], v[1], v[2]])
-            else {
-                continue;
-            };
-            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
-                continue;
-            }
-            tris.push(Tri {
-                v0: a,
-                e1: b - a,
-                e2: c - a,
-            });
-            ids.push(i as u32);
-            boxes.push((a.min(b).min(c), a.max(b).max(c)));
-        }
-        let bvh = Bvh::build(&boxes);
-        let tris_in_order = bvh.order.iter().map(|&k| tris[k as usize]).collect();
-        let ids_in_order = bvh.order.iter().map(|&k| ids[k as usize]).collect();
-        let mut bvh = bvh;
-        // Leaves now index the reordered arrays directly.
-        for (k, o) in bvh.order.iter_mut().enumerate() {
-            *o = k as u32;
-        }
-        MeshAccel {
-            mesh,
-            bvh,
-            tris: tris_in_order,
-            ids: ids_in_order,
-        }
-    }
-
-    /// The nearest hit after `t_min` and before `t_max`.
-    pub(crate) fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<MeshHit> {
-        let mut uv = (0.0, 0.0);
-        let tris = &self.tris;
-        let (k, t) = self.bvh.nearest(o, d, t_max, |p, t_max| {
-            let (t, u, v) = tris[p as usize].hit(o, d, t_min, t_max)?;
-            uv = (u, v);
-            Some(t)
-        })?;
-        let tri = &self.tris[k as usize];
-        let geometric = tri.e1.cross(tri.e2).normalize_or_zero();
-        let entering = geometric.dot(d) < 0.0;
-        let tri_id = self.ids[k as usize] as usize;
-        let normal = self.smooth_normal(tri_id, uv, geometric);
-        Some(MeshHit {
-            t,
-            normal,
-            entering,
-        })
-    }
-
-    /// The box around the surface (`None` if it has no triangles).
-    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        self.bvh.bounds()
-    }
-
-    /// Every crossing of the surface after `t_min` and before `t_max` in one traversal,
-    /// as `(t, entering)`: the `out.len()` nearest, sorted by `t`. Returns how many.
-    pub(crate) fn crossings(
-        &self,
-        o: Vec3,
-        d: Vec3,
-        t_min: f32,
-        t_max: f32,
-        out: &mut [(f32, bool)],
-    ) -> usize {
-        if out.is_empty() {
-            return 0;
-        }
-        let mut n = 0;
-        let tris = &self.tris;
-        self.bvh.each(o, d, t_max, |p| {
-            let tri = &tris[p as usize];
-            let Some((t, _, _)) = tri.hit(o, d, t_min, t_max) else {
-                return;
-            };
-            if n == out.len() && t >= out[n - 1].0 {
-                return;
-            }
-            let entering = tri.e1.cross(tri.e2).normalize_or_zero().dot(d) < 0.0;
-            let mut i = n.min(out.len() - 1);
-            while i > 0 && out[i - 1].0 > t {
-                if i < out.len() {
-                    out[i] = out[i - 1];
-                }
-                i -= 1;
-            }
-            out[i] = (t, entering);
-            n = (n + 1).min(out.len());
-        });
-        n
-    }
-
-    /// The interpolated vertex normal, or the face normal where vertex normals are
-    /// missing or disagree with the face (which would shade the wrong side).
-    fn smooth_normal(&self, tri: usize, (u, v): (f32, f32), geometric: Vec3) -> Vec3 {
-        let idx = self.mesh.triangles[tri];
-        let normals = &self.mesh.normals;
-        let get = |k: u32| normals.get(k as usize).copied().filter(|n| n.is_finite());
-        match (get(idx[0]), get(idx[1]), get(idx[2])) {
-            (Some(a), Some(b), Some(c)) => {
-                let n = (a * (1.0 - u - v) + b * u + c * v).normalize_or_zero();
-                if n.dot(geometric) > 0.0 { n } else { geometric }
-            }
-            _ => geometric,
-        }
-    }
-}
-
-/// The particle spheres prepared for ray queries.
-pub(crate) struct SphereAccel {
-    bvh: Bvh,
-    centres: Vec<Vec3>,
-    colours: Vec<Vec3>,
-    radius_m: f32,
-}
-
-/// A hit on a particle sphere.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct SphereHit {
-    pub t: f32,
-    pub normal: Vec3,
-    pub colour: Vec3,
-}
-
-impl SphereAccel {
-    /// The box around all spheres (`None` without any).
-    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        self.bvh.bounds()
-    }
-
-    /// Spheres of radius `radius_m` at the finite `centres`, each with a linear colour.
-    pub(crate) fn new(centres: &[Vec3], colours: &[Vec3], radius_m: f32) -> SphereAccel {
-        let r = if radius_m.is_finite() && radius_m > 0.0 {
-            radius_m
-        } else {
-            0.01
-        };
-        let keep: Vec<usize> = (0..centres.len().min(colours.len()))
-            .filter(|&i| centres[i].is_finite())
-            .collect();
-        let boxes: Vec<(Vec3, Vec3)> = keep
-            .iter()
-            .map(|&i| (centres[i] - Vec3::splat(r), centres[i] + Vec3::splat(r)))
-            .collect();
-        let mut bvh = Bvh::build(&boxes);
-        let c = bvh
-            .order
-            .iter()
-            .map(|&k| centres[keep[k as usize]])
-            .collect();
-        let col = bvh
-            .order
-            .iter()
-            .map(|&k| colours[keep[k as usize]])
-            .collect();
-        for (k, o) in bvh.order.iter_mut().enumerate() {
-            *o = k as u32;
-        }
-        SphereAccel {
-            bvh,
-            centres: c,
-            colours: col,
-            radius_m: r,
-        }
-    }
-
-    pub(crate) fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<SphereHit> {
-        let r2 = self.radius_m * self.radius_m;
-        let centres = &self.centres;
-        let (k, t) = self.bvh.nearest(o, d, t_max, |p, t_max| {
-            let oc = o - centres[p as usize];
-            let b = oc.dot(d);
-            let disc = b * b - (oc.length_squared() - r2);
-            if disc < 0.0 {
-                return None;
-            }
-            let t = -b - disc.sqrt();
-            (t > t_min && t < t_max).then_some(t)
-        })?;
-        let normal = ((o + d * t - self.centres[k as usize]) / self.radius_m).normalize_or_zero();
-        Some(SphereHit {
-            t,
-            normal,
-            colour: self.colours[k as usize],
-        })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The hierarchy finds the same nearest triangle as testing them all.
-    #[test]
-    fn bvh_matches_brute_force() {
-        let mut mesh = TriangleMesh::default();
-        let mut s = 12345u32;
+    fn boxes(seed: u32, n: usize) -> Vec<(Vec3, Vec3)> {
+        let mut s = seed;
         let mut rnd = || {
             s = s.wrapping_mul(1664525).wrapping_add(1013904223);
             (s >> 8) as f32 / (1u32 << 24) as f32
         };
-        for i in 0..300 {
-            let c = Vec3::new(rnd(), rnd(), rnd());
-            for _ in 0..3 {
-                mesh.vertices
-                    .push(c + 0.1 * Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5));
-                mesh.normals.push(Vec3::Z);
-            }
-            mesh.triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
-        }
-        mesh.vertices.push(Vec3::NAN);
-        mesh.triangles.push([900, 1, 2]);
-        mesh.triangles.push([0, 1, 99999]);
-        let accel = MeshAccel::new(&mesh);
-        for _ in 0..500 {
-            let o = Vec3::new(rnd(), rnd(), -1.0);
-            let d = (Vec3::new(rnd(), rnd(), rnd()) - o).normalize();
-            let fast = accel.intersect(o, d, 0.0, f32::INFINITY).map(|h| h.t);
-            let slow = (0..accel.tris.len())
-                .filter_map(|k| {
-                    let single = Bvh {
-                        nodes: vec![Node {
-                            min: Vec3::splat(-9.0),
-                            max: Vec3::splat(9.0),
-                            first: 0,
-                            count: 1,
-                        }],
-                        order: vec![k as u32],
-                    };
-                    let a = MeshAccel {
-                        mesh: &mesh,
-                        bvh: single,
-                        tris: accel.tris.clone(),
-                        ids: accel.ids.clone(),
-                    };
-                    a.intersect(o, d, 0.0, f32::INFINITY).map(|h| h.t)
-                })
-                .fold(None, |m: Option<f32>, t| Some(m.map_or(t, |m| m.min(t))));
-            assert_eq!(fast, slow);
-        }
+        (0..n)
+            .map(|_| {
+                let c = Vec3::new(rnd(), rnd(), rnd());
+                let h = 0.03 * Vec3::new(rnd(), rnd(), rnd());
+                (c - h, c + h)
+            })
+            .collect()
     }
 
+    /// Whether the ray meets the box before `t_max`, tested plainly.
+    fn meets(o: Vec3, d: Vec3, (lo, hi): (Vec3, Vec3), t_max: f32) -> bool {
+        let (a, b) = ((lo - o) / d, (hi - o) / d);
+        a.min(b).max_element().max(0.0) <= a.max(b).min_element().min(t_max)
+    }
+
+    fn distance_squared(p: Vec3, (lo, hi): (Vec3, Vec3)) -> f32 {
+        (lo - p).max(p - hi).max(Vec3::ZERO).length_squared()
+    }
+
+    /// The four-wide tree visits every box a ray meets (and the others sharing their
+    /// leaves), once each; it finds the nearest box to a point; a tree joined from parts
+    /// answers as one built whole.
     #[test]
-    fn empty_inputs_never_hit() {
-        let mesh = TriangleMesh::default();
-        assert!(
-            MeshAccel::new(&mesh)
-                .intersect(Vec3::ZERO, Vec3::X, 0.0, 1e9)
-                .is_none()
-        );
-        let s = SphereAccel::new(&[], &[], 0.1);
-        assert!(s.intersect(Vec3::ZERO, Vec3::X, 0.0, 1e9).is_none());
+    fn wide_queries_match_brute_force() {
+        let (a, b) = (boxes(7, 300), boxes(11, 200));
+        let all: Vec<(Vec3, Vec3)> = a.iter().chain(&b).copied().collect();
+        let whole = Bvh::build(&all);
+        let joined = Bvh::combine(&[&Bvh::build(&a), &Bvh::build(&b)]);
+        let mut s = 99u32;
+        let mut rnd = || {
+            s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+            (s >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for _ in 0..200 {
+            let o = Vec3::new(rnd(), rnd(), rnd()) * 3.0 - 1.0;
+            let d = (Vec3::new(rnd(), rnd(), rnd()) - o).normalize();
+            let t_max = 0.5 + 2.0 * rnd();
+            let mut expected: Vec<u32> = (0..all.len() as u32)
+                .filter(|&k| meets(o, d, all[k as usize], t_max))
+                .collect();
+            expected.sort_unstable();
+            for tree in [&whole, &joined] {
+                let mut seen = Vec::new();
+                tree.each(o, d, t_max, |k| {
+                    seen.push(k);
+                    true
+                });
+                seen.sort_unstable();
+                let len = seen.len();
+                seen.dedup();
+                assert_eq!(seen.len(), len, "visited once");
+                assert!(expected.iter().all(|k| seen.binary_search(k).is_ok()));
+            }
+            let p = o;
+            let best = all
+                .iter()
+                .map(|&bx| distance_squared(p, bx))
+                .fold(f32::INFINITY, f32::min);
+            for tree in [&whole, &joined] {
+                let found = tree.nearest_point(p, f32::INFINITY, 1.0, |k| {
+                    distance_squared(p, all[k as usize])
+                });
+                assert_eq!(found, best);
+            }
+        }
+        // An axis-aligned ray in the plane of a box's face still meets it.
+        let flat = Bvh::build(&[(Vec3::ZERO, Vec3::ONE)]);
+        let mut hit = false;
+        flat.each(Vec3::new(-1.0, 0.0, 0.5), Vec3::X, 9.0, |_| {
+            hit = true;
+            true
+        });
+        assert!(hit);
     }
 }

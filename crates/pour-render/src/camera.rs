@@ -1,4 +1,4 @@
-//! A pinhole camera: framing the vessel and the pour by default, primary rays, and
+//! A pinhole camera: framing the solids and the pour by default, primary rays, and
 //! projection of world points to pixels.
 
 use glam::Vec3;
@@ -71,7 +71,7 @@ impl Camera {
     }
 
     /// The camera of `config`, filling in what it leaves out so that `subject` (the
-    /// vessel's bounds, grown by where the liquid is) fills the picture in a
+    /// solids' bounds, grown by where the liquid goes) fills the picture in a
     /// three-quarter view from slightly above.
     pub fn from_config(config: &CameraConfig, subject: Aabb) -> Camera {
         let width = config.width_px.unwrap_or(DEFAULT_WIDTH_PX);

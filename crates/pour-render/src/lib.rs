@@ -1,19 +1,48 @@
 //! # pour-render
 //!
 //! A headless software renderer for `pour`: it draws one frame of a simulation — the
-//! vessel as clear glass, the liquid's surface mesh, the floor and a studio sky — into an
-//! 8-bit RGB [`Image`], and turns frames into animations and figures.
+//! solids at their poses (containers as clear glass, others opaque), the liquid's
+//! surface mesh, the floor and a studio sky — into an 8-bit RGB [`Image`], and turns
+//! frames into animations and figures.
 //!
 //! The pipeline, one module each:
-//! [`camera`] (framing and rays) → [`vessel_geometry`] (exact ray–wall intersections)
-//! and a bounding volume hierarchy over the mesh or the particles → [`shading`] (the
-//! light transport of one ray) → this module (anti-aliased frames, in parallel over
-//! rows) → [`image`] (PNG) and [`animation`] (GIF, contact sheet, MP4). [`particles`]
-//! colours the particle view, [`font`] writes its numbers, and [`rest`] builds liquid at
-//! rest for tests and sample pictures.
+//! [`camera`] (framing and rays) → [`solids`] (what the frame shows: triangle meshes
+//! posed in the world) and bounding volume hierarchies over the solids, the liquid's
+//! mesh or the particles → [`shading`] (the light transport of one ray) → this module
+//! (anti-aliased frames, in parallel over rows) → [`image`] (PNG) and [`animation`]
+//! (GIF, contact sheet, MP4). [`particles`] colours the particle view, [`font`] writes
+//! its numbers, and [`rest`] builds liquid at rest for tests and sample pictures.
 //!
 //! Frames are deterministic: every pixel is computed on its own from fixed sample
 //! positions, so the bytes do not depend on the number of threads.
+//!
+//! Several solids, one of them tilted, are drawn with [`render_surface_solids`]:
+//!
+//! ```no_run
+//! use glam::{Quat, Vec3};
+//! use pour_sph::vessel::{Vessel, VesselShape};
+//! use pour_render::{LiquidLook, RenderSettings, SolidSurface, Stage, render_surface_solids};
+//! let glass = Vessel {
+//!     shape: VesselShape::Glass { radius_m: 0.1, height_m: 0.25 },
+//!     position_m: Vec3::ZERO,
+//!     wall_thickness_m: 0.01,
+//! };
+//! // A second glass held above the first, turned 60° about its middle.
+//! let mut tilted = SolidSurface::from_vessel(&glass);
+//! let (turn, middle) = (Quat::from_rotation_y(60f32.to_radians()), Vec3::new(0.0, 0.0, 0.13));
+//! let to = Vec3::new(0.15, 0.0, 0.4);
+//! let mesh = tilted.mesh.to_mut();
+//! mesh.vertices.iter_mut().for_each(|v| *v = turn * (*v - middle) + to);
+//! mesh.normals.iter_mut().for_each(|n| *n = turn * *n);
+//! let stage = Stage::new(vec![SolidSurface::from_vessel(&glass), tilted]);
+//! let settings = RenderSettings::default();
+//! let water = LiquidLook::water();
+//! let image = render_surface_solids(&stage.solids, stage.floor_z_m, &water, None, &settings);
+//! image.write_png("two.png")?;
+//! # Ok::<(), pour_render::Error>(())
+//! ```
+//!
+//! One vessel is drawn with [`render_surface`]:
 //!
 //! ```no_run
 //! use pour_sph::vessel::{Vessel, VesselShape};
@@ -29,16 +58,19 @@
 //! # Ok::<(), pour_render::Error>(())
 //! ```
 
+mod accel;
 pub mod animation;
 mod bvh;
 pub mod camera;
+mod contact;
 pub mod error;
 pub mod font;
 pub mod image;
 pub mod particles;
 pub mod rest;
 pub mod shading;
-pub mod vessel_geometry;
+mod solid_accel;
+pub mod solids;
 
 pub use animation::{
     ContactSheet, GifWriter, Mp4Outcome, contact_sheet_frames, encode_mp4, ffmpeg_available,
@@ -47,8 +79,9 @@ pub use camera::Camera;
 pub use error::{Error, Result};
 pub use image::Image;
 pub use shading::LiquidLook;
+pub use solids::{SolidMaterial, SolidSurface, Stage};
 
-use bvh::{MeshAccel, SphereAccel};
+use accel::{MeshAccel, SphereAccel};
 use glam::Vec3;
 use pour_sph::math::Aabb;
 use pour_sph::scene::CameraConfig;
@@ -56,12 +89,12 @@ use pour_sph::surface::TriangleMesh;
 use pour_sph::vessel::Vessel;
 use rayon::prelude::*;
 use shading::{Environment, Event, Liquid, Scene, linear_to_srgb, tonemap};
-use vessel_geometry::WallGeometry;
+use solid_accel::SolidAccel;
 
 /// What a frame shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum View {
-    /// The liquid's surface mesh in the glass vessel ([`render_surface`]).
+    /// The liquid's surface mesh among the solids ([`render_surface`]).
     #[default]
     Surface,
     /// The particles as spheres coloured by a value, with a legend ([`render_particles`]).
@@ -101,25 +134,42 @@ pub enum Antialiasing {
 /// Everything about a picture except what is in it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RenderSettings {
-    /// The camera; fields left out are chosen to frame the vessel and `frame_box_m`.
+    /// The camera; fields left out are chosen to frame the solids (or the vessel) and
+    /// `frame_box_m`.
     pub camera: CameraConfig,
     /// Samples per pixel.
     pub antialiasing: Antialiasing,
-    /// A box the default camera keeps in the picture besides the vessel (m), e.g.
-    /// where the liquid is poured from. Keep it the same for all frames of a run so that
-    /// the camera does not move.
+    /// A box the default camera keeps in the picture besides the solids (m), e.g.
+    /// where the liquid is poured from, or everywhere moving solids go. Keep it the same
+    /// for all frames of a run so that the camera does not move.
     pub frame_box_m: Option<Aabb>,
 }
 
 impl RenderSettings {
     /// The camera these settings give for `vessel`.
     pub fn camera_for(&self, vessel: &Vessel) -> Camera {
-        let mut subject = vessel.bounds();
+        self.camera_for_bounds(vessel.bounds())
+    }
+
+    /// The camera these settings give for `solids` (as [`render_surface_solids`] and
+    /// [`render_particles_solids`] choose it).
+    pub fn camera_for_solids(&self, solids: &[SolidSurface<'_>]) -> Camera {
+        self.camera_for_bounds(solids::bounds_of(solids))
+    }
+
+    /// The camera these settings give for a subject in the box `subject` (m): the
+    /// default one frames it and `frame_box_m`.
+    pub fn camera_for_bounds(&self, subject: Aabb) -> Camera {
+        let mut subject = subject;
         if let Some(b) = self
             .frame_box_m
             .filter(|b| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
         {
-            subject = subject.union(b);
+            subject = if subject.is_empty() {
+                b
+            } else {
+                subject.union(b)
+            };
         }
         Camera::from_config(&self.camera, subject)
     }
@@ -136,25 +186,82 @@ const RGSS: [(f32, f32); 4] = [
 const EDGE_THRESHOLD: f32 = 0.035;
 
 /// Renders the surface view: `vessel` as clear glass on a floor, with the liquid
-/// surface `mesh` (if any, and not empty) shaded as `look`.
+/// surface `mesh` (if any, and not empty) shaded as `look`. The same as
+/// [`render_surface_solids`] with [`Stage::from_vessel`], framed by
+/// [`RenderSettings::camera_for`].
 pub fn render_surface(
     vessel: &Vessel,
     look: &LiquidLook,
     mesh: Option<&TriangleMesh>,
     settings: &RenderSettings,
 ) -> Image {
+    let stage = Stage::from_vessel(vessel);
     let camera = settings.camera_for(vessel);
-    let liquid = mesh
-        .filter(|m| !m.is_empty())
-        .map(|m| Liquid::new(MeshAccel::new(m), look));
+    surface_frame(
+        &camera,
+        &stage.solids,
+        stage.floor_z_m,
+        look,
+        mesh,
+        settings,
+    )
+}
+
+/// Renders the surface view: every solid of `solids` as its material, above a floor
+/// at height `floor_z` (m; none if not finite), with the liquid surface `mesh` (if
+/// any, and not empty) shaded as `look`. The default camera frames the solids and
+/// [`RenderSettings::frame_box_m`] ([`RenderSettings::camera_for_solids`]).
+pub fn render_surface_solids(
+    solids: &[SolidSurface<'_>],
+    floor_z: f32,
+    look: &LiquidLook,
+    mesh: Option<&TriangleMesh>,
+    settings: &RenderSettings,
+) -> Image {
+    let camera = settings.camera_for_solids(solids);
+    surface_frame(&camera, solids, floor_z, look, mesh, settings)
+}
+
+fn surface_frame(
+    camera: &Camera,
+    solids: &[SolidSurface<'_>],
+    floor_z: f32,
+    look: &LiquidLook,
+    mesh: Option<&TriangleMesh>,
+    settings: &RenderSettings,
+) -> Image {
+    let mesh = mesh.filter(|m| !m.is_empty());
+    let floor_z = floor_height(floor_z);
+    // The two hierarchies are independent: build them side by side.
+    let ((solids, contact), liquid) = rayon::join(
+        || prepare_solids(solids, floor_z),
+        || mesh.map(|m| Liquid::new(MeshAccel::new(m), look)),
+    );
     let scene = Scene {
-        vessel,
-        wall: Some(WallGeometry::new(vessel)),
+        solids,
+        contact,
         liquid,
         spheres: None,
-        env: Environment::new(camera.forward, vessel.outer_bottom_z()),
+        env: Environment::new(camera.forward, floor_z),
     };
-    render_scene(&scene, &camera, settings.antialiasing)
+    render_scene(&scene, camera, settings.antialiasing)
+}
+
+/// The solids' hierarchy and the floor's distances to them.
+fn prepare_solids(
+    solids: &[SolidSurface<'_>],
+    floor_z: f32,
+) -> (Option<SolidAccel>, Option<contact::Contact>) {
+    let accel = SolidAccel::new(solids);
+    let contact = accel
+        .as_ref()
+        .and_then(|a| contact::Contact::new(a, floor_z));
+    (accel, contact)
+}
+
+/// The floor's height for the tracer: no floor (infinitely far down) if not finite.
+fn floor_height(z: f32) -> f32 {
+    if z.is_finite() { z } else { f32::NEG_INFINITY }
 }
 
 /// How the particle view colours and sizes particles.
@@ -172,14 +279,64 @@ pub struct ParticleStyle<'a> {
 }
 
 /// Renders the particle view: the particles at `positions` as shaded spheres coloured
-/// by `style.values`, inside the glass vessel, with a colour bar.
+/// by `style.values`, inside the glass vessel, with a colour bar. The same as
+/// [`render_particles_solids`] with [`Stage::from_vessel`], framed by
+/// [`RenderSettings::camera_for`].
 pub fn render_particles(
     vessel: &Vessel,
     positions: &[Vec3],
     style: &ParticleStyle<'_>,
     settings: &RenderSettings,
 ) -> Image {
+    let stage = Stage::from_vessel(vessel);
     let camera = settings.camera_for(vessel);
+    let size = vessel.shape.inner_half_extent();
+    let frame = (stage.floor_z_m, size, settings.antialiasing);
+    particles_frame(&camera, &stage.solids, frame, positions, style)
+}
+
+/// Renders the particle view: the particles at `positions` as shaded spheres coloured
+/// by `style.values`, among `solids` above a floor at height `floor_z` (m; none if not
+/// finite), with a colour bar. The default camera frames the solids and
+/// [`RenderSettings::frame_box_m`].
+pub fn render_particles_solids(
+    solids: &[SolidSurface<'_>],
+    floor_z: f32,
+    positions: &[Vec3],
+    style: &ParticleStyle<'_>,
+    settings: &RenderSettings,
+) -> Image {
+    let camera = settings.camera_for_solids(solids);
+    // The default radius is bounded by the solids' size, or the particles' without any.
+    let b = solids::bounds_of(solids);
+    let b = if b.is_empty() {
+        let finite: Vec<Vec3> = positions
+            .iter()
+            .copied()
+            .filter(|p| p.is_finite())
+            .collect();
+        Aabb::from_points(&finite)
+    } else {
+        b
+    };
+    let size = if b.is_empty() {
+        0.0
+    } else {
+        0.5 * b.size().x.max(b.size().y)
+    };
+    let frame = (floor_z, size, settings.antialiasing);
+    particles_frame(&camera, solids, frame, positions, style)
+}
+
+/// The particle view seen by `camera`; `frame` is the floor's height, the size that
+/// bounds the default radius and the anti-aliasing.
+fn particles_frame(
+    camera: &Camera,
+    solids: &[SolidSurface<'_>],
+    (floor_z, size, antialiasing): (f32, f32, Antialiasing),
+    positions: &[Vec3],
+    style: &ParticleStyle<'_>,
+) -> Image {
     let range = style
         .range
         .filter(|(a, b)| a.is_finite() && b.is_finite() && b > a)
@@ -194,28 +351,37 @@ pub fn render_particles(
     let radius = style
         .radius_m
         .filter(|r| r.is_finite() && *r > 0.0)
-        .unwrap_or_else(|| default_particle_radius(positions, vessel));
+        .unwrap_or_else(|| default_particle_radius(positions, size));
+    let floor_z = floor_height(floor_z);
+    let ((solids, contact), spheres) = rayon::join(
+        || prepare_solids(solids, floor_z),
+        || SphereAccel::new(positions, &colours, radius),
+    );
     let scene = Scene {
-        vessel,
-        wall: Some(WallGeometry::new(vessel)),
+        solids,
+        contact,
         liquid: None,
-        spheres: Some(SphereAccel::new(positions, &colours, radius)),
-        env: Environment::new(camera.forward, vessel.outer_bottom_z()),
+        spheres: Some(spheres),
+        env: Environment::new(camera.forward, floor_z),
     };
-    let mut image = render_scene(&scene, &camera, settings.antialiasing);
+    let mut image = render_scene(&scene, camera, antialiasing);
     particles::draw_legend(&mut image, style.label, range);
     image
 }
 
 /// Half the spacing particles would have if they filled their bounding box, bounded
-/// to a sensible fraction of the vessel.
-fn default_particle_radius(positions: &[Vec3], vessel: &Vessel) -> f32 {
+/// to a sensible fraction of `size` (about the vessel's inner half width).
+fn default_particle_radius(positions: &[Vec3], size: f32) -> f32 {
     let finite: Vec<Vec3> = positions
         .iter()
         .copied()
         .filter(|p| p.is_finite())
         .collect();
-    let size = vessel.shape.inner_half_extent().max(1e-3);
+    let size = if size.is_finite() {
+        size.max(1e-3)
+    } else {
+        1e-3
+    };
     if finite.is_empty() {
         return 0.02 * size;
     }
@@ -238,10 +404,10 @@ fn sample(scene: &Scene<'_>, camera: &Camera, x: f32, y: f32, k: usize) -> (Vec3
 const FLAT_THRESHOLD: f32 = 0.01;
 
 /// Screen rectangles `(x0, y0, x1, y1)` (pixels) where every pixel is traced: around
-/// the liquid and the particles, and around their shadows on the floor, where a drop
-/// or its shadow could fall between the coarse samples. (The vessel's glass is never
-/// open floor, and its shadow has no detail finer than the wall.) The whole picture
-/// if any of them is behind the camera.
+/// the liquid, the particles and opaque solids, and around their shadows on the
+/// floor, where a drop or its shadow could fall between the coarse samples. (Glass is
+/// never open floor, and its shadow has no detail finer than its walls.) The whole
+/// picture if any of them is behind the camera.
 fn detail_rects(scene: &Scene<'_>, camera: &Camera) -> Vec<[f32; 4]> {
     let whole = vec![[
         f32::NEG_INFINITY,
@@ -252,6 +418,7 @@ fn detail_rects(scene: &Scene<'_>, camera: &Camera) -> Vec<[f32; 4]> {
     let boxes = [
         scene.liquid.as_ref().and_then(|l| l.mesh.bounds()),
         scene.spheres.as_ref().and_then(|s| s.bounds()),
+        scene.solids.as_ref().and_then(|s| s.opaque_bounds()),
     ];
     let mut rects = Vec::new();
     for (min, max) in boxes.into_iter().flatten() {
@@ -265,7 +432,7 @@ fn detail_rects(scene: &Scene<'_>, camera: &Camera) -> Vec<[f32; 4]> {
             );
             let mut points = vec![c];
             for l in scene.env.shadow_dirs() {
-                if l.z > 1e-3 {
+                if l.z > 1e-3 && scene.env.floor_z().is_finite() {
                     let drop = (c.z - scene.env.floor_z()).max(0.0) / l.z;
                     points.push(c - l * drop);
                 }

@@ -1,16 +1,18 @@
 //! Light transport: the liquid's look, the studio environment, and the tracer that
-//! follows one camera ray through glass walls, liquid, particles and the floor.
+//! follows one camera ray through glass solids, liquid, particles, opaque solids and
+//! the floor.
 //!
 //! Models: Fresnel reflectance by Schlick (1994); absorption in the liquid and in the
 //! glass by Beer–Lambert, with a constant in-scattered colour so that deep liquid keeps
 //! its body colour instead of turning black; Snell refraction at the liquid surface;
 //! specular highlights by Blinn–Phong (Blinn 1977). Glass walls are thin, so rays pass
 //! them unbent (their refraction would shift the picture by about the wall thickness).
+//! Opaque solids are diffuse (Lambert) under the key light and the sky.
 
-use crate::bvh::{MeshAccel, SphereAccel};
-use crate::vessel_geometry::{Span, WallGeometry};
+use crate::accel::{MeshAccel, MeshHit, SphereAccel, SphereHit};
+use crate::contact::{self, Contact};
+use crate::solid_accel::{Material, SolidAccel, SolidHit};
 use glam::Vec3;
-use pour_sph::vessel::Vessel;
 
 /// How a liquid looks: its absorption, its body colour and its refractive index.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,6 +177,22 @@ const HORIZON: Vec3 = Vec3::new(0.62, 0.63, 0.66);
 const EPS_M: f32 = 1e-4;
 /// Most surfaces one camera ray passes (glass, liquid) before it is cut off.
 const MAX_EVENTS: usize = 14;
+/// Fraction of the key light that one pass through glass lets through besides its
+/// absorption: both surfaces' reflections at the light's typical incidence.
+const GLASS_PASS: f32 = 0.84;
+/// Most glass crossings a shadow ray counts: enough for the two walls of four vessels.
+const MAX_SHADOW_CROSSINGS: usize = 16;
+
+/// Where a ray is inside a glass solid: from `t0` to `t1` (m along a unit direction),
+/// with the solid's outward unit normals at both ends; `t0 = 0` when the ray starts
+/// inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Span {
+    t0: f32,
+    n0: Vec3,
+    t1: f32,
+    n1: Vec3,
+}
 
 /// The studio: a sky gradient with a large soft box (the key light) and a vertical
 /// strip light, both of which the glass and the liquid reflect.
@@ -286,10 +304,11 @@ impl<'a> Liquid<'a> {
     }
 }
 
-/// What a frame holds: the vessel, optionally a liquid and optionally particles.
+/// What a frame holds: optionally solids, a liquid and particles, and the studio.
 pub(crate) struct Scene<'a> {
-    pub vessel: &'a Vessel,
-    pub wall: Option<WallGeometry>,
+    pub solids: Option<SolidAccel>,
+    /// The floor's distances to the solids (`None` if none comes near it).
+    pub contact: Option<Contact>,
     pub liquid: Option<Liquid<'a>>,
     pub spheres: Option<SphereAccel>,
     pub env: Environment,
@@ -303,6 +322,7 @@ pub(crate) enum Event {
     Glass = 3,
     Liquid = 4,
     Sphere = 5,
+    Opaque = 6,
 }
 
 /// Offsets of the light direction for the shadow ray of each sample: the key light is
@@ -323,6 +343,11 @@ impl Scene<'_> {
         let mut throughput = Vec3::ONE;
         let mut in_liquid = false;
         let mut code = 0u32;
+        // The liquid's and the particles' nearest hits along the current line, kept
+        // across glass passes, which do not bend rays: the solids' query is then
+        // bounded by them. `ahead` is how far the origin has moved since.
+        let mut line: Option<(Option<MeshHit>, Option<SphereHit>)> = None;
+        let mut ahead = 0.0f32;
         for event_index in 0..MAX_EVENTS {
             let floor_t = if d.z < -1e-6 {
                 (self.env.floor_z - o.z) / d.z
@@ -334,26 +359,71 @@ impl Scene<'_> {
             } else {
                 f32::INFINITY
             };
-            let span = self.wall.as_ref().and_then(|w| w.spans(o, d, EPS_M)[0]);
-            let wall_t = span.map_or(f32::INFINITY, |s| s.t0.max(0.0));
-            let mut nearest = floor_t.min(wall_t);
-            let mesh_hit = self
-                .liquid
-                .as_ref()
-                .and_then(|l| l.mesh.intersect(o, d, EPS_M, nearest));
-            if let Some(h) = mesh_hit {
-                nearest = h.t;
-            }
-            let sphere_hit = self
-                .spheres
-                .as_ref()
-                .and_then(|s| s.intersect(o, d, EPS_M, nearest));
-            let event = if sphere_hit.is_some() {
+            let ahead_of = |t: f32| t - ahead > EPS_M;
+            let kept = line.filter(|(m, s)| {
+                m.is_none_or(|h| ahead_of(h.t)) && s.is_none_or(|h| ahead_of(h.t))
+            });
+            let (mesh_hit, sphere_hit) = match kept {
+                Some((m, s)) => (
+                    m.map(|h| MeshHit {
+                        t: h.t - ahead,
+                        ..h
+                    }),
+                    s.map(|h| SphereHit {
+                        t: h.t - ahead,
+                        ..h
+                    }),
+                ),
+                None => {
+                    let m = self
+                        .liquid
+                        .as_ref()
+                        .and_then(|l| l.mesh.intersect(o, d, EPS_M, floor_t));
+                    let s = self
+                        .spheres
+                        .as_ref()
+                        .and_then(|s| s.intersect(o, d, EPS_M, m.map_or(floor_t, |h| h.t)));
+                    (line, ahead) = (Some((m, s)), 0.0);
+                    (m, s)
+                }
+            };
+            let other_t = sphere_hit.map(|h| h.t).or(mesh_hit.map(|h| h.t));
+            // The exit may lie just past the floor where a solid stands on it.
+            let floor_reach = floor_t + 1e-4 * (1.0 + floor_t);
+            let pair = self.solids.as_ref().and_then(|s| {
+                let (h, exit) = s
+                    .intersect_pair(o, d, EPS_M, other_t.unwrap_or(floor_reach), EPS_M)
+                    .filter(|(h, _)| h.t < floor_t)?;
+                // Glass entered before the liquid or a particle but left after it (where
+                // one pokes into a wall): its exit lies beyond that search.
+                let exit = match exit {
+                    None if h.entering && h.material == Material::Glass && other_t.is_some() => s
+                        .intersect_pair(o, d, h.t + EPS_M, floor_reach, EPS_M)
+                        .map(|(e, _)| e),
+                    exit => exit,
+                };
+                Some((h, exit))
+            });
+            let solid_hit = pair.map(|(h, _)| h);
+            // A ray that leaves glass first started inside it: its pass starts here.
+            let solid_t = solid_hit.map_or(f32::INFINITY, |h| {
+                if h.entering || h.material != Material::Glass {
+                    h.t
+                } else {
+                    0.0
+                }
+            });
+            // The solids were searched nearer than the particles and the liquid, the
+            // particles nearer than the liquid: the first hit found wins.
+            let event = if let Some(h) = solid_hit {
+                match h.material {
+                    Material::Glass => Event::Glass,
+                    Material::Opaque(_) => Event::Opaque,
+                }
+            } else if sphere_hit.is_some() {
                 Event::Sphere
             } else if mesh_hit.is_some() {
                 Event::Liquid
-            } else if wall_t < floor_t {
-                Event::Glass
             } else if floor_t.is_finite() {
                 Event::Floor
             } else {
@@ -365,7 +435,7 @@ impl Scene<'_> {
             let distance = match event {
                 Event::Sphere => sphere_hit.map_or(0.0, |h| h.t),
                 Event::Liquid => mesh_hit.map_or(0.0, |h| h.t),
-                Event::Glass => wall_t,
+                Event::Glass | Event::Opaque => solid_t,
                 Event::Floor => floor_t,
                 Event::Sky => 2.0,
             };
@@ -391,11 +461,26 @@ impl Scene<'_> {
                     acc += throughput * (h.colour * diffuse + self.env.highlight(n, d, 60.0, 0.35));
                     break;
                 }
+                Event::Opaque => {
+                    let h = solid_hit.expect("opaque event has a hit");
+                    let Material::Opaque(albedo) = h.material else {
+                        break;
+                    };
+                    let n = if h.normal.dot(d) > 0.0 {
+                        -h.normal
+                    } else {
+                        h.normal
+                    };
+                    acc += throughput * self.opaque(o + d * h.t, n, d, albedo, sample);
+                    break;
+                }
                 Event::Glass => {
-                    let s = span.expect("glass event has a span");
+                    let (h, exit) = pair.expect("glass event has a hit");
+                    let s = glass_span(h, exit);
                     let (through, next) =
                         self.pass_glass(s, o, d, !in_liquid, &mut acc, throughput);
                     throughput *= through;
+                    ahead += (next - o).dot(d);
                     o = next;
                 }
                 Event::Liquid => {
@@ -424,6 +509,7 @@ impl Scene<'_> {
                         None => d = reflect(d, n),
                     }
                     o = p + d * EPS_M;
+                    line = None;
                 }
             }
             if throughput.max_element() < 2e-3 {
@@ -431,6 +517,21 @@ impl Scene<'_> {
             }
         }
         (acc, code)
+    }
+
+    /// An opaque surface at `p` of unit normal `n` (facing the ray `d`) and linear
+    /// albedo `albedo`: the sky's light (less on faces turned down), the key light
+    /// through whatever stands in its way, and a faint highlight.
+    fn opaque(&self, p: Vec3, n: Vec3, d: Vec3, albedo: Vec3, sample: usize) -> Vec3 {
+        let l = self.env.shadow_dirs[sample % LIGHT_JITTER.len()];
+        let lit = n.dot(l).max(0.0);
+        let shadow = if lit > 0.0 {
+            self.shadow(p + n * EPS_M, l)
+        } else {
+            Vec3::ZERO
+        };
+        let ambient = 0.42 * (0.6 + 0.4 * n.z);
+        albedo * (ambient + 0.95 * lit * shadow) + self.env.highlight(n, d, 40.0, 0.12) * shadow
     }
 
     /// One pass through a glass wall: adds the reflection at the entry (if the ray
@@ -471,7 +572,7 @@ impl Scene<'_> {
     }
 
     /// The floor at `p` seen from `distance` away: lit by the key light
-    /// through whatever stands in its way, darkened where it touches the vessel, and
+    /// through whatever stands in its way, darkened where it touches a solid, and
     /// fading into the horizon far away.
     fn floor(&self, p: Vec3, distance: f32, sample: usize) -> Vec3 {
         let tile = 0.2;
@@ -480,22 +581,42 @@ impl Scene<'_> {
         let albedo = Vec3::new(0.40, 0.39, 0.37) * (0.95 + 0.05 * checker);
         let l = self.env.light_dir;
         let shadow = self.shadow(p, self.env.shadow_dirs[sample % LIGHT_JITTER.len()]);
-        // Contact darkening: ambient light is blocked close to the vessel's outside.
-        let gap = self.vessel.wall_sdf(p + Vec3::Z * 0.002).max(0.0);
-        let ao = (1.0 - 0.6 * (-gap / 0.025).exp()) * (1.0 - 0.25 * (-gap / 0.12).exp());
+        // Contact darkening: ambient light is blocked close to the solids.
+        let gap = match (&self.solids, &self.contact) {
+            (Some(s), Some(c)) => c.gap(s, p),
+            _ => contact::RANGE_M,
+        };
+        let ao = (1.0 - 0.6 * darkening(gap, 0.025)) * (1.0 - 0.25 * darkening(gap, 0.12));
         let lit = albedo * (0.42 * ao + 0.95 * l.z.max(0.0) * shadow);
         let fog = 1.0 - (-distance / 9.0).exp();
         lit.lerp(HORIZON, fog)
     }
 
     /// The fraction (per channel) of key light that reaches `p` along `l`: glass
-    /// passes most of it, liquid absorbs by its depth along the way (Beer–Lambert).
+    /// passes most of it, liquid absorbs by its depth along the way (Beer–Lambert),
+    /// opaque solids none.
     fn shadow(&self, p: Vec3, l: Vec3) -> Vec3 {
         let mut t = Vec3::ONE;
-        if let Some(w) = &self.wall {
-            for s in w.spans(p, l, EPS_M).into_iter().flatten() {
-                let length = s.t1 - s.t0.max(0.0);
-                t *= 0.84 * (-GLASS_ABSORPTION_PER_M * length).exp();
+        if let Some(s) = &self.solids {
+            let mut hits = [(0.0f32, false); MAX_SHADOW_CROSSINGS];
+            let Some(n) = s.crossings(p, l, EPS_M, f32::INFINITY, &mut hits) else {
+                return Vec3::ZERO;
+            };
+            // Each exit closes a pass from the entry before it (from `p` if none); an
+            // entry without its exit is a pass without thickness.
+            let mut entry: Option<f32> = None;
+            for &(th, entering) in &hits[..n] {
+                if entering {
+                    if entry.replace(th).is_some() {
+                        t *= GLASS_PASS;
+                    }
+                } else {
+                    let length = th - entry.take().unwrap_or(0.0);
+                    t *= GLASS_PASS * (-GLASS_ABSORPTION_PER_M * length).exp();
+                }
+            }
+            if entry.is_some() {
+                t *= GLASS_PASS;
             }
         }
         if let Some(liquid) = &self.liquid {
@@ -531,6 +652,36 @@ impl Scene<'_> {
         }
         t
     }
+}
+
+/// The pass through glass that starts with hit `h` (its entry, or its exit for a ray
+/// that started inside): to `next` if that is its exit, else none (a sheet without
+/// thickness), as where a mesh is not closed.
+fn glass_span(h: SolidHit, next: Option<SolidHit>) -> Span {
+    if !h.entering {
+        return Span {
+            t0: 0.0,
+            n0: h.normal,
+            t1: h.t,
+            n1: h.normal,
+        };
+    }
+    let exit = next.filter(|e| !e.entering && e.material == Material::Glass);
+    let (t1, n1) = exit.map_or((h.t, h.normal), |e| (e.t, e.normal));
+    Span {
+        t0: h.t,
+        n0: h.normal,
+        t1,
+        n1,
+    }
+}
+
+/// How much a solid `gap` metres away darkens the floor, for a falloff length `scale`:
+/// `exp(−gap/scale)`, shifted and rescaled to be 1 at contact and 0 at
+/// [`contact::RANGE_M`], so that nothing farther needs a search.
+fn darkening(gap: f32, scale: f32) -> f32 {
+    let tail = (-contact::RANGE_M / scale).exp();
+    (((-gap / scale).exp() - tail) / (1.0 - tail)).max(0.0)
 }
 
 /// Tone mapping: Narkowicz's (2015) fit of the ACES filmic curve, so that highlights

@@ -306,7 +306,7 @@ fn particle_view_colours_particles_and_draws_a_legend() {
         .filter(|(_, _, [r, g, b])| *r > 150 && *g > 150 && *b < 90)
         .count();
     let purple = pixels(&img)
-        .filter(|(_, _, [r, g, b])| *b > *g + 25 && *r > *g + 10)
+        .filter(|(_, _, [r, g, b])| *b > g.saturating_add(25) && *r > g.saturating_add(10))
         .count();
     assert!(yellow > 50 && purple > 50, "{yellow} {purple}");
     // The legend panel in the top-right corner is light with dark text.

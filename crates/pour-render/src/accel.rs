@@ -1,0 +1,396 @@
+//! The liquid's surface mesh and the particle spheres prepared for ray queries on a
+//! [`Bvh`], and the ray–triangle test all meshes share.
+
+use crate::bvh::Bvh;
+use glam::Vec3;
+use pour_sph::surface::TriangleMesh;
+
+/// A triangle in the form Möller & Trumbore (1997) intersect fastest.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Tri {
+    pub v0: Vec3,
+    pub e1: Vec3,
+    pub e2: Vec3,
+}
+
+impl Tri {
+    /// Möller–Trumbore: the ray parameter and barycentric `(u, v)` of a hit after
+    /// `t_min` and before `t_max`.
+    #[inline]
+    pub(crate) fn hit(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+        self.hit_within(o, d, t_min, t_max, 0.0)
+    }
+
+    /// As [`Tri::hit`], with the edges moved out by [`EDGE_MARGIN`] of the barycentric
+    /// range, so that a ray through a shared edge of a closed mesh meets at least one of
+    /// its two triangles (rounding could otherwise let it slip between them, through a
+    /// glass wall without entering it). The barycentrics returned are clamped to the
+    /// triangle.
+    #[inline]
+    pub(crate) fn hit_closed(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let (t, u, v) = self.hit_within(o, d, t_min, t_max, EDGE_MARGIN)?;
+        let u = u.clamp(0.0, 1.0);
+        Some((t, u, v.clamp(0.0, 1.0 - u)))
+    }
+
+    /// Möller–Trumbore with the barycentric range grown by `margin`. The tests compare
+    /// values scaled by the determinant, dividing only for a hit: most triangles tested
+    /// are missed, and the division was their slowest step.
+    #[inline(always)]
+    fn hit_within(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_min: f32,
+        t_max: f32,
+        margin: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let pv = d.cross(self.e2);
+        let det = self.e1.dot(pv);
+        if det.abs() < 1e-14 {
+            return None;
+        }
+        // With |det| the scaled ranges keep their direction.
+        let (sign, scale) = if det > 0.0 { (1.0, det) } else { (-1.0, -det) };
+        let (lo, hi) = (-margin * scale, (1.0 + margin) * scale);
+        let tv = o - self.v0;
+        let u = sign * tv.dot(pv);
+        if !(lo..=hi).contains(&u) {
+            return None;
+        }
+        let qv = tv.cross(self.e1);
+        let v = sign * d.dot(qv);
+        if v < lo || u + v > hi {
+            return None;
+        }
+        let t = sign * self.e2.dot(qv);
+        if !(t > t_min * scale && t < t_max * scale) {
+            return None;
+        }
+        let inv = 1.0 / scale;
+        Some((t * inv, u * inv, v * inv))
+    }
+
+    /// The squared distance from `p` to the triangle (Ericson 2005, §5.1.5).
+    pub(crate) fn distance_squared(&self, p: Vec3) -> f32 {
+        let (a, ab, ac) = (self.v0, self.e1, self.e2);
+        let ap = p - a;
+        let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+        if d1 <= 0.0 && d2 <= 0.0 {
+            return ap.length_squared();
+        }
+        let bp = ap - ab;
+        let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+        if d3 >= 0.0 && d4 <= d3 {
+            return bp.length_squared();
+        }
+        let vc = d1 * d4 - d3 * d2;
+        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+            let v = d1 / (d1 - d3);
+            return (ap - v * ab).length_squared();
+        }
+        let cp = ap - ac;
+        let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+        if d6 >= 0.0 && d5 <= d6 {
+            return cp.length_squared();
+        }
+        let vb = d5 * d2 - d1 * d6;
+        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+            let w = d2 / (d2 - d6);
+            return (ap - w * ac).length_squared();
+        }
+        let va = d3 * d6 - d5 * d4;
+        if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+            let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+            return (bp - w * (ac - ab)).length_squared();
+        }
+        let denom = va + vb + vc;
+        if denom.abs() <= 0.0 || denom.is_nan() {
+            // Degenerate: the nearest of its vertices will do.
+            return ap
+                .length_squared()
+                .min(bp.length_squared())
+                .min(cp.length_squared());
+        }
+        let (v, w) = (vb / denom, vc / denom);
+        (ap - ab * v - ac * w).length_squared()
+    }
+}
+
+/// How far [`Tri::hit_closed`] grows a triangle past its edges, as a fraction of its
+/// barycentric range: rounding in the barycentrics is about 10⁻⁵ for rays from a few
+/// metres to centimetre triangles.
+const EDGE_MARGIN: f32 = 1e-4;
+
+/// A hit on the liquid mesh.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MeshHit {
+    /// Ray parameter (m).
+    pub t: f32,
+    /// Smooth (interpolated) unit normal, pointing out of the liquid.
+    pub normal: Vec3,
+    /// Whether the ray enters the liquid here (it meets the triangle's front side).
+    pub entering: bool,
+}
+
+/// The liquid surface prepared for ray queries.
+pub(crate) struct MeshAccel<'a> {
+    mesh: &'a TriangleMesh,
+    bvh: Bvh,
+    tris: Vec<Tri>,
+    /// Original triangle index of each entry of `tris`.
+    ids: Vec<u32>,
+}
+
+impl<'a> MeshAccel<'a> {
+    /// Builds the hierarchy, skipping triangles with bad indices or non-finite vertices.
+    pub(crate) fn new(mesh: &'a TriangleMesh) -> MeshAccel<'a> {
+        let mut tris = Vec::with_capacity(mesh.triangles.len());
+        let mut ids = Vec::with_capacity(mesh.triangles.len());
+        let mut boxes = Vec::with_capacity(mesh.triangles.len());
+        for (i, t) in mesh.triangles.iter().enumerate() {
+            let Some([a, b, c]) = t
+                .map(|k| mesh.vertices.get(k as usize).copied())
+                .into_iter()
+                .collect::<Option<Vec<_>>>()
+                .map(|v| [v[0], v[1], v[2]])
+            else {
+                continue;
+            };
+            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+                continue;
+            }
+            tris.push(Tri {
+                v0: a,
+                e1: b - a,
+                e2: c - a,
+            });
+            ids.push(i as u32);
+            boxes.push((a.min(b).min(c), a.max(b).max(c)));
+        }
+        let mut bvh = Bvh::build(&boxes);
+        // Leaves then index the reordered arrays directly.
+        let order = bvh.take_leaf_order();
+        MeshAccel {
+            mesh,
+            bvh,
+            tris: order.iter().map(|&k| tris[k as usize]).collect(),
+            ids: order.iter().map(|&k| ids[k as usize]).collect(),
+        }
+    }
+
+    /// The nearest hit after `t_min` and before `t_max`.
+    pub(crate) fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<MeshHit> {
+        let mut uv = (0.0, 0.0);
+        let tris = &self.tris;
+        let (k, t) = self.bvh.nearest(o, d, t_max, |p, t_max| {
+            let (t, u, v) = tris[p as usize].hit(o, d, t_min, t_max)?;
+            uv = (u, v);
+            Some(t)
+        })?;
+        let tri = &self.tris[k as usize];
+        let geometric = tri.e1.cross(tri.e2).normalize_or_zero();
+        let entering = geometric.dot(d) < 0.0;
+        let tri_id = self.ids[k as usize] as usize;
+        let normal = self.smooth_normal(tri_id, uv, geometric);
+        Some(MeshHit {
+            t,
+            normal,
+            entering,
+        })
+    }
+
+    /// The box around the surface (`None` if it has no triangles).
+    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.bvh.bounds()
+    }
+
+    /// Every crossing of the surface after `t_min` and before `t_max` in one traversal,
+    /// as `(t, entering)`: the `out.len()` nearest, sorted by `t`. Returns how many.
+    pub(crate) fn crossings(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_min: f32,
+        t_max: f32,
+        out: &mut [(f32, bool)],
+    ) -> usize {
+        if out.is_empty() {
+            return 0;
+        }
+        let mut n = 0;
+        let tris = &self.tris;
+        self.bvh.each(o, d, t_max, |p| {
+            let tri = &tris[p as usize];
+            let Some((t, _, _)) = tri.hit(o, d, t_min, t_max) else {
+                return true;
+            };
+            if n == out.len() && t >= out[n - 1].0 {
+                return true;
+            }
+            let entering = tri.e1.cross(tri.e2).normalize_or_zero().dot(d) < 0.0;
+            let mut i = n.min(out.len() - 1);
+            while i > 0 && out[i - 1].0 > t {
+                if i < out.len() {
+                    out[i] = out[i - 1];
+                }
+                i -= 1;
+            }
+            out[i] = (t, entering);
+            n = (n + 1).min(out.len());
+            true
+        });
+        n
+    }
+
+    /// The interpolated vertex normal, or the face normal where vertex normals are
+    /// missing or disagree with the face (which would shade the wrong side).
+    fn smooth_normal(&self, tri: usize, (u, v): (f32, f32), geometric: Vec3) -> Vec3 {
+        let idx = self.mesh.triangles[tri];
+        let normals = &self.mesh.normals;
+        let get = |k: u32| normals.get(k as usize).copied().filter(|n| n.is_finite());
+        match (get(idx[0]), get(idx[1]), get(idx[2])) {
+            (Some(a), Some(b), Some(c)) => {
+                let n = (a * (1.0 - u - v) + b * u + c * v).normalize_or_zero();
+                if n.dot(geometric) > 0.0 { n } else { geometric }
+            }
+            _ => geometric,
+        }
+    }
+}
+
+/// The particle spheres prepared for ray queries.
+pub(crate) struct SphereAccel {
+    bvh: Bvh,
+    centres: Vec<Vec3>,
+    colours: Vec<Vec3>,
+    radius_m: f32,
+}
+
+/// A hit on a particle sphere.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SphereHit {
+    pub t: f32,
+    pub normal: Vec3,
+    pub colour: Vec3,
+}
+
+impl SphereAccel {
+    /// The box around all spheres (`None` without any).
+    pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.bvh.bounds()
+    }
+
+    /// Spheres of radius `radius_m` at the finite `centres`, each with a linear colour.
+    pub(crate) fn new(centres: &[Vec3], colours: &[Vec3], radius_m: f32) -> SphereAccel {
+        let r = if radius_m.is_finite() && radius_m > 0.0 {
+            radius_m
+        } else {
+            0.01
+        };
+        let keep: Vec<usize> = (0..centres.len().min(colours.len()))
+            .filter(|&i| centres[i].is_finite())
+            .collect();
+        let boxes: Vec<(Vec3, Vec3)> = keep
+            .iter()
+            .map(|&i| (centres[i] - Vec3::splat(r), centres[i] + Vec3::splat(r)))
+            .collect();
+        let mut bvh = Bvh::build(&boxes);
+        let order = bvh.take_leaf_order();
+        SphereAccel {
+            bvh,
+            centres: order.iter().map(|&k| centres[keep[k as usize]]).collect(),
+            colours: order.iter().map(|&k| colours[keep[k as usize]]).collect(),
+            radius_m: r,
+        }
+    }
+
+    pub(crate) fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<SphereHit> {
+        let r2 = self.radius_m * self.radius_m;
+        let centres = &self.centres;
+        let (k, t) = self.bvh.nearest(o, d, t_max, |p, t_max| {
+            let oc = o - centres[p as usize];
+            let b = oc.dot(d);
+            let disc = b * b - (oc.length_squared() - r2);
+            if disc < 0.0 {
+                return None;
+            }
+            let t = -b - disc.sqrt();
+            (t > t_min && t < t_max).then_some(t)
+        })?;
+        let normal = ((o + d * t - self.centres[k as usize]) / self.radius_m).normalize_or_zero();
+        Some(SphereHit {
+            t,
+            normal,
+            colour: self.colours[k as usize],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hierarchy finds the same nearest triangle as testing them all.
+    #[test]
+    fn bvh_matches_brute_force() {
+        let mut mesh = TriangleMesh::default();
+        let mut s = 12345u32;
+        let mut rnd = || {
+            s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+            (s >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for i in 0..300 {
+            let c = Vec3::new(rnd(), rnd(), rnd());
+            for _ in 0..3 {
+                mesh.vertices
+                    .push(c + 0.1 * Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5));
+                mesh.normals.push(Vec3::Z);
+            }
+            mesh.triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        mesh.vertices.push(Vec3::NAN);
+        mesh.triangles.push([900, 1, 2]);
+        mesh.triangles.push([0, 1, 99999]);
+        let accel = MeshAccel::new(&mesh);
+        for _ in 0..500 {
+            let o = Vec3::new(rnd(), rnd(), -1.0);
+            let d = (Vec3::new(rnd(), rnd(), rnd()) - o).normalize();
+            let fast = accel.intersect(o, d, 0.0, f32::INFINITY).map(|h| h.t);
+            let slow = accel
+                .tris
+                .iter()
+                .filter_map(|t| t.hit(o, d, 0.0, f32::INFINITY).map(|h| h.0))
+                .fold(None, |m: Option<f32>, t| Some(m.map_or(t, |m| m.min(t))));
+            assert_eq!(fast, slow);
+            // Every crossing, in one traversal, as testing them all finds them.
+            let mut out = [(0.0, false); 400];
+            let n = accel.crossings(o, d, 0.0, f32::INFINITY, &mut out);
+            let mut all: Vec<f32> = accel
+                .tris
+                .iter()
+                .filter_map(|t| t.hit(o, d, 0.0, f32::INFINITY).map(|h| h.0))
+                .collect();
+            all.sort_by(f32::total_cmp);
+            assert_eq!(out[..n].iter().map(|c| c.0).collect::<Vec<_>>(), all);
+        }
+    }
+
+    #[test]
+    fn empty_inputs_never_hit() {
+        let mesh = TriangleMesh::default();
+        assert!(
+            MeshAccel::new(&mesh)
+                .intersect(Vec3::ZERO, Vec3::X, 0.0, 1e9)
+                .is_none()
+        );
+        let s = SphereAccel::new(&[], &[], 0.1);
+        assert!(s.intersect(Vec3::ZERO, Vec3::X, 0.0, 1e9).is_none());
+    }
+}
