@@ -8,7 +8,7 @@ in the air). Errors are `PourError` (`SceneError`, `SimulationError`), `OSError`
 
 import os
 import pathlib
-from typing import List, Optional, Sequence, TypedDict, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -168,10 +168,31 @@ class Simulation:
         """Every column of the frame files, rows in order of creation; copies."""
     def readouts(self) -> Readout:
         """The read-outs now (held, airborne, spilled, total), as `readouts.csv` has them."""
-    # LATER (engine work in progress): kinematic control of the scene's solids,
-    #   def set_pose(self, solid: str, position, quaternion, velocity=None,
-    #                angular_velocity=None) -> None
-    #   def set_tilt(self, solid: str, angle_deg: float, rate_deg_s: float) -> None
+    def solids(self) -> List[Dict[str, Any]]:
+        """The solids now: name, container, moves, position (m), quaternion (x, y, z, w),
+        velocity (m/s), angular_velocity (rad/s)."""
+    def set_pose(
+        self,
+        solid: str,
+        position: Sequence[float],
+        quaternion: Sequence[float],
+        velocity: Optional[Sequence[float]] = None,
+        angular_velocity: Optional[Sequence[float]] = None,
+    ) -> None:
+        """Moves `solid` from now on from this pose with these constant velocities (its
+        walls move with them exactly; the liquid follows). Raises SceneError."""
+    def set_tilt(
+        self,
+        solid: str,
+        angle_deg: float,
+        rate_deg_s: float = 0.0,
+        pivot: Optional[Sequence[float]] = None,
+        axis: Optional[Sequence[float]] = None,
+    ) -> None:
+        """Tilts `solid` from now on: `angle_deg` from its placement about its tilt axis
+        (the scene's, or `pivot` and `axis`), changing at `rate_deg_s`."""
+    def tilt(self, solid: str) -> Optional[Tuple[float, float]]:
+        """The tilt angle (degrees) and rate (degrees/s) of `solid` now, or None."""
     def write_frame(
         self,
         folder: _Path,

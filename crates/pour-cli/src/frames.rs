@@ -5,16 +5,17 @@
 use crate::run_folder::RunFolder;
 use anyhow::{Context, Result, bail};
 use pour_render::{
-    ContactSheet, GifWriter, LiquidLook, Mp4Outcome, ParticleStyle, RenderSettings, View,
-    contact_sheet_frames, encode_mp4, render_particles, render_surface,
+    ContactSheet, GifWriter, LiquidLook, Mp4Outcome, ParticleStyle, RenderSettings, SolidSurface,
+    View, contact_sheet_frames, encode_mp4, render_particles_solids, render_surface_solids,
 };
 use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
 use pour_sph::io::vtu::{TimeStep, write_pvd, write_series};
 use pour_sph::io::{ParticleFormat, ParticleFrame};
-use pour_sph::math::{Aabb, Vec3};
-use pour_sph::scene::{CameraConfig, Scene, Source};
+use pour_sph::math::Vec3;
+use pour_sph::scene::{CameraConfig, Scene};
 use pour_sph::solid::{Pose, Solid, SolidState};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 /// A file format of `pour run --formats`: each applies to the outputs that have it.
@@ -120,6 +121,8 @@ pub struct FrameSink {
     /// The scene's solids, and the meshes of those that have one (own frame).
     solids: Vec<Solid>,
     solid_meshes: Vec<Option<TriangleMesh>>,
+    /// The containers' meshes for the pictures (own frame, normals split at edges).
+    picture_meshes: Vec<Option<TriangleMesh>>,
     /// Each solid's pose at frame 0: its mesh files are written there.
     first_poses: Vec<Pose>,
     /// The solids' poses per frame so far (one list per solid).
@@ -223,6 +226,15 @@ impl FrameSink {
         let solid_meshes: Vec<Option<TriangleMesh>> =
             solids.iter().map(|s| s.shape.render_mesh()).collect();
         let first_poses: Vec<Pose> = solids.iter().map(|s| s.state_at(0.0).pose).collect();
+        let picture_meshes = solids
+            .iter()
+            .zip(&solid_meshes)
+            .map(|(s, m)| {
+                m.as_ref()
+                    .filter(|_| s.container)
+                    .map(|m| pour_render::solids::crease_normals(m, 30.0))
+            })
+            .collect();
         let mut sink = Self {
             folder,
             root,
@@ -242,6 +254,7 @@ impl FrameSink {
             poses: vec![Vec::new(); solids.len()],
             solids,
             solid_meshes,
+            picture_meshes,
             first_poses,
             times: StageTimes::default(),
             readouts: Vec::new(),
@@ -320,8 +333,7 @@ impl FrameSink {
                 });
             }
             if !self.choice.meshes.is_empty() {
-                let states: Vec<SolidState> =
-                    self.solids.iter().map(|s| s.state_at(t)).collect();
+                let states: Vec<SolidState> = self.solids.iter().map(|s| s.state_at(t)).collect();
                 self.push_pose(index, t, &states)?;
             }
             if self.choice.render {
@@ -430,9 +442,16 @@ impl FrameSink {
         self.times.files_s += clock.elapsed().as_secs_f64();
         if self.choice.render {
             let clock = std::time::Instant::now();
-            let vessel = &self.picture_vessel();
+            let posed = self.posed_pictures(states);
+            let solids: Vec<SolidSurface> = posed
+                .into_iter()
+                .map(|m| SolidSurface::glass(Cow::Owned(m)))
+                .collect();
+            let floor = self.scene.domain.bounds.min.z;
             let image = match self.choice.view {
-                View::Surface => render_surface(vessel, &self.look, mesh.as_ref(), &self.settings),
+                View::Surface => {
+                    render_surface_solids(&solids, floor, &self.look, mesh.as_ref(), &self.settings)
+                }
                 View::Particles => {
                     let speed: Vec<f32> = data.velocity.iter().map(|v| v.length()).collect();
                     let style = ParticleStyle {
@@ -441,7 +460,7 @@ impl FrameSink {
                         range: Some((0.0, 3.0)),
                         radius_m: Some(self.scene.liquid.params.particle_radius_m()),
                     };
-                    render_particles(vessel, data.position, &style, &self.settings)
+                    render_particles_solids(&solids, floor, data.position, &style, &self.settings)
                 }
             };
             self.times.render_s += clock.elapsed().as_secs_f64();
@@ -528,10 +547,22 @@ impl FrameSink {
         Some(mesh)
     }
 
-    /// The solids' meshes at `states` (world), for the pictures.
-    pub fn posed_meshes(&self, states: &[SolidState]) -> Vec<TriangleMesh> {
-        (0..self.solids.len())
-            .filter_map(|k| self.posed_mesh(k, &states[k].pose))
+    /// The containers' meshes for the pictures (normals split at sharp edges) at
+    /// `states` (world).
+    fn posed_pictures(&self, states: &[SolidState]) -> Vec<TriangleMesh> {
+        self.picture_meshes
+            .iter()
+            .zip(states)
+            .filter_map(|(m, state)| {
+                let mut mesh = m.clone()?;
+                for v in &mut mesh.vertices {
+                    *v = state.pose.to_world(*v);
+                }
+                for n in &mut mesh.normals {
+                    *n = state.pose.rotate(*n);
+                }
+                Some(mesh)
+            })
             .collect()
     }
 
@@ -699,21 +730,9 @@ impl FrameSink {
     }
 
     /// The camera of the pictures: the scene's, with what it leaves out chosen to frame
-    /// the solids and the pour.
+    /// the containers over the whole run and the pour.
     pub fn camera(&self) -> pour_render::Camera {
-        self.settings.camera_for(&self.picture_vessel())
-    }
-
-    /// The vessel the pictures draw (until the renderer takes every solid).
-    fn picture_vessel(&self) -> pour_sph::vessel::Vessel {
-        self.scene.vessel().unwrap_or(pour_sph::vessel::Vessel {
-            shape: pour_sph::vessel::VesselShape::Cube {
-                width_m: 0.02,
-                height_m: 0.02,
-            },
-            position_m: self.scene.domain.bounds.min - Vec3::splat(1.0),
-            wall_thickness_m: 0.004,
-        })
+        self.settings.camera_for_bounds(self.scene.subject_bounds())
     }
 
     /// The liquid's surface for `positions`, kept off the solids at `states`.

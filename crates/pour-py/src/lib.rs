@@ -677,11 +677,13 @@ impl Simulation {
             .map_err(engine_error)
     }
 
-    /// Tilts solid `solid` from now on to `angle_deg` (degrees from its placement,
+    /// Tilts solid `solid` from now on to `angle_deg` (degrees from its base pose,
     /// about its tilt axis), changing at `rate_deg_s` (degrees per second) until the
-    /// next call. The axis and pivot are those of the solid's tilt motion in the scene,
-    /// or `pivot` (m) and `axis` if given. Returns nothing; raises `SceneError` if the
-    /// solid is unknown or has no tilt axis and none is given.
+    /// next call. The base pose, pivot and axis are those of the solid's tilt motion in
+    /// the scene (the base is its placement) or of the last tilt set; with `pivot` (m)
+    /// and `axis` given, a new tilt starts about them from the pose the solid has now
+    /// (pass `angle_deg=0` to start without a jump). Raises `SceneError` if the solid is
+    /// unknown or has no tilt axis and none is given.
     #[pyo3(signature = (solid, angle_deg, rate_deg_s = 0.0, pivot = None, axis = None))]
     fn set_tilt(
         &mut self,
@@ -781,7 +783,9 @@ impl Simulation {
                     }
                     for f in &mesh_formats {
                         let path = if solid.motion.is_static() {
-                            folder.join("solids").join(format!("{}.{}", solid.name, f.extension()))
+                            folder
+                                .join("solids")
+                                .join(format!("{}.{}", solid.name, f.extension()))
                         } else {
                             let dir = folder.join("solids").join(&solid.name);
                             mkdir(&dir)?;
@@ -824,17 +828,27 @@ impl Simulation {
         };
         py.detach(|| -> PyResult<()> {
             let mesh = self.surface().map_err(engine_error)?;
-            // The renderer draws the scene's vessel (a scene without one: the liquid).
-            let vessel = scene.vessel().unwrap_or(pour_sph::vessel::Vessel {
-                shape: pour_sph::vessel::VesselShape::Cube {
-                    width_m: 0.02,
-                    height_m: 0.02,
-                },
-                position_m: scene.domain.bounds.min - Vec3::splat(1.0),
-                wall_thickness_m: 0.004,
-            });
-            let image = pour_render::render_surface(
-                &vessel,
+            // Every container at its pose now, as glass.
+            let sim = &self.sim;
+            let solids: Vec<pour_render::SolidSurface> = sim
+                .solids()
+                .iter()
+                .zip(sim.solid_states())
+                .filter(|(s, _)| s.container)
+                .filter_map(|(s, state)| {
+                    let mut m = pour_render::solids::crease_normals(&s.shape.render_mesh()?, 30.0);
+                    for v in &mut m.vertices {
+                        *v = state.pose.to_world(*v);
+                    }
+                    for n in &mut m.normals {
+                        *n = state.pose.rotate(*n);
+                    }
+                    Some(pour_render::SolidSurface::glass(std::borrow::Cow::Owned(m)))
+                })
+                .collect();
+            let image = pour_render::render_surface_solids(
+                &solids,
+                scene.domain.bounds.min.z,
                 &liquid_look(scene),
                 Some(&mesh),
                 &settings,

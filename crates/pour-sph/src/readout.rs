@@ -66,8 +66,11 @@ pub fn readout(
     positions: &[Vec3],
     time_s: f64,
 ) -> Readout {
-    let containers: Vec<(&Solid, &SolidState)> =
-        solids.iter().zip(states).filter(|(s, _)| s.container).collect();
+    let containers: Vec<(&Solid, &SolidState)> = solids
+        .iter()
+        .zip(states)
+        .filter(|(s, _)| s.container)
+        .collect();
     let resting = containers.iter().any(|(s, _)| s.motion.is_static());
     // The rim height above which liquid held by none is in the air.
     let rim = containers

@@ -384,14 +384,17 @@ impl Simulation {
 
     /// The index of the solid named `name`.
     pub fn solid_index(&self, name: &str) -> Result<usize> {
-        self.solids.iter().position(|s| s.name == name).ok_or_else(|| {
-            let names: Vec<&str> = self.solids.iter().map(|s| s.name.as_str()).collect();
-            Error::invalid(
-                "<simulation>",
-                "solid",
-                format!("no solid `{name}`: the solids are {}", names.join(", ")),
-            )
-        })
+        self.solids
+            .iter()
+            .position(|s| s.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.solids.iter().map(|s| s.name.as_str()).collect();
+                Error::invalid(
+                    "<simulation>",
+                    "solid",
+                    format!("no solid `{name}`: the solids are {}", names.join(", ")),
+                )
+            })
     }
 
     /// Moves solid `name` from now on from `pose` with constant `velocity` (a controller
@@ -427,9 +430,11 @@ impl Simulation {
         Ok(())
     }
 
-    /// Tilts solid `name` from now on: `angle_deg` about its tilt axis (the one of its
-    /// scene's tilt motion, or `pivot_m` and `axis` if given) from its placement,
-    /// changing at `rate_deg_s`.
+    /// Tilts solid `name` from now on: `angle_deg` from its base pose about its tilt
+    /// axis, changing at `rate_deg_s`. The base pose, pivot and axis are those of its
+    /// scene's tilt motion (the base is its placement), or of the last tilt set; with
+    /// `pivot_and_axis` given, a new tilt starts about them from the pose it has now
+    /// (pass angle 0 to start without a jump).
     pub fn set_solid_tilt(
         &mut self,
         name: &str,
@@ -438,13 +443,22 @@ impl Simulation {
         pivot_and_axis: Option<(Vec3, Vec3)>,
     ) -> Result<()> {
         let k = self.solid_index(name)?;
-        let known = match &self.solids[k].motion {
-            Motion::Tilt { pivot_m, axis, .. } | Motion::ControlledTilt { pivot_m, axis, .. } => {
-                Some((*pivot_m, *axis))
-            }
+        let solid = &self.solids[k];
+        let known = match &solid.motion {
+            Motion::Tilt { pivot_m, axis, .. } => Some((solid.placement, *pivot_m, *axis)),
+            Motion::ControlledTilt {
+                base,
+                pivot_m,
+                axis,
+                ..
+            } => Some((*base, *pivot_m, *axis)),
             _ => None,
         };
-        let Some((pivot_m, axis)) = pivot_and_axis.or(known) else {
+        let chosen = match pivot_and_axis {
+            Some((pivot_m, axis)) => Some((self.states[k].pose, pivot_m, axis)),
+            None => known,
+        };
+        let Some((base, pivot_m, axis)) = chosen else {
             return Err(Error::invalid(
                 "<simulation>",
                 "solid",
@@ -462,6 +476,7 @@ impl Simulation {
             ));
         }
         self.solids[k].motion = Motion::ControlledTilt {
+            base,
             pivot_m,
             axis: axis.normalize(),
             from_s: self.time_s,

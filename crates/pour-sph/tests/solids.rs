@@ -121,7 +121,10 @@ keys = [
         r.total_particles
     );
     let dy = mean_y(&sim) - y0;
-    assert!((dy - 0.12).abs() < 0.01, "the liquid moved {dy} m, the cup 0.12 m");
+    assert!(
+        (dy - 0.12).abs() < 0.01,
+        "the liquid moved {dy} m, the cup 0.12 m"
+    );
 }
 
 #[test]

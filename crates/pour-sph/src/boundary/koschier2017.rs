@@ -86,10 +86,7 @@ impl PlaneProfile {
                 (value(d) as Real, -marginal(d + delta) as Real)
             })
             .collect();
-        Self {
-            h: kernel.h,
-            table,
-        }
+        Self { h: kernel.h, table }
     }
 
     /// (P(d), dP/dd) at signed distance `d` (m), linear between table entries; 1 and 0
@@ -229,7 +226,11 @@ impl GridMap {
                 if p < -band {
                     return [1.0, 0.0, 0.0, 0.0];
                 }
-                let (i, j, k) = ((n % nx) as i32, ((n / nx) % ny) as i32, (n / (nx * ny)) as i32);
+                let (i, j, k) = (
+                    (n % nx) as i32,
+                    ((n / nx) % ny) as i32,
+                    (n / (nx * ny)) as i32,
+                );
                 let (mut v, mut g) = (0.0, Vec3::ZERO);
                 for &(di, dj, dk, w, grad) in &stencil {
                     let (a, b2, c) = (i + di, j + dj, k + dk);
@@ -332,7 +333,12 @@ pub struct DensityMaps {
 impl DensityMaps {
     /// The maps of `solids` for `kernel` and rest spacing `spacing` (m), posed at
     /// `states`.
-    pub fn new(solids: &[Solid], states: &[SolidState], kernel: &CubicSpline, spacing: Real) -> Self {
+    pub fn new(
+        solids: &[Solid],
+        states: &[SolidState],
+        kernel: &CubicSpline,
+        spacing: Real,
+    ) -> Self {
         let offset = wall_offset(kernel, spacing);
         let maps = solids
             .iter()
@@ -401,14 +407,32 @@ mod tests {
         let k = CubicSpline::new(2.0 * s);
         let d = wall_offset(&k, s);
         let p = PlaneProfile::new(&k, d);
-        eprintln!("offset {d}  P(-s/2) {:?} P(0) {:?} P(s/4) {:?} P(s/2) {:?} P(s) {:?}", p.at(-0.5*s), p.at(0.0), p.at(0.25*s), p.at(0.5*s), p.at(s));
-        let v = crate::vessel::Vessel { shape: crate::vessel::VesselShape::Cube { width_m: 0.4, height_m: 0.3 }, position_m: Vec3::ZERO, wall_thickness_m: 0.03 };
+        eprintln!(
+            "offset {d}  P(-s/2) {:?} P(0) {:?} P(s/4) {:?} P(s/2) {:?} P(s) {:?}",
+            p.at(-0.5 * s),
+            p.at(0.0),
+            p.at(0.25 * s),
+            p.at(0.5 * s),
+            p.at(s)
+        );
+        let v = crate::vessel::Vessel {
+            shape: crate::vessel::VesselShape::Cube {
+                width_m: 0.4,
+                height_m: 0.3,
+            },
+            position_m: Vec3::ZERO,
+            wall_thickness_m: 0.03,
+        };
         let shape = Shape::Vessel(v);
         let g = GridMap::new(&shape, v.bounds(), &k, d);
         let c = Vec3::new(0.0, -0.2, 0.03);
         for (a, b) in [(0.0, 0.0), (0.5, 0.5), (0.5, 1.5), (1.5, 0.5), (0.25, 0.25)] {
             let x = c + Vec3::new(0.0, a * s, b * s);
-            eprintln!("corner +{a}s,+{b}s: {:?} sdf {}", g.at(x), shape.material_sdf(x));
+            eprintln!(
+                "corner +{a}s,+{b}s: {:?} sdf {}",
+                g.at(x),
+                shape.material_sdf(x)
+            );
         }
         for z in [0.0, 0.25, 0.5, 1.0] {
             let x = Vec3::new(0.0, 0.0, 0.03 + z * s);

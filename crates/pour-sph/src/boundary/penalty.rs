@@ -201,6 +201,9 @@ pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Ve
     for (solid, state) in solids.iter().zip(states) {
         let pose = &state.pose;
         let mut local = pose.to_local(*x);
+        if !solid.shape.may_touch_material(local) {
+            continue;
+        }
         let mut phi = solid.shape.material_sdf(local);
         if phi >= 0.0 {
             continue;

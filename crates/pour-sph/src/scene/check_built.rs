@@ -42,8 +42,8 @@ fn raw_of(scene: &Scene) -> Result<(RawScene, Preloaded)> {
             continue; // made again from the domain
         }
         // The paper's vessel goes back into its `[vessel]` table.
-        let upright = spec.motion == Motion::Static
-            && spec.placement.orientation == glam::Quat::IDENTITY;
+        let upright =
+            spec.motion == Motion::Static && spec.placement.orientation == glam::Quat::IDENTITY;
         if let (ShapeSpec::Vessel(v), "vessel", true, None) =
             (&spec.shape, spec.name.as_str(), upright, &vessel)
         {
@@ -90,7 +90,9 @@ fn raw_of(scene: &Scene) -> Result<(RawScene, Preloaded)> {
             },
             Source::Fill { ref solid, count } => RawSource::Fill {
                 solid: solid.clone(),
-                volume_m3: Some(count as f64 * (scene.liquid.params.rest_spacing_m() as f64).powi(3)),
+                volume_m3: Some(
+                    count as f64 * (scene.liquid.params.rest_spacing_m() as f64).powi(3),
+                ),
                 volume_ml: None,
                 level_m: None,
             },
@@ -119,27 +121,30 @@ fn raw_of(scene: &Scene) -> Result<(RawScene, Preloaded)> {
             "expected a box centred on the containers (equal half-widths in x and y) with its floor where the lowest stands",
         ));
     }
-    Ok((RawScene {
-        name: Some(scene.name.clone()),
-        description: Some(scene.description.clone()),
-        duration_s: Some(scene.duration_s),
-        fps: Some(scene.fps),
-        neighbors: Some(scene.neighbors),
-        time_step_s: scene.time_step_s,
-        liquid: RawLiquid {
-            preset: Some(scene.liquid.preset),
-            colour: Some(colour),
-            params: Some(params),
+    Ok((
+        RawScene {
+            name: Some(scene.name.clone()),
+            description: Some(scene.description.clone()),
+            duration_s: Some(scene.duration_s),
+            fps: Some(scene.fps),
+            neighbors: Some(scene.neighbors),
+            time_step_s: scene.time_step_s,
+            liquid: RawLiquid {
+                preset: Some(scene.liquid.preset),
+                colour: Some(colour),
+                params: Some(params),
+            },
+            vessel,
+            solid,
+            source,
+            domain: RawDomain {
+                half_width_m: Some(half),
+                height_m: Some(b.max.z - b.min.z),
+            },
+            camera: scene.camera,
         },
-        vessel,
-        solid,
-        source,
-        domain: RawDomain {
-            half_width_m: Some(half),
-            height_m: Some(b.max.z - b.min.z),
-        },
-        camera: scene.camera,
-    }, preloaded))
+        preloaded,
+    ))
 }
 
 /// The `[[solid]]` table `spec` stands for; its mesh (if any) is kept in `preloaded`.

@@ -234,7 +234,11 @@ impl<'de> Deserialize<'de> for RawSource {
                     ],
                     "fill",
                 )?;
-                let given = [f.volume_m3.is_some(), f.volume_ml.is_some(), f.level_m.is_some()];
+                let given = [
+                    f.volume_m3.is_some(),
+                    f.volume_ml.is_some(),
+                    f.level_m.is_some(),
+                ];
                 if given.iter().filter(|&&g| g).count() != 1 {
                     return Err(D::Error::custom(
                         "a fill source needs exactly one of `volume_ml`, `volume_m3` or `level_m`",

@@ -4,13 +4,13 @@
 use super::de::exact3_opt;
 use super::raw::RawVessel;
 use super::validate::{Checker, resolve_vessel};
+use crate::Result;
 use crate::boundary::Domain;
 use crate::math::{Aabb, Real, Vec3};
 use crate::preset::LiquidModel;
 use crate::solid::motion::euler_deg;
 use crate::solid::{AngleKey, Keyframe, MeshSolid, Motion, Pose, Shape, Solid, SolidMesh};
 use crate::vessel::Vessel;
-use crate::Result;
 use glam::Quat;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -18,8 +18,14 @@ use std::sync::Arc;
 
 /// The meshes built into the program, by the path the built-in scenes give.
 pub const BUILT_IN_MESHES: [(&str, &[u8]); 2] = [
-    ("meshes/bottle.obj", include_bytes!("../../scenes/meshes/bottle.obj")),
-    ("meshes/cup.obj", include_bytes!("../../scenes/meshes/cup.obj")),
+    (
+        "meshes/bottle.obj",
+        include_bytes!("../../scenes/meshes/bottle.obj"),
+    ),
+    (
+        "meshes/cup.obj",
+        include_bytes!("../../scenes/meshes/cup.obj"),
+    ),
 ];
 
 /// A solid as a scene holds it: everything needed to build it.
@@ -200,7 +206,13 @@ fn orientation(
         )),
         (Some(e), None) => {
             for (k, a) in e.iter().enumerate() {
-                c.range(&format!("{field}.euler_deg[{k}]"), *a, -3600.0, 3600.0, "degrees")?;
+                c.range(
+                    &format!("{field}.euler_deg[{k}]"),
+                    *a,
+                    -3600.0,
+                    3600.0,
+                    "degrees",
+                )?;
             }
             Ok(euler_deg(e))
         }
@@ -212,7 +224,13 @@ fn orientation(
                     "the axis [x, y, z] must be finite and not zero",
                 ));
             }
-            c.range(&format!("{field}.axis_angle_deg[3]"), angle, -3600.0, 3600.0, "degrees")?;
+            c.range(
+                &format!("{field}.axis_angle_deg[3]"),
+                angle,
+                -3600.0,
+                3600.0,
+                "degrees",
+            )?;
             Ok(Quat::from_axis_angle(axis.normalize(), angle.to_radians()))
         }
         (None, None) => Ok(Quat::IDENTITY),
@@ -252,21 +270,45 @@ fn resolve_motion(c: &Checker, field: &str, raw: Option<&RawMotion>) -> Result<M
         }
         "tilt" => {
             stray(&[("keys", m.keys.is_some())])?;
-            let pivot = c.required(&format!("{field}.pivot_m"), m.pivot_m, "the pivot point [x, y, z] (m)")?;
+            let pivot = c.required(
+                &format!("{field}.pivot_m"),
+                m.pivot_m,
+                "the pivot point [x, y, z] (m)",
+            )?;
             let pivot_m = vector(c, &format!("{field}.pivot_m"), pivot)?;
             let axis = Vec3::from(m.axis.unwrap_or([0.0, 1.0, 0.0]));
             if !axis.is_finite() || axis.length() < 1e-6 {
-                return Err(c.err(&format!("{field}.axis"), "the axis must be finite and not zero"));
+                return Err(c.err(
+                    &format!("{field}.axis"),
+                    "the axis must be finite and not zero",
+                ));
             }
             let raw_angles = c.required(
                 &format!("{field}.angles_deg"),
                 m.angles_deg.clone(),
                 "[[time_s, angle_deg], …] with at least one pair",
             )?;
-            let angles = keys_in_order(c, &format!("{field}.angles_deg"), &raw_angles, |k, [t, a]| {
-                c.range(&format!("{field}.angles_deg[{k}][1]"), *a, -3600.0, 3600.0, "degrees")?;
-                Ok((*t, AngleKey { time_s: *t, angle_deg: *a }))
-            })?;
+            let angles = keys_in_order(
+                c,
+                &format!("{field}.angles_deg"),
+                &raw_angles,
+                |k, [t, a]| {
+                    c.range(
+                        &format!("{field}.angles_deg[{k}][1]"),
+                        *a,
+                        -3600.0,
+                        3600.0,
+                        "degrees",
+                    )?;
+                    Ok((
+                        *t,
+                        AngleKey {
+                            time_s: *t,
+                            angle_deg: *a,
+                        },
+                    ))
+                },
+            )?;
             Ok(Motion::Tilt {
                 pivot_m,
                 axis: axis.normalize(),
@@ -287,7 +329,11 @@ fn resolve_motion(c: &Checker, field: &str, raw: Option<&RawMotion>) -> Result<M
             let keys = keys_in_order(c, &format!("{field}.keys"), &raw_keys, |k, key| {
                 let f = format!("{field}.keys[{k}]");
                 let t = c.required(&format!("{f}.time_s"), key.time_s, "the key's time (s)")?;
-                let p = c.required(&format!("{f}.position_m"), key.position_m, "the key's position [x, y, z] (m)")?;
+                let p = c.required(
+                    &format!("{f}.position_m"),
+                    key.position_m,
+                    "the key's position [x, y, z] (m)",
+                )?;
                 let pose = Pose {
                     position_m: vector(c, &format!("{f}.position_m"), p)?,
                     orientation: orientation(c, &f, key.euler_deg, key.axis_angle_deg)?,
@@ -318,7 +364,13 @@ fn keys_in_order<R, K>(
     for (k, r) in raw.iter().enumerate() {
         let (t, value) = key(k, r)?;
         if !t.is_finite() || !(0.0..=86_400.0).contains(&t) {
-            return Err(c.err(&format!("{field}[{k}]"), format!("time {} s: expected a time from 0 to 86400 s", super::user_number(t))));
+            return Err(c.err(
+                &format!("{field}[{k}]"),
+                format!(
+                    "time {} s: expected a time from 0 to 86400 s",
+                    super::user_number(t)
+                ),
+            ));
         }
         if t <= last {
             return Err(c.err(&format!("{field}[{k}]"), format!("time {} s is not after the previous key's {} s: keys must be in increasing time", super::user_number(t), super::user_number(last))));
@@ -362,7 +414,11 @@ pub(super) fn resolve_solids(
         if out.iter().any(|s: &SolidSpec| s.name == name) || DOMAIN_NAMES.contains(&name.as_str()) {
             return Err(c.err(&format!("{field}.name"), format!("`{name}` is already the name of a solid (`vessel` and the domain's {} are taken)", DOMAIN_NAMES.join(", "))));
         }
-        let kind = c.required(&format!("{field}.shape"), raw.shape.as_deref(), "`glass`, `bowl`, `cube`, `trapezoid`, `plane` or `mesh`")?;
+        let kind = c.required(
+            &format!("{field}.shape"),
+            raw.shape.as_deref(),
+            "`glass`, `bowl`, `cube`, `trapezoid`, `plane` or `mesh`",
+        )?;
         let mesh_fields = [
             ("file", raw.file.is_some()),
             ("scale", raw.scale.is_some()),
@@ -378,7 +434,10 @@ pub(super) fn resolve_solids(
         ];
         let stray = |fields: &[(&str, bool)]| -> Result<()> {
             match fields.iter().find(|(_, set)| *set) {
-                Some((n, _)) => Err(c.err(&format!("{field}.{n}"), format!("not a field of a {kind} solid"))),
+                Some((n, _)) => Err(c.err(
+                    &format!("{field}.{n}"),
+                    format!("not a field of a {kind} solid"),
+                )),
                 None => Ok(()),
             }
         };
@@ -390,9 +449,22 @@ pub(super) fn resolve_solids(
             }
             "mesh" => {
                 stray(&vessel_fields)?;
-                let file = c.required(&format!("{field}.file"), raw.file.clone(), "an OBJ or STL file")?;
-                let scale = c.positive(&format!("{field}.scale"), raw.scale.unwrap_or(1.0), 1.0e4, "")?;
-                let offset_m = vector(c, &format!("{field}.offset_m"), raw.offset_m.unwrap_or([0.0; 3]))?;
+                let file = c.required(
+                    &format!("{field}.file"),
+                    raw.file.clone(),
+                    "an OBJ or STL file",
+                )?;
+                let scale = c.positive(
+                    &format!("{field}.scale"),
+                    raw.scale.unwrap_or(1.0),
+                    1.0e4,
+                    "",
+                )?;
+                let offset_m = vector(
+                    c,
+                    &format!("{field}.offset_m"),
+                    raw.offset_m.unwrap_or([0.0; 3]),
+                )?;
                 let resolved = if file.starts_with("<built-in>/") {
                     file.clone()
                 } else {
@@ -439,11 +511,18 @@ pub(super) fn resolve_solids(
             }
         };
         let placement = Pose {
-            position_m: vector(c, &format!("{field}.position_m"), raw.position_m.unwrap_or([0.0; 3]))?,
+            position_m: vector(
+                c,
+                &format!("{field}.position_m"),
+                raw.position_m.unwrap_or([0.0; 3]),
+            )?,
             orientation: orientation(c, &field, raw.euler_deg, raw.axis_angle_deg)?,
         };
         let motion = resolve_motion(c, &format!("{field}.motion"), raw.motion.as_ref())?;
-        if let (Motion::Keyframes { .. }, true) = (&motion, raw.position_m.is_some() || raw.euler_deg.is_some() || raw.axis_angle_deg.is_some()) {
+        if let (Motion::Keyframes { .. }, true) = (
+            &motion,
+            raw.position_m.is_some() || raw.euler_deg.is_some() || raw.axis_angle_deg.is_some(),
+        ) {
             return Err(c.err(&format!("{field}.position_m"), "a solid moved by keyframes is placed by its keys: leave out position_m and the orientation"));
         }
         out.push(SolidSpec {
@@ -458,7 +537,13 @@ pub(super) fn resolve_solids(
 }
 
 /// The names of the domain's plane solids.
-pub const DOMAIN_NAMES: [&str; 5] = ["floor", "wall-x-min", "wall-x-max", "wall-y-min", "wall-y-max"];
+pub const DOMAIN_NAMES: [&str; 5] = [
+    "floor",
+    "wall-x-min",
+    "wall-x-max",
+    "wall-y-min",
+    "wall-y-max",
+];
 
 /// The domain's floor and four side walls as plane solids (their material outside the
 /// domain).

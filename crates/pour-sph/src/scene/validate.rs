@@ -3,11 +3,11 @@
 
 use super::raw::{RawColour, RawScene, RawSource, RawVessel};
 use super::{FixedParticles, Liquid, Overrides, Scene, SolidSpec, Source};
-use crate::solid::Solid;
 use crate::boundary::Domain;
 use crate::emitter::{StreamEmitter, StreamSpec};
 use crate::math::{Aabb, Real, Vec3};
 use crate::preset::{LiquidModel, PaperParams, PressureSolver};
+use crate::solid::Solid;
 use crate::vessel::{Vessel, VesselShape};
 use crate::{Error, Result};
 
@@ -201,7 +201,8 @@ pub(super) fn resolve_with(
             crate::solid::Pose::at(v.position_m),
         )
     });
-    let mut solids = super::solids::resolve_solids(&c, &raw.solid, placed.as_ref(), &params, dir, preloaded)?;
+    let mut solids =
+        super::solids::resolve_solids(&c, &raw.solid, placed.as_ref(), &params, dir, preloaded)?;
     if !solids.iter().any(|s| s.container) {
         return Err(c.err(
             "vessel",
@@ -419,7 +420,13 @@ pub const WATER: [f32; 3] = [0.55, 0.75, 0.85];
 /// Linear RGB of red wine: deep red.
 pub const RED_WINE: [f32; 3] = [0.35, 0.02, 0.06];
 
-fn raw_count(c: &Checker, k: usize, s: &RawSource, solids: &[Solid], spacing: Real) -> Result<usize> {
+fn raw_count(
+    c: &Checker,
+    k: usize,
+    s: &RawSource,
+    solids: &[Solid],
+    spacing: Real,
+) -> Result<usize> {
     Ok(match s {
         RawSource::Block { count, .. } | RawSource::Stream { count, .. } => count.unwrap_or(2000),
         RawSource::Fill {
@@ -430,16 +437,53 @@ fn raw_count(c: &Checker, k: usize, s: &RawSource, solids: &[Solid], spacing: Re
         } => {
             let f = |name: &str| format!("source[{k}].{name}");
             let Some(target) = solids.iter().find(|x| &x.name == solid && x.container) else {
-                let names: Vec<&str> = solids.iter().filter(|x| x.container).map(|x| x.name.as_str()).collect();
-                return Err(c.err(&f("solid"), format!("no container `{solid}`: the scene's containers are {}", names.join(", "))));
+                let names: Vec<&str> = solids
+                    .iter()
+                    .filter(|x| x.container)
+                    .map(|x| x.name.as_str())
+                    .collect();
+                return Err(c.err(
+                    &f("solid"),
+                    format!(
+                        "no container `{solid}`: the scene's containers are {}",
+                        names.join(", ")
+                    ),
+                ));
             };
             let capacity = target.capacity();
             let volume = match (volume_m3, volume_ml, level_m) {
-                (Some(v), _, _) => c.positive(&f("volume_m3"), *v, capacity, &format!("m³ (the cavity of `{solid}` holds {} m³)", rounded(capacity)))?,
-                (_, Some(v), _) => 1.0e-6 * c.positive(&f("volume_ml"), *v, capacity * 1.0e6, &format!("mL (the cavity of `{solid}` holds {} mL)", rounded(capacity * 1.0e6)))?,
+                (Some(v), _, _) => c.positive(
+                    &f("volume_m3"),
+                    *v,
+                    capacity,
+                    &format!(
+                        "m³ (the cavity of `{solid}` holds {} m³)",
+                        rounded(capacity)
+                    ),
+                )?,
+                (_, Some(v), _) => {
+                    1.0e-6
+                        * c.positive(
+                            &f("volume_ml"),
+                            *v,
+                            capacity * 1.0e6,
+                            &format!(
+                                "mL (the cavity of `{solid}` holds {} mL)",
+                                rounded(capacity * 1.0e6)
+                            ),
+                        )?
+                }
                 (_, _, Some(level)) => {
                     let depth = target.rim_z() - target.inner_bottom_z();
-                    c.positive(&f("level_m"), *level, depth as f64, &format!("m (the cavity of `{solid}` is {} m deep)", rounded(depth as f64)))?;
+                    c.positive(
+                        &f("level_m"),
+                        *level,
+                        depth as f64,
+                        &format!(
+                            "m (the cavity of `{solid}` is {} m deep)",
+                            rounded(depth as f64)
+                        ),
+                    )?;
                     target.volume_below(target.inner_bottom_z() + level)
                 }
                 _ => 0.0,
@@ -512,7 +556,12 @@ fn check_params(c: &Checker, p: &PaperParams) -> Result<()> {
     Ok(())
 }
 
-pub(super) fn resolve_vessel(c: &Checker, prefix: &str, v: &RawVessel, p: &LiquidModel) -> Result<(Vessel, FixedParticles)> {
+pub(super) fn resolve_vessel(
+    c: &Checker,
+    prefix: &str,
+    v: &RawVessel,
+    p: &LiquidModel,
+) -> Result<(Vessel, FixedParticles)> {
     let shape_name = c.required(
         &format!("{prefix}.shape"),
         v.shape.as_deref(),
@@ -634,7 +683,11 @@ pub(super) fn resolve_vessel(c: &Checker, prefix: &str, v: &RawVessel, p: &Liqui
         c.range(&format!("{prefix}.wall_thickness_m"), t, min_t, 10.0, &format!(
             "m (at least a quarter of the particle spacing, {}, so that no step goes through it)", rounded(min_t)))?;
     }
-    let position_m = c.vec(&format!("{prefix}.position_m"), v.position_m.unwrap_or([0.0; 3]), 1.0e4)?;
+    let position_m = c.vec(
+        &format!("{prefix}.position_m"),
+        v.position_m.unwrap_or([0.0; 3]),
+        1.0e4,
+    )?;
     Ok((
         Vessel {
             shape,
@@ -857,7 +910,8 @@ fn check_source_placement(
         Source::Stream(spec) => {
             let emitter = StreamEmitter::new(*spec, p.rest_spacing_m());
             for x in emitter.disc_points() {
-                if solid_distance_at_start(solids, x) < p.particle_radius_m() || !inner.contains(x) {
+                if solid_distance_at_start(solids, x) < p.particle_radius_m() || !inner.contains(x)
+                {
                     return Err(c.err(
                         &format!("source[{k}].position_m"),
                         format!("the nozzle's disc reaches {x:?}, in or touching a solid or outside the domain: move the nozzle or make radius_m smaller"),

@@ -11,8 +11,9 @@
 //! - [`Motion::Tilt`]: the placement turned about a pivot point and an axis by an angle
 //!   θ(t) interpolated between keys by a monotone cubic (Fritsch & Carlson 1980), so it
 //!   never overshoots a key (a bottle tilted to 95° does not swing to 97°); ω = θ'(t) axis.
-//! - [`Motion::Controlled`] and [`Motion::ControlledTilt`]: a pose and a velocity set
-//!   from outside (a controller), held constant until the next change.
+//! - [`Motion::Controlled`] and [`Motion::ControlledTilt`]: a pose and a velocity (or a
+//!   tilt angle and its rate about a pivot) set from outside (a controller), held
+//!   constant until the next change.
 
 use crate::math::{Real, Vec3};
 use glam::Quat;
@@ -156,9 +157,11 @@ pub enum Motion {
         /// The velocity from then on.
         velocity: RigidVelocity,
     },
-    /// Set from outside: the placement turned about a pivot and an axis by
+    /// Set from outside: `base` turned about a pivot and an axis by
     /// `angle_rad + rate_rad_s (t − from_s)`.
     ControlledTilt {
+        /// The pose at angle zero.
+        base: Pose,
         /// A point on the axis (m, world).
         pivot_m: Vec3,
         /// Unit axis (world).
@@ -229,6 +232,7 @@ impl Motion {
                 (posed, *velocity)
             }
             Motion::ControlledTilt {
+                base,
                 pivot_m,
                 axis,
                 from_s,
@@ -236,14 +240,20 @@ impl Motion {
                 rate_rad_s,
             } => {
                 let theta = angle_rad + rate_rad_s * (t - from_s);
-                tilt_state(placement, *pivot_m, *axis, theta, *rate_rad_s)
+                tilt_state(base, *pivot_m, *axis, theta, *rate_rad_s)
             }
         }
     }
 }
 
 /// The placement turned by `theta` (rad) about `pivot` and `axis`, turning at `rate`.
-fn tilt_state(placement: &Pose, pivot: Vec3, axis: Vec3, theta: f64, rate: f64) -> (Pose, RigidVelocity) {
+fn tilt_state(
+    placement: &Pose,
+    pivot: Vec3,
+    axis: Vec3,
+    theta: f64,
+    rate: f64,
+) -> (Pose, RigidVelocity) {
     let turn = Quat::from_axis_angle(axis, theta as Real);
     let position_m = pivot + turn * (placement.position_m - pivot);
     let angular = axis * rate as Real;
@@ -277,7 +287,11 @@ fn angle_at(keys: &[AngleKey], t: f64) -> (f64, f64) {
         return (0.0, 0.0);
     };
     let Some((k, u, span)) = segment(|i| keys[i].time_s, n, t) else {
-        let key = if t <= first.time_s { first } else { &keys[n - 1] };
+        let key = if t <= first.time_s {
+            first
+        } else {
+            &keys[n - 1]
+        };
         return (key.angle_deg.to_radians(), 0.0);
     };
     let slope = |i: usize| {
@@ -290,7 +304,11 @@ fn angle_at(keys: &[AngleKey], t: f64) -> (f64, f64) {
             return 0.0;
         }
         let (a, b) = (slope(i - 1), slope(i));
-        if a * b <= 0.0 { 0.0 } else { 2.0 * a * b / (a + b) }
+        if a * b <= 0.0 {
+            0.0
+        } else {
+            2.0 * a * b / (a + b)
+        }
     };
     let (y0, y1) = (keys[k].angle_deg, keys[k + 1].angle_deg);
     let (m0, m1) = (tangent(k) * span, tangent(k + 1) * span);
@@ -320,7 +338,11 @@ fn keyframe_state(keys: &[Keyframe], t: f64) -> (Pose, RigidVelocity) {
         return (Pose::IDENTITY, RigidVelocity::ZERO);
     };
     let Some((k, u, span)) = segment(|i| keys[i].time_s, n, t) else {
-        let key = if t <= first.time_s { first } else { &keys[n - 1] };
+        let key = if t <= first.time_s {
+            first
+        } else {
+            &keys[n - 1]
+        };
         return (key.pose, RigidVelocity::ZERO);
     };
     let p = |i: usize| keys[i].pose.position_m.as_dvec3();
@@ -383,7 +405,10 @@ mod tests {
     fn check_velocities(motion: &Motion, placement: &Pose, times: &[f64]) {
         let h = 1e-4;
         for &t in times {
-            let (a, b) = (motion.pose_at(placement, t - h), motion.pose_at(placement, t + h));
+            let (a, b) = (
+                motion.pose_at(placement, t - h),
+                motion.pose_at(placement, t + h),
+            );
             let v = motion.velocity_at(placement, t);
             let fd = (b.position_m - a.position_m) / (2.0 * h) as Real;
             assert!(
@@ -405,7 +430,10 @@ mod tests {
             let here = motion.pose_at(placement, t).to_world(local);
             let fd = (pb - pa) / (2.0 * h) as Real;
             let v_point = v.at(&motion.pose_at(placement, t), here);
-            assert!((fd - v_point).length() < 2e-3, "t = {t}: point {v_point} vs {fd}");
+            assert!(
+                (fd - v_point).length() < 2e-3,
+                "t = {t}: point {v_point} vs {fd}"
+            );
         }
     }
 
@@ -415,10 +443,22 @@ mod tests {
             pivot_m: Vec3::new(0.1, 0.0, 0.3),
             axis: Vec3::Y,
             angles: vec![
-                AngleKey { time_s: 0.0, angle_deg: 0.0 },
-                AngleKey { time_s: 1.0, angle_deg: 60.0 },
-                AngleKey { time_s: 1.5, angle_deg: 95.0 },
-                AngleKey { time_s: 3.0, angle_deg: 0.0 },
+                AngleKey {
+                    time_s: 0.0,
+                    angle_deg: 0.0,
+                },
+                AngleKey {
+                    time_s: 1.0,
+                    angle_deg: 60.0,
+                },
+                AngleKey {
+                    time_s: 1.5,
+                    angle_deg: 95.0,
+                },
+                AngleKey {
+                    time_s: 3.0,
+                    angle_deg: 0.0,
+                },
             ],
         };
         let placement = Pose::at(Vec3::new(0.3, 0.0, 0.1));
@@ -472,6 +512,7 @@ mod tests {
         let p = motion.pose_at(&Pose::IDENTITY, 3.0);
         assert!((p.position_m - Vec3::new(0.2, 0.0, 0.5)).length() < 1e-6);
         let tilt = Motion::ControlledTilt {
+            base: Pose::at(Vec3::new(0.0, 0.1, 0.2)),
             pivot_m: Vec3::ZERO,
             axis: Vec3::X,
             from_s: 0.0,

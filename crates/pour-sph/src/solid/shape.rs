@@ -27,6 +27,58 @@ pub struct MeshSolid {
     /// The mesh (own frame).
     pub mesh: SolidMesh,
     cavity: std::sync::OnceLock<CavityProfile>,
+    coarse: std::sync::OnceLock<CoarseDistance>,
+}
+
+/// The mesh's signed distance at the nodes of a coarse grid, for a quick answer far from
+/// the surface: the distance is 1-Lipschitz, so |φ(x)| ≥ |φ(node)| − |x − node|.
+#[derive(Debug)]
+struct CoarseDistance {
+    origin: Vec3,
+    cell: Real,
+    dims: [usize; 3],
+    phi: Vec<Real>,
+}
+
+impl CoarseDistance {
+    fn new(mesh: &SolidMesh) -> Self {
+        let b = mesh.bounds();
+        let cell = (b.size().max_element() / 40.0).max(1.0e-4);
+        let origin = b.min - Vec3::splat(cell);
+        let dims = [0, 1, 2].map(|a| ((b.size()[a] + 2.0 * cell) / cell).ceil() as usize + 1);
+        let [nx, ny, _] = dims;
+        use rayon::prelude::*;
+        let phi = (0..dims.iter().product::<usize>())
+            .into_par_iter()
+            .map(|n| {
+                let (i, j, k) = (n % nx, (n / nx) % ny, n / (nx * ny));
+                mesh.signed_distance(origin + Vec3::new(i as Real, j as Real, k as Real) * cell)
+            })
+            .collect();
+        Self {
+            origin,
+            cell,
+            dims,
+            phi,
+        }
+    }
+
+    /// A lower bound of the distance to the material if `p` is surely outside it.
+    #[inline]
+    fn surely_outside(&self, p: Vec3) -> bool {
+        let f = (p - self.origin) / self.cell;
+        let r = f.round();
+        if r.min_element() < 0.0 {
+            return true; // outside the padded box: outside the material
+        }
+        let (i, j, k) = (r.x as usize, r.y as usize, r.z as usize);
+        let [nx, ny, nz] = self.dims;
+        if i >= nx || j >= ny || k >= nz {
+            return true;
+        }
+        let node_phi = self.phi[i + nx * (j + ny * k)];
+        node_phi - (f - r).length() * self.cell > 0.0
+    }
 }
 
 impl MeshSolid {
@@ -35,7 +87,17 @@ impl MeshSolid {
         Self {
             mesh,
             cavity: std::sync::OnceLock::new(),
+            coarse: std::sync::OnceLock::new(),
         }
+    }
+
+    /// Whether `p` is surely outside the material (farther from it than a coarse
+    /// grid's resolution); `false` means "ask the exact distance".
+    #[inline]
+    pub fn surely_outside(&self, p: Vec3) -> bool {
+        self.coarse
+            .get_or_init(|| CoarseDistance::new(&self.mesh))
+            .surely_outside(p)
     }
 
     /// Liquid is held inside the convex hull, out of the material.
@@ -74,7 +136,11 @@ impl CavityProfile {
         let size = b.size();
         let n = |len: Real| ((len / cell).ceil() as usize).clamp(1, 400);
         let (nx, ny, nz) = (n(size.x), n(size.y), n(size.z));
-        let d = Vec3::new(size.x / nx as Real, size.y / ny as Real, size.z / nz as Real);
+        let d = Vec3::new(
+            size.x / nx as Real,
+            size.y / ny as Real,
+            size.z / nz as Real,
+        );
         let cell_volume = (d.x * d.y * d.z) as f64;
         use rayon::prelude::*;
         let per_slice: Vec<f64> = (0..nz)
@@ -168,6 +234,16 @@ impl Shape {
             Shape::Vessel(v) => v.wall_sdf(p),
             Shape::Plane => p.z,
             Shape::Mesh(m) => m.mesh.signed_distance(p),
+        }
+    }
+
+    /// Whether `p` may be in the material: `false` only where it surely is not (a
+    /// quick test before [`Self::material_sdf`] for shapes whose distance is costly).
+    #[inline]
+    pub fn may_touch_material(&self, p: Vec3) -> bool {
+        match self {
+            Shape::Mesh(m) => !m.surely_outside(p),
+            _ => true,
         }
     }
 

@@ -507,7 +507,8 @@ impl Dfsph {
         }
         // The mean in fixed chunks summed in order (as `deterministic_sum`), into a kept
         // buffer so that iterating does not allocate.
-        let (kappa, kappa_w, b_grad) = (&self.kappa_step, &self.kappa_wall, &self.boundary_gradient);
+        let (kappa, kappa_w, b_grad) =
+            (&self.kappa_step, &self.kappa_wall, &self.boundary_gradient);
         self.partial_sums.resize(n.div_ceil(SUM_CHUNK), 0.0);
         self.partial_sums
             .par_iter_mut()

@@ -11,12 +11,12 @@
 //! Both passes are gather loops: each particle writes only its own slots.
 
 use crate::boundary::PenaltyBoundary;
-use crate::solid::{Solid, SolidState};
 use crate::kernel::Muller2003Kernels;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
 use crate::preset::{PaperParams, PressureForm};
+use crate::solid::{Solid, SolidState};
 use rayon::prelude::*;
 
 /// Particles per rayon task: large enough that scheduling does not show.
@@ -186,7 +186,11 @@ impl ForcePass<'_> {
                     force -= n * (prm.surface_tension_n_m * laplacian / n_len);
                 }
                 *n_out = n;
-                *acc = force / rho_i + gravity + self.boundary.acceleration(self.solids, self.states, x_i, v_i);
+                *acc = force / rho_i
+                    + gravity
+                    + self
+                        .boundary
+                        .acceleration(self.solids, self.states, x_i, v_i);
             });
     }
 }

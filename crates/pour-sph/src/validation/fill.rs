@@ -137,7 +137,10 @@ pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
     let (vessel, state) = (&sim.solids()[k], sim.solid_states()[k]);
     let inner_half = match &vessel.shape {
         crate::solid::Shape::Vessel(v) => v.shape.inner_half_extent(),
-        _ => vessel.shape.local_bounds().map_or(0.0, |b| 0.5 * b.size().x.min(b.size().y)),
+        _ => vessel
+            .shape
+            .local_bounds()
+            .map_or(0.0, |b| 0.5 * b.size().x.min(b.size().y)),
     };
     let p = sim.particles();
     let s = model.rest_spacing_m();

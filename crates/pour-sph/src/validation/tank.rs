@@ -2,13 +2,13 @@
 //! [`Simulation`] whose only solids are the floor and four side walls of the box (plane
 //! solids), with the liquid placed at given positions. The same driver as every scene.
 
+use crate::Result;
 use crate::boundary::Domain;
 use crate::math::{Aabb, Real, Vec3};
 use crate::particles::Particles;
 use crate::preset::{LiquidModel, Preset};
 use crate::scene::{CameraConfig, FixedParticles, Liquid, Scene};
 use crate::simulation::{Simulation, SolverStats};
-use crate::Result;
 
 /// Liquid in a box tank.
 pub struct Tank {

@@ -133,7 +133,11 @@ pub fn volume_below_rim(solid: &Solid, turn: Quat) -> f64 {
     let cell = size.x.min(size.y) / 90.0;
     let n = |len: Real| ((len / cell).ceil() as usize).max(1);
     let (nx, ny, nz) = (n(size.x), n(size.y), n(size.z));
-    let d = Vec3::new(size.x / nx as Real, size.y / ny as Real, size.z / nz as Real);
+    let d = Vec3::new(
+        size.x / nx as Real,
+        size.y / ny as Real,
+        size.z / nz as Real,
+    );
     let at = |i: usize, j: usize, z: Real| {
         Vec3::new(
             b.min.x + (i as Real + 0.5) * d.x,
@@ -189,7 +193,11 @@ pub fn run_one(angle_deg: f64, config: &TiltConfig) -> Result<TiltResult> {
     let cup = &sim.solids()[k];
     let turn = sim.solid_states()[k].pose.orientation;
     let geometric = volume_below_rim(cup, turn);
-    let held = r.containers.iter().find(|c| c.name == "cup").map_or(0.0, |c| c.held_m3);
+    let held = r
+        .containers
+        .iter()
+        .find(|c| c.name == "cup")
+        .map_or(0.0, |c| c.held_m3);
     let p = sim.particles();
     let state = sim.solid_states()[k];
     let (mut ke, mut mass) = (0.0, 0.0);
