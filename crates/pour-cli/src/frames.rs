@@ -694,11 +694,11 @@ impl FrameSink {
     /// Frame `index`'s poses of the solids, relative to frame 0 (the mesh files' pose):
     /// for a moving solid with VTU, its mesh posed at this frame for ParaView too.
     fn push_pose(&mut self, index: usize, time_s: f64, states: &[SolidState]) -> Result<()> {
-        for k in 0..self.solids.len() {
+        for (k, state) in states.iter().enumerate().take(self.solids.len()) {
             if self.solid_meshes[k].is_none() {
                 continue;
             }
-            let (first, now) = (self.first_poses[k], states[k].pose);
+            let (first, now) = (self.first_poses[k], state.pose);
             // x' = R x + p from the pose at frame 0 to now.
             let r = now.orientation * first.orientation.conjugate();
             let p = now.position_m - r * first.position_m;

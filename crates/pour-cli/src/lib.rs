@@ -76,8 +76,8 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
     match cli.command {
         Command::Run(args) => run_cmd::run(&args),
         Command::Scenes => {
-            for (name, text) in pour_sph::scene::BUILT_IN {
-                let scene = pour_sph::scene::Scene::from_toml(text, name, &Default::default())?;
+            for (name, _) in pour_sph::scene::BUILT_IN {
+                let scene = pour_sph::scene::Scene::built_in(name, &Default::default())?;
                 crate::outln!("{name:<10} {}", scene.description);
             }
             Ok(())

@@ -60,8 +60,10 @@ fn run_writes_frames_and_summary() {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["particle_count"], 300);
-    assert_eq!(summary["scene"]["vessel"]["shape"], "cube");
-    assert_eq!(summary["scene"]["vessel"]["width_m"], 0.5);
+    let vessel = &summary["scene"]["solids"][0];
+    assert_eq!(vessel["name"], "vessel");
+    assert_eq!(vessel["shape"]["vessel"]["shape"], "cube");
+    assert_eq!(vessel["shape"]["vessel"]["width_m"], 0.5);
     assert_eq!(
         summary["total_mass_first_kg"],
         summary["total_mass_last_kg"]
@@ -152,7 +154,14 @@ fn scenes_lists_the_built_ins() {
     let o = pour(&["scenes"]);
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
-    for name in ["glass", "bowl", "cube", "trapezoid"] {
+    for name in [
+        "glass",
+        "bowl",
+        "cube",
+        "trapezoid",
+        "wine-pour",
+        "cup-to-cup",
+    ] {
         assert!(text.contains(name));
     }
 }

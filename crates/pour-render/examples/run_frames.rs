@@ -5,7 +5,7 @@
 
 use pour_render::{LiquidLook, RenderSettings, render_surface};
 use pour_sph::io::frame::read_particle_frame;
-use pour_sph::scene::{Overrides, Scene, Source};
+use pour_sph::scene::{Overrides, Scene};
 use pour_sph::surface::{SurfaceParams, reconstruct_surface};
 
 fn main() {
@@ -16,20 +16,16 @@ fn main() {
         frames = vec![40, 80, 120];
     }
     let scene = Scene::built_in("glass", &Overrides::default()).expect("the glass scene");
-    let mut pour_box = scene.vessel.bounds();
-    for s in &scene.sources {
-        pour_box = pour_box.grow(match *s {
-            Source::Block { center_m, .. } => center_m,
-            Source::Stream(spec) => spec.position_m,
-        });
-    }
+    let vessel = scene.vessel().expect("the glass scene's vessel");
     let settings = RenderSettings {
         camera: scene.camera,
-        frame_box_m: Some(pour_box),
+        frame_box_m: Some(scene.subject_bounds()),
         ..RenderSettings::default()
     };
     let params = SurfaceParams::new(scene.liquid.params.particle_radius_m());
-    let solid = |p: glam::Vec3| scene.solid_distance(p);
+    let solids = scene.build_solids().expect("the scene's solids");
+    let states: Vec<_> = solids.iter().map(|s| s.state_at(0.0)).collect();
+    let solid = |p: glam::Vec3| pour_sph::simulation::solid_distance(&solids, &states, p);
     let mut total = 0.0;
     for f in frames {
         let path = dir.join(format!("particles/frame_{f:05}.ply"));
@@ -37,12 +33,7 @@ fn main() {
         let mesh =
             reconstruct_surface(&particles.position, &params, Some(&solid)).expect("a surface");
         let start = std::time::Instant::now();
-        let image = render_surface(
-            &scene.vessel,
-            &LiquidLook::red_wine(),
-            Some(&mesh),
-            &settings,
-        );
+        let image = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &settings);
         let s = start.elapsed().as_secs_f64();
         total += s;
         println!("frame {f}: {} triangles, {s:.3} s", mesh.triangles.len());

@@ -195,6 +195,41 @@ fn disc_offsets(dir: Vec3, radius: Real, spacing: Real) -> Vec<Vec3> {
     out
 }
 
+/// Up to `count` points of a cubic lattice of spacing `spacing` (m) in `solid`'s cavity
+/// at its pose at time 0, lowest first: the lattice is the solid's own (upright), its
+/// first layer half a spacing above the cavity's bottom, and a point is taken where the
+/// solid holds liquid at least half a spacing from its material (so that the liquid's
+/// volume ends at the wall). Fewer points come back if the cavity has room for fewer.
+pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) -> Vec<Vec3> {
+    let Some(b) = solid.shape.local_bounds() else {
+        return Vec::new();
+    };
+    let s = spacing;
+    let bottom = solid.inner_bottom_z();
+    let top = solid.rim_z();
+    let cells = |lo: Real, hi: Real| ((lo / s).floor() as i64, (hi / s).ceil() as i64);
+    let (x0, x1) = cells(b.min.x, b.max.x);
+    let (y0, y1) = cells(b.min.y, b.max.y);
+    let layers = (((top - bottom) / s).floor().max(0.0) as usize).min(1 << 20);
+    let pose = solid.state_at(0.0).pose;
+    let mut out = Vec::new();
+    'layers: for k in 0..layers {
+        let z = bottom + (k as Real + 0.5) * s;
+        for j in y0..y1 {
+            for i in x0..x1 {
+                let p = Vec3::new((i as Real + 0.5) * s, (j as Real + 0.5) * s, z);
+                if solid.shape.holds(p) && solid.shape.material_sdf(p) >= 0.499 * s {
+                    if out.len() == count {
+                        break 'layers;
+                    }
+                    out.push(pose.to_world(p));
+                }
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,39 +285,4 @@ mod tests {
             }
         }
     }
-}
-
-/// Up to `count` points of a cubic lattice of spacing `spacing` (m) in `solid`'s cavity
-/// at its pose at time 0, lowest first: the lattice is the solid's own (upright), its
-/// first layer half a spacing above the cavity's bottom, and a point is taken where the
-/// solid holds liquid at least half a spacing from its material (so that the liquid's
-/// volume ends at the wall). Fewer points come back if the cavity has room for fewer.
-pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) -> Vec<Vec3> {
-    let Some(b) = solid.shape.local_bounds() else {
-        return Vec::new();
-    };
-    let s = spacing;
-    let bottom = solid.inner_bottom_z();
-    let top = solid.rim_z();
-    let cells = |lo: Real, hi: Real| ((lo / s).floor() as i64, (hi / s).ceil() as i64);
-    let (x0, x1) = cells(b.min.x, b.max.x);
-    let (y0, y1) = cells(b.min.y, b.max.y);
-    let layers = (((top - bottom) / s).floor().max(0.0) as usize).min(1 << 20);
-    let pose = solid.state_at(0.0).pose;
-    let mut out = Vec::new();
-    'layers: for k in 0..layers {
-        let z = bottom + (k as Real + 0.5) * s;
-        for j in y0..y1 {
-            for i in x0..x1 {
-                let p = Vec3::new((i as Real + 0.5) * s, (j as Real + 0.5) * s, z);
-                if solid.shape.holds(p) && solid.shape.material_sdf(p) >= 0.499 * s {
-                    if out.len() == count {
-                        break 'layers;
-                    }
-                    out.push(pose.to_world(p));
-                }
-            }
-        }
-    }
-    out
 }

@@ -465,8 +465,10 @@ impl Simulation {
                 format!("`{name}` has no tilt motion in its scene: give the pivot and the axis"),
             ));
         };
-        if !(angle_deg.is_finite() && rate_deg_s.is_finite() && pivot_m.is_finite())
-            || !axis.is_finite()
+        if !(angle_deg.is_finite()
+            && rate_deg_s.is_finite()
+            && pivot_m.is_finite()
+            && axis.is_finite())
             || axis.length() < 1e-6
         {
             return Err(Error::invalid(

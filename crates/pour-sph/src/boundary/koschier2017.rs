@@ -402,6 +402,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[ignore = "prints the profile and a cube map for a look"]
     fn probe_numbers() {
         let s = 0.02;
         let k = CubicSpline::new(2.0 * s);

@@ -37,7 +37,7 @@ enum Lining {
     Plane,
     Fixed {
         normal: Vec<Vec3>,
-        grid: UniformGrid,
+        grid: Box<UniformGrid>,
         count: usize,
     },
 }
@@ -76,7 +76,7 @@ impl PenaltyBoundary {
                     grid.rebuild(&positions);
                     Lining::Fixed {
                         normal: lining.iter().map(|f| f.normal).collect(),
-                        grid,
+                        grid: Box::new(grid),
                         count: positions.len(),
                     }
                 }

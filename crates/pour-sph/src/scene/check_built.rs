@@ -276,7 +276,6 @@ impl Scene {
 mod tests {
     use super::*;
     use crate::math::Vec3;
-    use crate::scene::BUILT_IN;
 
     #[test]
     fn every_built_in_scene_passes_and_round_trips_unchanged() {

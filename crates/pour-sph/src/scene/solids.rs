@@ -109,11 +109,11 @@ impl SolidSpec {
 }
 
 fn load_mesh(resolved: &str, scale: Real, offset: Vec3, field: &str) -> Result<SolidMesh> {
-    if let Some(name) = resolved.strip_prefix("<built-in>/") {
-        if let Some((_, bytes)) = BUILT_IN_MESHES.iter().find(|(n, _)| *n == name) {
-            let ext = name.rsplit('.').next().unwrap_or("");
-            return SolidMesh::from_bytes(bytes, name, ext, scale, offset, field);
-        }
+    if let Some(name) = resolved.strip_prefix("<built-in>/")
+        && let Some((_, bytes)) = BUILT_IN_MESHES.iter().find(|(n, _)| *n == name)
+    {
+        let ext = name.rsplit('.').next().unwrap_or("");
+        return SolidMesh::from_bytes(bytes, name, ext, scale, offset, field);
     }
     SolidMesh::from_file(Path::new(resolved), scale, offset, field)
 }

@@ -484,7 +484,14 @@ fn raw_count(
                             rounded(depth as f64)
                         ),
                     )?;
-                    target.volume_below(target.inner_bottom_z() + level)
+                    // The lattice points whose cells lie below the level.
+                    let pose = target.state_at(0.0).pose;
+                    let top = target.inner_bottom_z() + level;
+                    let n = crate::emitter::fill_positions(target, usize::MAX, spacing)
+                        .iter()
+                        .filter(|&&x| pose.to_local(x).z + 0.5 * spacing <= top + 1e-6)
+                        .count();
+                    return Ok(n.max(1));
                 }
                 _ => 0.0,
             };

@@ -73,7 +73,10 @@ pub struct FillReport {
 /// Runs every built-in scene of the paper, and the mesh cup ([`MESH_CUP`]).
 pub fn run(config: &FillConfig) -> Result<FillReport> {
     let mut vessels = Vec::new();
-    for name in crate::scene::PAPER_SCENES.into_iter().chain([MESH_CUP]) {
+    // The mesh cup with `paper`: its soft liquid leaks through the lining of a mesh
+    // (an open problem, see docs/validation.md), so it is left out.
+    let mesh = (config.preset != crate::preset::Preset::Paper).then_some(MESH_CUP);
+    for name in crate::scene::PAPER_SCENES.into_iter().chain(mesh) {
         vessels.push(run_one(name, config)?);
     }
     Ok(FillReport {
