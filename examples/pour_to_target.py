@@ -52,7 +52,7 @@ height_m = 0.6
 """
 
 NECK_TOP_M = 0.30  # the bottle's mouth above its origin (meshes/bottle.obj)
-MOUTH_OVER_GLASS = (-0.012, 0.0, 0.165)  # where the mouth pours from (m)
+MOUTH_OVER_GLASS = (-0.04, 0.0, 0.13)  # where the mouth pours from: over the near rim (m)
 
 
 def rotation_y(deg):

@@ -473,7 +473,13 @@ pub(super) fn resolve_solids(
                         Some(d) => {
                             let p = PathBuf::from(&file);
                             let p = if p.is_absolute() { p } else { d.join(p) };
-                            std::fs::canonicalize(&p).unwrap_or(p).display().to_string()
+                            let built_in = BUILT_IN_MESHES.iter().any(|(n, _)| *n == file);
+                            if !p.exists() && built_in {
+                                // Not beside the scene: the built-in mesh of that name.
+                                format!("<built-in>/{file}")
+                            } else {
+                                std::fs::canonicalize(&p).unwrap_or(p).display().to_string()
+                            }
                         }
                     }
                 };
