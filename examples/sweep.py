@@ -16,8 +16,13 @@ Every worker needs `pour` installed (`pip install ./crates/pour-py`) and dask's
 module, it is uploaded to them with `Client.upload_file`). The README's "Python"
 section says how to start a scheduler and workers on several machines.
 
-LATER: the engine's kinematic solids make the sweep tilt speed x fill volume x
-viscosity; `pour_task` then sets them from the row's parameters (see `PARAMETERS`).
+The pouring sweep (`--tilt-rates`, with `--fills` and `--viscosities`) is the dataset
+kind: a cup filled with `fill_ml` of water of kinematic viscosity `viscosity_m2_s` is
+lifted over another and tilted about its lip at `tilt_rate_deg_s` for 1.2 s, then held;
+each row has what the target holds, what is left in the source and what was spilled.
+
+    python examples/sweep.py --tilt-rates 60,90,120 --fills 150,250 \
+        --viscosities 1e-6,1e-5 --durations 2.5
 """
 
 from __future__ import annotations
@@ -30,10 +35,17 @@ import sys
 import time
 from typing import Any, Dict, Iterable, List, Optional, Sequence
 
-# The swept parameters and how each applies to a `pour.Scene`. LATER: "tilt_rate_deg_s",
-# "fill_ml", "viscosity" once the engine has kinematic solids and per-run liquid
-# parameters.
-PARAMETERS = ("scene", "particles", "preset", "duration_s")
+# The swept parameters: a built-in scene's (scene, particles, preset, duration_s), or a
+# pour's (tilt_rate_deg_s, fill_ml, viscosity_m2_s, duration_s).
+PARAMETERS = (
+    "scene",
+    "particles",
+    "preset",
+    "duration_s",
+    "tilt_rate_deg_s",
+    "fill_ml",
+    "viscosity_m2_s",
+)
 
 # The columns of a row after the parameters.
 RESULTS = (
@@ -45,9 +57,63 @@ RESULTS = (
     "spilled_ml",
     "airborne_ml",
     "total_ml",
+    "target_ml",
+    "source_ml",
     "wall_s",
     "error",
 )
+
+# The pour of the pouring sweep: two built-in cups, the source filled.
+CUPS = """
+name = "sweep-pour"
+duration_s = {duration}
+[liquid]
+preset = "water"
+[liquid.params]
+particle_spacing_m = 0.006
+kinematic_viscosity_m2_s = {viscosity}
+[[solid]]
+name = "target"
+shape = "mesh"
+file = "meshes/cup.obj"
+[[solid]]
+name = "source"
+shape = "mesh"
+file = "meshes/cup.obj"
+position_m = [-0.16, 0.0, 0.0]
+[[source]]
+kind = "fill"
+solid = "source"
+volume_ml = {fill}
+[domain]
+half_width_m = 0.3
+height_m = 0.4
+"""
+
+
+def run_pour(pour: Any, params: Dict[str, Any]) -> Any:
+    """The pour of a pouring-sweep row: lift over the target (0.8 s), tilt about the
+    lip at the row's rate for 1.2 s, hold to the end."""
+    duration = float(params.get("duration_s") or 2.5)
+    sim = pour.Simulation(
+        pour.Scene.from_toml(
+            CUPS.format(
+                duration=duration,
+                viscosity=float(params["viscosity_m2_s"]),
+                fill=float(params["fill_ml"]),
+            )
+        )
+    )
+    sim.set_pose("source", [-0.16, 0.0, 0.0], [0, 0, 0, 1], velocity=[0.12, 0.0, 0.2])
+    sim.advance_to(0.8)
+    sim.set_tilt(
+        "source", 0.0, float(params["tilt_rate_deg_s"]), pivot=[-0.015, 0.0, 0.26], axis=[0, 1, 0]
+    )
+    sim.advance_to(min(duration, 2.0))
+    angle, _ = sim.tilt("source")
+    sim.set_tilt("source", angle, 0.0)
+    sim.advance_to(duration)
+    return sim
 
 
 def pour_task(params: Dict[str, Any]) -> Dict[str, Any]:
@@ -66,17 +132,21 @@ def pour_task(params: Dict[str, Any]) -> Dict[str, Any]:
     row.update({k: None for k in RESULTS})
     started = time.perf_counter()
     try:
-        scene = pour.Scene.built_in(params["scene"])
-        if params.get("preset") is not None:
-            scene.preset = params["preset"]
-        if params.get("particles") is not None:
-            scene.particles = int(params["particles"])
-        if params.get("duration_s") is not None:
-            scene.duration_s = float(params["duration_s"])
-        sim = pour.Simulation(scene)
-        sim.advance_to(scene.duration_s)
+        if params.get("tilt_rate_deg_s") is not None:
+            sim = run_pour(pour, params)
+        else:
+            scene = pour.Scene.built_in(params["scene"])
+            if params.get("preset") is not None:
+                scene.preset = params["preset"]
+            if params.get("particles") is not None:
+                scene.particles = int(params["particles"])
+            if params.get("duration_s") is not None:
+                scene.duration_s = float(params["duration_s"])
+            sim = pour.Simulation(scene)
+            sim.advance_to(scene.duration_s)
         r = sim.readouts()
         vessel = r["containers"][0]
+        held = {c["name"]: c["held_ml"] for c in r["containers"]}
         row.update(
             time_s=r["time_s"],
             steps=sim.steps,
@@ -86,6 +156,8 @@ def pour_task(params: Dict[str, Any]) -> Dict[str, Any]:
             spilled_ml=r["spilled_ml"],
             airborne_ml=r["airborne_m3"] * 1e6,
             total_ml=r["total_m3"] * 1e6,
+            target_ml=held.get("target"),
+            source_ml=held.get("source"),
         )
     except pour.PourError as e:
         row["error"] = f"{type(e).__name__}: {e}"
@@ -107,9 +179,35 @@ def grid(
             "particles": n,
             "preset": p,
             "duration_s": d,
+            "tilt_rate_deg_s": None,
+            "fill_ml": None,
+            "viscosity_m2_s": None,
             "engine_threads": engine_threads,
         }
         for s, n, p, d in itertools.product(scenes, particles, presets, durations)
+    ]
+
+
+def grid_pours(
+    tilt_rates: Sequence[float],
+    fills: Sequence[float],
+    viscosities: Sequence[float],
+    durations: Sequence[float],
+    engine_threads: Optional[int] = None,
+) -> List[Dict[str, Any]]:
+    """Every combination of tilt rate × fill volume × viscosity × duration, as pours."""
+    return [
+        {
+            "scene": None,
+            "particles": None,
+            "preset": None,
+            "tilt_rate_deg_s": r,
+            "fill_ml": f,
+            "viscosity_m2_s": v,
+            "duration_s": d,
+            "engine_threads": engine_threads,
+        }
+        for r, f, v, d in itertools.product(tilt_rates, fills, viscosities, durations)
     ]
 
 
@@ -179,6 +277,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         help="threads of the engine in each task (default: cores / workers on a local "
         "cluster, the engine's default on a remote one)",
     )
+    ap.add_argument(
+        "--tilt-rates",
+        default=None,
+        help="a pouring sweep: tilt rates in degrees/s, comma-separated (with --fills, "
+        "--viscosities, --durations)",
+    )
+    ap.add_argument("--fills", default="200", help="pouring sweep: fill volumes in mL")
+    ap.add_argument(
+        "--viscosities", default="1.004e-6", help="pouring sweep: kinematic viscosities m²/s"
+    )
     ap.add_argument("--out", default="sweep.csv", help="CSV file to write (default sweep.csv)")
     args = ap.parse_args(argv)
 
@@ -196,13 +304,22 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         client = Client(cluster)
         threads = args.engine_threads or max(1, (os.cpu_count() or 1) // args.workers)
     try:
-        tasks = grid(
-            split(args.scene),
-            [int(x) for x in split(args.particles)],
-            split(args.presets),
-            [float(x) for x in split(args.durations)],
-            threads,
-        )
+        if args.tilt_rates:
+            tasks = grid_pours(
+                [float(x) for x in split(args.tilt_rates)],
+                [float(x) for x in split(args.fills)],
+                [float(x) for x in split(args.viscosities)],
+                [max(2.0, float(x)) for x in split(args.durations)],
+                threads,
+            )
+        else:
+            tasks = grid(
+                split(args.scene),
+                [int(x) for x in split(args.particles)],
+                split(args.presets),
+                [float(x) for x in split(args.durations)],
+                threads,
+            )
         started = time.perf_counter()
         rows = run_sweep(client, tasks)
         wall = time.perf_counter() - started

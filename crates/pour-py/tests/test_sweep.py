@@ -59,3 +59,16 @@ def test_the_command_line_runs_a_local_cluster(tmp_path):
     )
     assert done.returncode == 0, done.stdout + done.stderr
     assert "2 pours in" in done.stdout and len(out.read_text().splitlines()) == 3
+
+
+def test_a_pouring_sweep_returns_the_volumes_of_each_pour(client):
+    sweep = load_sweep()
+    tasks = sweep.grid_pours([60.0, 90.0], [150.0], [1.004e-6], [2.0], engine_threads=1)
+    rows = sweep.run_sweep(client, tasks, timeout=600)
+    assert len(rows) == 2
+    for task, row in zip(tasks, rows):
+        assert {k: row[k] for k in sweep.PARAMETERS} == {k: task[k] for k in sweep.PARAMETERS}
+        assert row["error"] is None, row
+        parts = row["target_ml"] + row["source_ml"] + row["spilled_ml"] + row["airborne_ml"]
+        assert math.isclose(parts, row["total_ml"], rel_tol=1e-9), row
+        assert row["source_ml"] < 150.0, row  # it poured

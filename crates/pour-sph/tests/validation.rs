@@ -119,3 +119,25 @@ fn fill_height_matches_the_geometry() {
     // flipped pressure or a missing wall term gives errors of tens of percent.
     assert!(r.volume_relative_error.abs() < 0.15, "{r:?}");
 }
+
+#[test]
+fn a_tilted_cup_keeps_about_what_its_geometry_holds() {
+    use pour_sph::validation::tilt;
+    let config = tilt::TiltConfig::quick();
+    let r = tilt::run_one(45.0, &config).unwrap();
+    // It spilled, it is at rest, the walls held the rest (the guard acted on 19
+    // particle-steps of some 10⁶ at 6 mm; 0 at 4 mm).
+    assert!(r.held_m3 < 0.97 * r.initial_m3, "{r:?}");
+    assert!(r.final_specific_kinetic_energy_j_per_kg < 1e-2, "{r:?}");
+    assert!(r.guard_corrections < r.particle_count as u64 / 10, "{r:?}");
+    // The geometry: between the cavity below the rim's centre and the full cup.
+    assert!(r.geometric_m3 > 0.4 * r.initial_m3 && r.geometric_m3 < r.initial_m3);
+    // The last layer of 6 mm particles does not drain over the lip: held exceeds the
+    // geometry by about a spacing's layer (+14 % at 4 mm, docs/validation.md).
+    assert!(
+        r.relative_error > -0.05 && r.relative_error < 0.35,
+        "held {} vs geometry {}",
+        r.held_m3,
+        r.geometric_m3
+    );
+}
