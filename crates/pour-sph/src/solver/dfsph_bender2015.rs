@@ -244,6 +244,11 @@ pub struct Dfsph {
     contact_share: Real,
     /// The current iteration's push off the walls alone, κ̃_w (as `kappa_step`).
     kappa_wall: Vec<Real>,
+    /// The share of a particle's excess wall share one step removes: 1 for DFSPH's
+    /// iterated solve; 0 for the explicit Tait step (only the approach is stopped),
+    /// whose steps are so short that removing it at once would throw particles off at
+    /// tens of m/s.
+    wall_relaxation: Real,
     /// The current iteration's κ̃ = κ Δt² (density) or κ Δt (divergence).
     kappa_step: Vec<Real>,
     /// The constant-density solve's κ of the last step, summed over iterations (m²/s²):
@@ -280,6 +285,7 @@ impl Dfsph {
             boundary_share: Vec::new(),
             contact_share: Real::INFINITY,
             kappa_wall: Vec::new(),
+            wall_relaxation: 1.0,
             kappa_step: Vec::new(),
             kappa_density: Vec::new(),
             kappa_divergence: Vec::new(),
@@ -459,6 +465,8 @@ impl Dfsph {
             &self.boundary_share,
         );
         let contact = self.contact_share;
+        let everywhere = self.params.pressure_solver == PressureSolver::Dfsph;
+        let relax = self.wall_relaxation;
         self.kappa_step
             .par_iter_mut()
             .zip(self.kappa_wall.par_iter_mut())
@@ -486,9 +494,19 @@ impl Dfsph {
                 // neighbours to be compressed (a lone drop) is kept off them too. It
                 // moves the particle alone (not its neighbours), by what the liquid's
                 // constraint does not already ask.
-                let excess = b_share[i] - contact;
+                // With the explicit Tait step only where the liquid is too thin to be
+                // compressed against the wall (a drop, a film): a Jacobi push over its
+                // short step would throw a lattice's corner particles (where the walls'
+                // share is rightly above a flat wall's) out at tens of m/s.
+                let thin = everywhere
+                    || pairs_of(blocks, i).len() < MIN_NEIGHBOURS_FOR_DIVERGENCE as usize;
+                let excess = if thin {
+                    b_share[i] - contact
+                } else {
+                    Real::NEG_INFINITY
+                };
                 let wall_source = if density {
-                    excess + dt * wall_rate
+                    excess * relax + dt * wall_rate
                 } else if excess >= 0.0 {
                     wall_rate
                 } else {
@@ -772,7 +790,9 @@ impl Dfsph {
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> (f64, u64) {
         self.resize(particles.len());
-        let error = self.source_pass(particles, 0.0, true);
+        self.wall_relaxation = 0.0;
+        let error = self.source_pass(particles, dt, true);
+        self.wall_relaxation = 1.0;
         self.apply_non_pressure(particles, dt);
         // κ_i = p_i/(ρ0 ρ̂_i²) makes the velocity pass's Σ_j V (κ_i + κ_j) ∇W_ij
         // + κ_i Σ_b V_b ∇W_ib the Tait pressure acceleration; κ̃ = κ Δt² as there.
@@ -788,9 +808,6 @@ impl Dfsph {
                 *pressure = p;
                 *kappa = p / (rho0 * rho_hat.max(1.0e-3).powi(2)) * dt2;
             });
-        // The walls' contact constraint is DFSPH's (a Jacobi step over Δt); the Tait
-        // pressure pushes off the walls by itself.
-        self.kappa_wall.iter_mut().for_each(|k| *k = 0.0);
         self.velocity_pass(particles, 1.0 / dt, true);
         let corrections = self.move_and_guard(particles, dt, guard);
         (error, corrections)
