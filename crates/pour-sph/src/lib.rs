@@ -8,8 +8,11 @@
 //! Müller, Charypar & Gross 2003, with surface reconstruction by marching cubes.
 //!
 //! The pipeline, one module each, every module using only those before it:
-//! [`math`] → [`kernel`] → [`neighbors`] → [`particles`], [`vessel`] and [`boundary`] →
-//! [`solver`] → [`emitter`] → [`simulation`], driven by a [`scene`]. [`surface`] takes
+//! [`math`] → [`kernel`] → [`neighbors`] → [`particles`], [`vessel`] and [`solid`]
+//! (shapes in their own frames, posed by motions) and [`boundary`] (walls of moving
+//! solids: density maps, fixed particles, the guard) → [`solver`] → [`emitter`] →
+//! [`simulation`], driven by a [`scene`]; [`readout`] measures what each container
+//! holds. [`surface`] takes
 //! plain positions and gives meshes; [`io`] reads and writes particle and mesh files.
 //! [`validation`] runs the validation cases (dam break, hydrostatic tank, fill) and
 //! returns their figures.
