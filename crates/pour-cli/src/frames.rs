@@ -538,12 +538,7 @@ impl FrameSink {
     /// Solid `k`'s mesh at `pose` (world), if it has one.
     fn posed_mesh(&self, k: usize, pose: &Pose) -> Option<TriangleMesh> {
         let mut mesh = self.solid_meshes[k].clone()?;
-        for v in &mut mesh.vertices {
-            *v = pose.to_world(*v);
-        }
-        for n in &mut mesh.normals {
-            *n = pose.rotate(*n);
-        }
+        pose.place_mesh(&mut mesh);
         Some(mesh)
     }
 
@@ -555,12 +550,7 @@ impl FrameSink {
             .zip(states)
             .filter_map(|(m, state)| {
                 let mut mesh = m.clone()?;
-                for v in &mut mesh.vertices {
-                    *v = state.pose.to_world(*v);
-                }
-                for n in &mut mesh.normals {
-                    *n = state.pose.rotate(*n);
-                }
+                state.pose.place_mesh(&mut mesh);
                 Some(mesh)
             })
             .collect()

@@ -775,12 +775,7 @@ impl Simulation {
                     let Some(mut posed) = solid.shape.render_mesh() else {
                         continue;
                     };
-                    for v in &mut posed.vertices {
-                        *v = state.pose.to_world(*v);
-                    }
-                    for n in &mut posed.normals {
-                        *n = state.pose.rotate(*n);
-                    }
+                    state.pose.place_mesh(&mut posed);
                     for f in &mesh_formats {
                         let path = if solid.motion.is_static() {
                             folder
@@ -837,12 +832,7 @@ impl Simulation {
                 .filter(|(s, _)| s.container)
                 .filter_map(|(s, state)| {
                     let mut m = pour_render::solids::crease_normals(&s.shape.render_mesh()?, 30.0);
-                    for v in &mut m.vertices {
-                        *v = state.pose.to_world(*v);
-                    }
-                    for n in &mut m.normals {
-                        *n = state.pose.rotate(*n);
-                    }
+                    state.pose.place_mesh(&mut m);
                     Some(pour_render::SolidSurface::glass(std::borrow::Cow::Owned(m)))
                 })
                 .collect();

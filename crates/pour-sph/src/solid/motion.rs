@@ -73,6 +73,16 @@ impl Pose {
         self.orientation.conjugate() * v
     }
 
+    /// Moves `mesh` (vertices and normals) from the local frame into the world.
+    pub fn place_mesh(&self, mesh: &mut crate::surface::TriangleMesh) {
+        for v in &mut mesh.vertices {
+            *v = self.to_world(*v);
+        }
+        for n in &mut mesh.normals {
+            *n = self.rotate(*n);
+        }
+    }
+
     /// Whether this is the identity (exactly).
     pub fn is_identity(&self) -> bool {
         self.position_m == Vec3::ZERO && self.orientation == Quat::IDENTITY
