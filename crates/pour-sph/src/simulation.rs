@@ -6,20 +6,21 @@
 //! wall response (⑥). The time step is adaptive (Courant and force conditions under the
 //! preset's bound) or fixed, and steps are shortened so that frames fall on exact times.
 //!
-//! The DFSPH presets step differently ([`crate::solver::dfsph_bender2015`]): densities
-//! and factors, divergence-free solve, non-pressure forces, CFL step, constant-density
-//! solve, positions, the same guard; their walls are Akinci 2012 boundary particles.
+//! The step itself is the solver's ([`crate::solver::Solver`]): the `paper` preset's
+//! (above), DFSPH's ([`crate::solver::dfsph_bender2015`]: densities and factors,
+//! divergence-free solve, non-pressure forces, CFL step, constant-density solve,
+//! positions, the same guard) or the Tait equation's; the simulation emits, searches,
+//! reorders, moves the solids and checks the state around it, the same for all.
 
+use crate::boundary::PenaltyBoundary;
 use crate::boundary::koschier2017::DensityMaps;
-use crate::boundary::{PenaltyBoundary, confine};
 use crate::emitter::{StreamEmitter, block_positions, fill_positions};
 use crate::math::{Real, Vec3, deterministic_sum};
-use crate::neighbors::{NeighborMethod, NeighborSearch, NeighborStats, compare_with_exact};
+use crate::neighbors::{NeighborSearch, NeighborStats, compare_with_exact};
 use crate::particles::{Particles, PermuteScratch};
-use crate::preset::LiquidModel;
 use crate::scene::{Scene, Source};
 use crate::solid::{Motion, Pose, RigidVelocity, Solid, SolidState};
-use crate::solver::{Dfsph, DfsphStepReport, Muller2003, land_on};
+use crate::solver::{SolveReport, Solver, StepContext};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -72,10 +73,11 @@ pub struct SolverStats {
 }
 
 impl SolverStats {
-    /// Adds one DFSPH or Tait step's report; `limit` is the constant-density iteration
-    /// limit (a step that reached it is counted).
-    pub fn record(&mut self, report: &DfsphStepReport, limit: u32) {
+    /// Adds one step's pressure-solve report (a step that reached the constant-density
+    /// iteration limit is counted).
+    pub fn record(&mut self, report: &SolveReport) {
         let (iter, err) = (report.density_iterations, report.density_error);
+        let limit = report.iteration_limit;
         let div_iter = report.divergence_iterations;
         self.density_iterations_total += iter as u64;
         self.density_iterations_max = self.density_iterations_max.max(iter);
@@ -100,15 +102,6 @@ impl SolverStats {
     }
 }
 
-/// The solver of a run and the walls it uses beside the guard.
-#[derive(Debug)]
-enum Solver {
-    /// The `paper` preset with its fixed particles' penalty.
-    Paper(Muller2003, PenaltyBoundary),
-    /// A DFSPH preset with its density maps.
-    Dfsph(Box<Dfsph>, DensityMaps),
-}
-
 /// Relative density error of the particles: (max, mean) of |ρ − ρ0|/ρ0.
 pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
     let n = particles.len();
@@ -119,52 +112,6 @@ pub fn density_error(particles: &Particles, rho0: Real) -> (f64, f64) {
     let max = (0..n).into_par_iter().map(err).reduce(|| 0.0, f64::max);
     let mean = deterministic_sum(n, err) / n as f64;
     (max, mean)
-}
-
-/// The neighbour search of a run of `model` with `method`. `paper` reads each
-/// particle's neighbours in two passes, so lists cached once per step pay (8–18 %);
-/// DFSPH and Tait keep their own pairs with gradients and read those, so lists of the
-/// search would only take memory (≈ 140 MB at 10⁶ particles).
-pub(crate) fn neighbor_search_for(model: &LiquidModel, method: NeighborMethod) -> NeighborSearch {
-    let search = NeighborSearch::new(method, model.support_radius_m());
-    match model {
-        LiquidModel::Paper(_) => search.with_cached_lists(),
-        LiquidModel::Dfsph(_) => search,
-    }
-}
-
-/// The `paper` step's stable Δt (s): `fixed` if the scene sets one, else the solver's
-/// Courant and force conditions on the current speeds and accelerations.
-pub(crate) fn paper_time_step(solver: &Muller2003, p: &Particles, fixed: Option<Real>) -> f64 {
-    fixed.unwrap_or_else(|| solver.stable_time_step(p.max_speed(), p.max_acceleration())) as f64
-}
-
-/// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) + Δt v(t+½);
-/// v(t) = (v(t−½) + v(t+½))/2; then `confine(x_prev, &mut x, &mut v(t+½))`, the guard.
-/// Returns how often the guard acted.
-pub(crate) fn leapfrog(
-    p: &mut Particles,
-    dt: Real,
-    confine: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
-) -> u64 {
-    p.position
-        .par_iter_mut()
-        .zip(p.velocity.par_iter_mut())
-        .zip(p.velocity_half.par_iter_mut())
-        .zip(p.acceleration.par_iter())
-        .with_min_len(2048)
-        .map(|(((x, v), v_half), a)| {
-            // Each particle's own position before the move: no copy of the array.
-            let x_prev = *x;
-            let half_new = *v_half + *a * dt;
-            *x += half_new * dt;
-            let mut v_new = half_new;
-            let acted = confine(x_prev, x, &mut v_new);
-            *v = 0.5 * (*v_half + v_new);
-            *v_half = v_new;
-            acted as u64
-        })
-        .sum()
 }
 
 /// Steps between two reorderings of the particles in memory.
@@ -184,12 +131,16 @@ pub enum ParticleOrder {
     Morton,
 }
 
+/// Makes a solver for a scene's solids at their states at time zero
+/// ([`Simulation::with_solver`]).
+pub type SolverFactory<'a> = Box<dyn FnOnce(&[Solid], &[SolidState]) -> Box<dyn Solver> + 'a>;
+
 /// A running simulation of one scene.
 #[derive(Debug)]
 pub struct Simulation {
     scene: Scene,
     particles: Particles,
-    solver: Solver,
+    solver: Box<dyn Solver>,
     rest_density: Real,
     search: NeighborSearch,
     solids: Vec<Solid>,
@@ -222,10 +173,7 @@ struct Watchdog {
 impl Watchdog {
     fn of(scene: &Scene) -> Self {
         let model = &scene.liquid.params;
-        let g = match model {
-            LiquidModel::Paper(p) => p.gravity_m_s2,
-            LiquidModel::Dfsph(p) => p.gravity_m_s2,
-        };
+        let g = model.gravity_m_s2();
         // Containers that move carry their liquid at their own speed.
         let solid_speed = scene
             .build_solids()
@@ -279,17 +227,29 @@ impl Simulation {
     /// ```
     pub fn new(scene: Scene) -> Result<Self> {
         scene.validate()?;
-        Self::new_checked(scene, &[])
+        Self::new_checked(scene, &[], None)
+    }
+
+    /// [`Self::new`] with a solver of one's own instead of the preset's: `make` gets the
+    /// scene's solids and their states at time zero. The liquid's particles (mass,
+    /// spacing) still come from the scene's preset.
+    pub fn with_solver(scene: Scene, make: SolverFactory<'_>) -> Result<Self> {
+        scene.validate()?;
+        Self::new_checked(scene, &[], Some(make))
     }
 
     /// A simulation of a scene built in code (not checked as a scene file) with liquid
     /// at rest at `positions` besides its sources: the validation tanks.
     pub(crate) fn with_particles(scene: Scene, positions: &[Vec3]) -> Result<Self> {
-        Self::new_checked(scene, positions)
+        Self::new_checked(scene, positions, None)
     }
 
     /// [`Self::new`] for a scene known to be checked.
-    fn new_checked(scene: Scene, at_rest: &[Vec3]) -> Result<Self> {
+    fn new_checked(
+        scene: Scene,
+        at_rest: &[Vec3],
+        make_solver: Option<SolverFactory<'_>>,
+    ) -> Result<Self> {
         let model = scene.liquid.params;
         let rho0 = model.rest_density_kg_m3();
         let solids = scene.build_solids()?;
@@ -328,27 +288,18 @@ impl Simulation {
                 }
             }
         }
-        let mut search = neighbor_search_for(&model, scene.neighbors);
-        search.update(&particles.position);
-        let solver = match model {
-            LiquidModel::Paper(params) => Solver::Paper(
-                Muller2003::new(params),
-                PenaltyBoundary::new(
-                    &solids,
-                    scene.fixed_particles.spacing_m,
-                    scene.fixed_particles.radius_m,
-                    model.particle_radius_m(),
-                    params.boundary_stiffness,
-                    params.boundary_damping,
-                ),
-            ),
-            LiquidModel::Dfsph(params) => {
-                let dfsph = Dfsph::new(params);
-                let maps =
-                    DensityMaps::new(&solids, &states, dfsph.kernel(), params.particle_spacing_m);
-                Solver::Dfsph(Box::new(dfsph), maps)
-            }
+        let solver = match make_solver {
+            Some(make) => make(&solids, &states),
+            None => crate::solver::for_model(&model, &scene.fixed_particles, &solids, &states),
         };
+        // A solver that reads each particle's neighbours in two passes gains from lists
+        // cached once per step (8–18 % for `paper`); one that keeps its own pairs would
+        // only pay their memory (≈ 140 MB at 10⁶ particles).
+        let mut search = NeighborSearch::new(scene.neighbors, model.support_radius_m());
+        if solver.reads_neighbor_lists_twice() {
+            search = search.with_cached_lists();
+        }
+        search.update(&particles.position);
         Ok(Self {
             solver,
             rest_density: rho0,
@@ -501,9 +452,7 @@ impl Simulation {
         for (solid, state) in self.solids.iter().zip(self.states.iter_mut()) {
             *state = solid.state_at(self.time_s);
         }
-        if let Solver::Dfsph(_, maps) = &mut self.solver {
-            maps.set_states(&self.states);
-        }
+        self.solver.set_solid_states(&self.states);
     }
 
     /// Signed distance from `p` to the nearest solid's material now (m), negative inside
@@ -533,9 +482,8 @@ impl Simulation {
             return false;
         }
         self.particles.permute(order, &mut self.permute_scratch);
-        if let Solver::Dfsph(solver, _) = &mut self.solver {
-            solver.permute(order, self.permute_scratch.scalars_mut());
-        }
+        self.solver
+            .permute(order, self.permute_scratch.scalars_mut());
         true
     }
 
@@ -561,18 +509,12 @@ impl Simulation {
 
     /// The fixed particles of the `paper` preset; `None` for the DFSPH presets.
     pub fn penalty_walls(&self) -> Option<&PenaltyBoundary> {
-        match &self.solver {
-            Solver::Paper(_, walls) => Some(walls),
-            Solver::Dfsph(..) => None,
-        }
+        self.solver.penalty_walls()
     }
 
     /// The density maps of a DFSPH preset; `None` for `paper`.
     pub fn density_maps(&self) -> Option<&DensityMaps> {
-        match &self.solver {
-            Solver::Dfsph(_, maps) => Some(maps),
-            Solver::Paper(..) => None,
-        }
+        self.solver.density_maps()
     }
 
     /// Emission slots the stream emitters skipped because liquid was there.
@@ -597,14 +539,8 @@ impl Simulation {
         if !self.search.update(&self.particles.position) {
             return Err(self.diverged("positions are not finite or spread beyond the grid"));
         }
-        match &mut self.solver {
-            Solver::Paper(solver, _) => {
-                solver.compute_density_pressure(&mut self.particles, &self.search)
-            }
-            Solver::Dfsph(solver, maps) => {
-                solver.compute_density_and_factor(&mut self.particles, &self.search, maps)
-            }
-        }
+        self.solver
+            .refresh_density(&mut self.particles, &self.search);
         Ok(())
     }
 
@@ -617,49 +553,17 @@ impl Simulation {
         } else {
             "lower liquid.params.max_time_step_s"
         };
-        // The explicit terms' stability limits: (parameter, its value, the limit on Δt,
-        // what the limit comes from, what to lower).
-        let limits: Vec<(&str, Real, f64, &str, &str)> = match &self.scene.liquid.params {
-            LiquidModel::Paper(p) => {
-                let h = p.support_radius_m as f64;
-                vec![
-                    // Explicit viscosity: Δt < h² ρ0 / (8 μ).
-                    (
-                        "viscosity_pa_s",
-                        p.viscosity_pa_s,
-                        h * h * p.rest_density_kg_m3 as f64
-                            / (8.0 * p.viscosity_pa_s.max(1e-12) as f64),
-                        "for the explicit viscosity",
-                        "the viscosity",
-                    ),
-                    // Pressure waves: Δt < 0.4 h / c with c = √K.
-                    (
-                        "gas_stiffness",
-                        p.gas_stiffness,
-                        0.4 * h / (p.gas_stiffness.max(1e-12) as f64).sqrt(),
-                        "(sound speed √K)",
-                        "the stiffness",
-                    ),
-                ]
-            }
-            LiquidModel::Dfsph(p) => {
-                let h = p.support_radius_m() as f64;
-                vec![(
-                    "kinematic_viscosity_m2_s",
-                    p.kinematic_viscosity_m2_s,
-                    h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64),
-                    "for the explicit viscosity",
-                    "the viscosity",
-                )]
-            }
-        };
+        let limits = self.solver.stability_limits();
         let r = crate::scene::rounded;
-        match limits.into_iter().find(|l| dt > l.2) {
-            Some((name, value, limit, why, what)) => format!(
-                "Likely cause: liquid.params.{name} = {} needs steps below {} s {why}, and the steps were up to {} s: lower {what} or {step_hint}",
-                crate::scene::user_number(value as f64),
-                r(limit),
-                r(dt)
+        match limits.into_iter().find(|l| dt > l.max_dt_s) {
+            Some(l) => format!(
+                "Likely cause: liquid.params.{} = {} needs steps below {} s {}, and the steps were up to {} s: lower {} or {step_hint}",
+                l.parameter,
+                crate::scene::user_number(l.value as f64),
+                r(l.max_dt_s),
+                l.why,
+                r(dt),
+                l.lower
             ),
             None => format!(
                 "Likely cause: the time step ({} s) is too large for the forces: {step_hint}",
@@ -706,9 +610,8 @@ impl Simulation {
         }
         self.particles
             .permute(&self.reorder_order, &mut self.permute_scratch);
-        if let Solver::Dfsph(solver, _) = &mut self.solver {
-            solver.permute(&self.reorder_order, self.permute_scratch.scalars_mut());
-        }
+        self.solver
+            .permute(&self.reorder_order, self.permute_scratch.scalars_mut());
         if !self.search.update(&self.particles.position) {
             return Err(self.diverged("positions are not finite or spread beyond the grid"));
         }
@@ -727,38 +630,24 @@ impl Simulation {
         if self.stats.steps.is_multiple_of(REORDER_EVERY_STEPS) {
             self.reorder()?;
         }
-        let (solids, next, now) = (&self.solids, &mut self.next_states, self.time_s);
-        let (dt, last) = match &mut self.solver {
-            Solver::Paper(solver, walls) => {
-                let p = &mut self.particles;
-                solver.compute_density_pressure(p, &self.search);
-                solver.compute_accelerations(p, &self.search, walls, solids, &self.states);
-                let stable = paper_time_step(solver, p, self.scene.time_step_s);
-                let (dt, last) = land_on(stable, t_end - self.time_s);
-                self.stats.guard_corrections +=
-                    leapfrog(p, dt as Real, guard_at(solids, next, now + dt));
-                (dt, last)
-            }
-            Solver::Dfsph(solver, maps) => {
-                let (dt, last, report) = solver.step(
-                    &mut self.particles,
-                    &self.search,
-                    maps,
-                    self.scene.time_step_s.map(f64::from),
-                    t_end - self.time_s,
-                    |dt| guard_at(solids, next, now + dt),
-                );
-                self.stats
-                    .solver
-                    .record(&report, solver.params.max_iterations);
-                self.stats.guard_corrections += report.guard_corrections;
-                (dt, last)
-            }
-        };
-        std::mem::swap(&mut self.states, &mut self.next_states);
-        if let Solver::Dfsph(_, maps) = &mut self.solver {
-            maps.set_states(&self.states);
+        let outcome = self.solver.step(StepContext {
+            particles: &mut self.particles,
+            search: &self.search,
+            solids: &self.solids,
+            states: &self.states,
+            next_states: &mut self.next_states,
+            time_s: self.time_s,
+            fixed_dt_s: self.scene.time_step_s.map(f64::from),
+            remaining_s: t_end - self.time_s,
+        });
+        if let Some(report) = &outcome.solve {
+            self.stats.solver.record(report);
         }
+        self.stats.guard_corrections += outcome.guard_corrections;
+        // The guard left the solids' states at the step's end in `next_states`.
+        std::mem::swap(&mut self.states, &mut self.next_states);
+        self.solver.set_solid_states(&self.states);
+        let (dt, last) = (outcome.dt_s, outcome.last);
         // The last step of an interval lands on its end exactly, so frames are at exact
         // times and no sliver step follows.
         self.time_s = if last { t_end } else { self.time_s + dt };
@@ -843,18 +732,4 @@ fn max_solid_speed(solid: &Solid, duration_s: f64) -> Real {
             v.linear_m_s.length() + v.angular_rad_s.length() * reach
         })
         .fold(0.0, Real::max)
-}
-
-/// The guard against `solids` where they are at time `t` (s): the states are put in
-/// `states`. A step guards against the solids at its end.
-fn guard_at<'a>(
-    solids: &'a [Solid],
-    states: &'a mut [SolidState],
-    t: f64,
-) -> impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync + 'a {
-    for (solid, state) in solids.iter().zip(states.iter_mut()) {
-        *state = solid.state_at(t);
-    }
-    let states: &'a [SolidState] = states;
-    move |_x_prev, x, v| confine(solids, states, x, v)
 }

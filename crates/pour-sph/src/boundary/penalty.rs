@@ -230,3 +230,28 @@ pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Ve
     }
     acted
 }
+
+/// The guard of one step: [`confine`] against the solids where they are at the step's
+/// end.
+#[derive(Clone, Copy, Debug)]
+pub struct Guard<'a> {
+    solids: &'a [Solid],
+    states: &'a [SolidState],
+}
+
+impl<'a> Guard<'a> {
+    /// The guard against `solids` at time `t` (s); their states then are put in `states`.
+    pub fn at(solids: &'a [Solid], states: &'a mut [SolidState], t: f64) -> Self {
+        for (solid, state) in solids.iter().zip(states.iter_mut()) {
+            *state = solid.state_at(t);
+        }
+        Self { solids, states }
+    }
+
+    /// Puts a particle that is in a solid's material back ([`confine`]); whether it
+    /// acted.
+    #[inline]
+    pub fn apply(&self, x: &mut Vec3, v: &mut Vec3) -> bool {
+        confine(self.solids, self.states, x, v)
+    }
+}

@@ -11,7 +11,7 @@
 //! Layout: the line `pour checkpoint 1`, one line of JSON (the small state and the
 //! array lengths), then the arrays as little-endian f32 (vectors as x y z) and u32.
 
-use super::{Simulation, Solver};
+use super::Simulation;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::scene::Scene;
@@ -87,13 +87,7 @@ impl Simulation {
     /// The state of the run as checkpoint bytes (see the module documentation).
     pub fn checkpoint(&self) -> Vec<u8> {
         let p = &self.particles;
-        let (warm, last_dt_s): ([&[f32]; 2], Option<f64>) = match &self.solver {
-            Solver::Dfsph(d, _) => {
-                let [a, b] = d.warm_starts();
-                ([a.as_slice(), b.as_slice()], d.last_dt_s())
-            }
-            Solver::Paper(..) => ([&[], &[]], None),
-        };
+        let (warm, last_dt_s) = self.solver.carried_state();
         let header = Header {
             scene: self.scene.clone(),
             time_s: self.time_s,
@@ -187,12 +181,7 @@ impl Simulation {
         for (e, progress) in sim.emitters.iter_mut().zip(&header.emitters) {
             e.set_progress(*progress);
         }
-        if let Solver::Dfsph(d, _) = &mut sim.solver {
-            let [a, b] = d.warm_starts_mut();
-            let [wa, wb] = warm;
-            (*a, *b) = (wa, wb);
-            *d.last_dt_s_mut() = header.last_dt_s;
-        }
+        sim.solver.restore_carried_state(warm, header.last_dt_s);
         sim.time_s = header.time_s;
         sim.stats = header.stats;
         if !sim.search.update(&sim.particles.position) {

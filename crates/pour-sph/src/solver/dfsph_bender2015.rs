@@ -39,15 +39,19 @@
 //! not depend on the thread count. The per-particle arrays, the neighbour lists included,
 //! grow only when particles are added, so a running simulation does not allocate.
 
-use crate::boundary::FluidBoundary;
+use crate::boundary::koschier2017::DensityMaps;
+use crate::boundary::{FluidBoundary, Guard};
 use crate::kernel::CubicSpline;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
-use crate::preset::{DfsphParams, PressureSolver};
-use crate::solver::{Akinci2013SurfaceTension, Morris1997Viscosity, TaitEos, land_on};
+use crate::preset::DfsphParams;
+use crate::solid::{Solid, SolidState};
+use crate::solver::{
+    Akinci2013SurfaceTension, CarriedState, Morris1997Viscosity, SolveReport, Solver,
+    StabilityLimit, StepContext, StepOutcome, land_on,
+};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Particles per rayon task.
 const CHUNK: usize = 256;
@@ -63,21 +67,6 @@ const MIN_NEIGHBOURS_FOR_DIVERGENCE: u32 = 20;
 /// Particles in a full neighbourhood at rest (4π/3 (h/s)³ for h = 2s): what a wall's
 /// whole density share stands for in neighbour counts.
 const FULL_NEIGHBOURHOOD: Real = 33.5;
-
-/// What one DFSPH step did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DfsphStepReport {
-    /// Iterations of the divergence-free solve.
-    pub divergence_iterations: u32,
-    /// Iterations of the constant-density solve.
-    pub density_iterations: u32,
-    /// Mean predicted density error (ρ̂* − 1)⁺ after the constant-density solve.
-    pub density_error: f64,
-    /// Mean divergence error (Dρ̂/Dt)⁺ after the divergence-free solve (1/s).
-    pub divergence_error_per_s: f64,
-    /// Particles the geometric guard had to put back.
-    pub guard_corrections: u64,
-}
 
 /// A fluid neighbour j of a particle i and V ∇W(x_i − x_j) (1/m).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -317,22 +306,7 @@ impl Dfsph {
 
     /// The state one step hands to the next (the warm starts of both solves), for
     /// checkpoints: everything else is recomputed from the particles every step.
-    pub(crate) fn warm_starts_mut(&mut self) -> [&mut Vec<Real>; 2] {
-        [&mut self.kappa_density, &mut self.kappa_divergence]
-    }
-
-    /// The last step's length, for checkpoints.
-    pub(crate) fn last_dt_s(&self) -> Option<f64> {
-        self.last_dt_s
-    }
-
-    /// [`Self::last_dt_s`], to restore.
-    pub(crate) fn last_dt_s_mut(&mut self) -> &mut Option<f64> {
-        &mut self.last_dt_s
-    }
-
-    /// [`Self::warm_starts_mut`], to read.
-    pub(crate) fn warm_starts(&self) -> [&Vec<Real>; 2] {
+    fn warm_starts(&self) -> [&Vec<Real>; 2] {
         [&self.kappa_density, &self.kappa_divergence]
     }
 
@@ -465,8 +439,10 @@ impl Dfsph {
             &self.boundary_share,
         );
         let contact = self.contact_share;
-        let everywhere = self.params.pressure_solver == PressureSolver::Dfsph;
         let relax = self.wall_relaxation;
+        // An iterated solve keeps the walls' constraint everywhere; an explicit step
+        // (no relaxation) only where the liquid is thin (see below).
+        let everywhere = relax > 0.0;
         self.kappa_step
             .par_iter_mut()
             .zip(self.kappa_wall.par_iter_mut())
@@ -777,16 +753,16 @@ impl Dfsph {
             .sum()
     }
 
-    /// One explicit step of the Tait equation ([`crate::solver::tait_becker2007`]) once
-    /// densities are computed for the current positions: non-pressure forces,
-    /// v += Δt (a + a_p) with p_i = B((ρ_i/ρ0)^γ − 1), x += Δt v, the guard. Fills
+    /// One explicit step of an equation of state once densities are computed for the
+    /// current positions ([`crate::solver::tait_becker2007`]): non-pressure forces,
+    /// v += Δt (a + a_p) with p_i = `pressure_of(ρ̂_i)` (Pa), x += Δt v, the guard. Fills
     /// `particles.pressure` (Pa). Returns (mean density error (ρ̂ − 1)⁺, guard
     /// corrections).
-    pub fn advance_tait(
+    pub fn explicit_step(
         &mut self,
         particles: &mut Particles,
         dt: Real,
-        eos: &TaitEos,
+        pressure_of: impl Fn(Real) -> Real + Sync,
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> (f64, u64) {
         self.resize(particles.len());
@@ -795,8 +771,8 @@ impl Dfsph {
         self.wall_relaxation = 1.0;
         self.apply_non_pressure(particles, dt);
         // κ_i = p_i/(ρ0 ρ̂_i²) makes the velocity pass's Σ_j V (κ_i + κ_j) ∇W_ij
-        // + κ_i Σ_b V_b ∇W_ib the Tait pressure acceleration; κ̃ = κ Δt² as there.
-        let rho0 = eos.rest_density_kg_m3;
+        // + κ_i Σ_b V_b ∇W_ib the symmetric pressure acceleration; κ̃ = κ Δt² as there.
+        let rho0 = self.params.rest_density_kg_m3;
         let dt2 = dt * dt;
         self.kappa_step
             .par_iter_mut()
@@ -804,7 +780,7 @@ impl Dfsph {
             .zip(self.density_hat.par_iter())
             .with_min_len(2048)
             .for_each(|((kappa, pressure), &rho_hat)| {
-                let p = eos.pressure_pa(rho_hat);
+                let p = pressure_of(rho_hat);
                 *pressure = p;
                 *kappa = p / (rho0 * rho_hat.max(1.0e-3).powi(2)) * dt2;
             });
@@ -813,70 +789,121 @@ impl Dfsph {
         (error, corrections)
     }
 
-    /// One whole step with the preset's pressure solver, not past `remaining_s` (s)
-    /// from now: densities and factors for the current positions (`search` updated with
-    /// them), then DFSPH's two solves or the Tait step, then the guard. The step is
-    /// `fixed_dt_s` or the solver's CFL step, shortened to land on `remaining_s` in whole
-    /// steps. `guard_for(Δt)` gives the guard once the step's length is known (walls
-    /// that move are guarded where they are at the step's end). Returns (Δt, whether it
-    /// is the last step, what the step did).
-    pub fn step<G>(
-        &mut self,
-        particles: &mut Particles,
-        search: &NeighborSearch,
-        boundary: &impl FluidBoundary,
-        fixed_dt_s: Option<f64>,
-        remaining_s: f64,
-        guard_for: impl FnOnce(f64) -> G,
-    ) -> (f64, bool, DfsphStepReport)
-    where
-        G: Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
-    {
-        self.compute_density_and_factor(particles, search, boundary);
-        match self.params.pressure_solver {
-            PressureSolver::Dfsph => {
-                let previous_dt = match (self.last_dt_s, fixed_dt_s) {
-                    (Some(dt), _) | (None, Some(dt)) => dt,
-                    (None, None) => self.cfl_time_step(particles) as f64,
-                };
-                let (divergence_iterations, divergence_error_per_s) =
-                    self.divergence_solve(particles, previous_dt);
-                let stable = fixed_dt_s.unwrap_or_else(|| self.cfl_time_step(particles) as f64);
-                let (dt, last) = land_on(stable, remaining_s);
-                self.last_dt_s = Some(dt);
-                let (density_iterations, density_error, guard_corrections) =
-                    self.advance(particles, dt as Real, guard_for(dt));
-                let report = DfsphStepReport {
-                    divergence_iterations,
-                    density_iterations,
-                    density_error,
-                    divergence_error_per_s,
-                    guard_corrections,
-                };
-                (dt, last, report)
-            }
-            PressureSolver::Tait => {
-                let eos = TaitEos::new(&self.params);
-                let p = &self.params;
-                let stable = fixed_dt_s.unwrap_or_else(|| {
-                    eos.courant_time_step_s(
-                        p.courant_number,
-                        p.particle_spacing_m,
-                        particles.max_speed(),
-                    )
-                    .clamp(p.min_time_step_s, p.max_time_step_s) as f64
-                });
-                let (dt, last) = land_on(stable, remaining_s);
-                let (density_error, guard_corrections) =
-                    self.advance_tait(particles, dt as Real, &eos, guard_for(dt));
-                let report = DfsphStepReport {
-                    density_error,
-                    guard_corrections,
-                    ..Default::default()
-                };
-                (dt, last, report)
-            }
+    /// The explicit terms' stability limits (the viscosity's).
+    pub fn stability_limits(&self) -> Vec<StabilityLimit> {
+        let p = &self.params;
+        let h = p.support_radius_m() as f64;
+        vec![StabilityLimit {
+            parameter: "kinematic_viscosity_m2_s",
+            value: p.kinematic_viscosity_m2_s,
+            max_dt_s: h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64),
+            why: "for the explicit viscosity",
+            lower: "the viscosity",
+        }]
+    }
+}
+
+/// The `water` and `wine` presets' step: [`Dfsph`] with the density maps of the solids
+/// ([`crate::boundary::koschier2017`]) as its walls.
+#[derive(Debug)]
+pub struct DfsphSolver {
+    dfsph: Dfsph,
+    maps: DensityMaps,
+}
+
+impl DfsphSolver {
+    /// The solver of `params` for `solids` at `states`.
+    pub fn new(params: DfsphParams, solids: &[Solid], states: &[SolidState]) -> Self {
+        let dfsph = Dfsph::new(params);
+        let maps = DensityMaps::new(solids, states, dfsph.kernel(), params.particle_spacing_m);
+        Self { dfsph, maps }
+    }
+
+    /// The solver's passes and state.
+    pub fn dfsph(&self) -> &Dfsph {
+        &self.dfsph
+    }
+
+    /// [`Self::dfsph`], to step another way with the same pairs and walls.
+    pub(crate) fn passes_mut(&mut self) -> &mut Dfsph {
+        &mut self.dfsph
+    }
+}
+
+impl Solver for DfsphSolver {
+    fn refresh_density(&mut self, particles: &mut Particles, search: &NeighborSearch) {
+        self.dfsph
+            .compute_density_and_factor(particles, search, &self.maps);
+    }
+
+    /// Densities and factors for the current positions, the divergence-free solve
+    /// (with the last step's length: its tolerance is per step), the CFL step
+    /// (shortened to land on the interval's end), the rest of the step
+    /// ([`Dfsph::advance`]) and the guard against the solids where they are at its end.
+    fn step(&mut self, ctx: StepContext<'_>) -> StepOutcome {
+        let StepContext {
+            particles,
+            search,
+            solids,
+            next_states,
+            time_s,
+            fixed_dt_s,
+            remaining_s,
+            ..
+        } = ctx;
+        let d = &mut self.dfsph;
+        d.compute_density_and_factor(particles, search, &self.maps);
+        let previous_dt = match (d.last_dt_s, fixed_dt_s) {
+            (Some(dt), _) | (None, Some(dt)) => dt,
+            (None, None) => d.cfl_time_step(particles) as f64,
+        };
+        let (divergence_iterations, divergence_error_per_s) =
+            d.divergence_solve(particles, previous_dt);
+        let stable = fixed_dt_s.unwrap_or_else(|| d.cfl_time_step(particles) as f64);
+        let (dt_s, last) = land_on(stable, remaining_s);
+        d.last_dt_s = Some(dt_s);
+        let guard = Guard::at(solids, next_states, time_s + dt_s);
+        let (density_iterations, density_error, guard_corrections) =
+            d.advance(particles, dt_s as Real, |_, x, v| guard.apply(x, v));
+        StepOutcome {
+            dt_s,
+            last,
+            guard_corrections,
+            solve: Some(SolveReport {
+                divergence_iterations,
+                density_iterations,
+                iteration_limit: d.params.max_iterations,
+                density_error,
+                divergence_error_per_s,
+            }),
         }
+    }
+
+    fn stability_limits(&self) -> Vec<StabilityLimit> {
+        self.dfsph.stability_limits()
+    }
+
+    fn set_solid_states(&mut self, states: &[SolidState]) {
+        self.maps.set_states(states);
+    }
+
+    fn permute(&mut self, order: &[u32], scratch: &mut Vec<Real>) {
+        self.dfsph.permute(order, scratch);
+    }
+
+    fn carried_state(&self) -> CarriedState<'_> {
+        let [a, b] = self.dfsph.warm_starts();
+        ([a.as_slice(), b.as_slice()], self.dfsph.last_dt_s)
+    }
+
+    fn restore_carried_state(&mut self, arrays: [Vec<Real>; 2], last_dt_s: Option<f64>) {
+        let [a, b] = arrays;
+        (self.dfsph.kappa_density, self.dfsph.kappa_divergence) = (a, b);
+        self.dfsph.last_dt_s = last_dt_s;
+    }
+
+    fn density_maps(&self) -> Option<&DensityMaps> {
+        Some(&self.maps)
     }
 }
 

@@ -10,13 +10,15 @@
 //!
 //! Both passes are gather loops: each particle writes only its own slots.
 
-use crate::boundary::PenaltyBoundary;
+use crate::boundary::{Guard, PenaltyBoundary};
 use crate::kernel::Muller2003Kernels;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
 use crate::preset::{PaperParams, PressureForm};
+use crate::scene::FixedParticles;
 use crate::solid::{Solid, SolidState};
+use crate::solver::{Solver, StabilityLimit, StepContext, StepOutcome, land_on};
 use rayon::prelude::*;
 
 /// Particles per rayon task: large enough that scheduling does not show.
@@ -193,4 +195,135 @@ impl ForcePass<'_> {
                         .acceleration(self.solids, self.states, x_i, v_i);
             });
     }
+}
+
+/// The `paper` preset's step (§4 (4), ① to ⑥): [`Muller2003`]'s densities, pressures and
+/// forces, the penalty response of the fixed particles lining the solids, the paper's
+/// time step and its leapfrog, then the guard.
+#[derive(Debug)]
+pub struct PaperSolver {
+    forces: Muller2003,
+    walls: PenaltyBoundary,
+}
+
+impl PaperSolver {
+    /// The solver of `params` for `solids`, lined with fixed particles as `fixed` says
+    /// (`particle_radius_m`: a liquid particle's radius, for the contact distance).
+    pub fn new(
+        params: PaperParams,
+        fixed: &FixedParticles,
+        particle_radius_m: Real,
+        solids: &[Solid],
+    ) -> Self {
+        Self {
+            forces: Muller2003::new(params),
+            walls: PenaltyBoundary::new(
+                solids,
+                fixed.spacing_m,
+                fixed.radius_m,
+                particle_radius_m,
+                params.boundary_stiffness,
+                params.boundary_damping,
+            ),
+        }
+    }
+}
+
+impl Solver for PaperSolver {
+    fn refresh_density(&mut self, particles: &mut Particles, search: &NeighborSearch) {
+        self.forces.compute_density_pressure(particles, search);
+    }
+
+    fn step(&mut self, ctx: StepContext<'_>) -> StepOutcome {
+        let StepContext {
+            particles: p,
+            search,
+            solids,
+            states,
+            next_states,
+            time_s,
+            fixed_dt_s,
+            remaining_s,
+        } = ctx;
+        self.forces.compute_density_pressure(p, search);
+        self.forces
+            .compute_accelerations(p, search, &self.walls, solids, states);
+        let stable = paper_time_step(&self.forces, p, fixed_dt_s.map(|dt| dt as Real));
+        let (dt_s, last) = land_on(stable, remaining_s);
+        let guard = Guard::at(solids, next_states, time_s + dt_s);
+        let guard_corrections = leapfrog(p, dt_s as Real, |_, x, v| guard.apply(x, v));
+        StepOutcome {
+            dt_s,
+            last,
+            guard_corrections,
+            solve: None,
+        }
+    }
+
+    fn stability_limits(&self) -> Vec<StabilityLimit> {
+        let p = &self.forces.params;
+        let h = p.support_radius_m as f64;
+        vec![
+            // Explicit viscosity: Δt < h² ρ0 / (8 μ).
+            StabilityLimit {
+                parameter: "viscosity_pa_s",
+                value: p.viscosity_pa_s,
+                max_dt_s: h * h * p.rest_density_kg_m3 as f64
+                    / (8.0 * p.viscosity_pa_s.max(1e-12) as f64),
+                why: "for the explicit viscosity",
+                lower: "the viscosity",
+            },
+            // Pressure waves: Δt < 0.4 h / c with c = √K.
+            StabilityLimit {
+                parameter: "gas_stiffness",
+                value: p.gas_stiffness,
+                max_dt_s: 0.4 * h / (p.gas_stiffness.max(1e-12) as f64).sqrt(),
+                why: "(sound speed √K)",
+                lower: "the stiffness",
+            },
+        ]
+    }
+
+    fn reads_neighbor_lists_twice(&self) -> bool {
+        // The density pass and the force pass (8–18 % faster with cached lists).
+        true
+    }
+
+    fn penalty_walls(&self) -> Option<&PenaltyBoundary> {
+        Some(&self.walls)
+    }
+}
+
+/// The `paper` step's stable Δt (s): `fixed` if the scene sets one, else the solver's
+/// Courant and force conditions on the current speeds and accelerations.
+fn paper_time_step(solver: &Muller2003, p: &Particles, fixed: Option<Real>) -> f64 {
+    fixed.unwrap_or_else(|| solver.stable_time_step(p.max_speed(), p.max_acceleration())) as f64
+}
+
+/// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) + Δt v(t+½);
+/// v(t) = (v(t−½) + v(t+½))/2; then `confine(x_prev, &mut x, &mut v(t+½))`, the guard.
+/// Returns how often the guard acted.
+fn leapfrog(
+    p: &mut Particles,
+    dt: Real,
+    confine: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
+) -> u64 {
+    p.position
+        .par_iter_mut()
+        .zip(p.velocity.par_iter_mut())
+        .zip(p.velocity_half.par_iter_mut())
+        .zip(p.acceleration.par_iter())
+        .with_min_len(2048)
+        .map(|(((x, v), v_half), a)| {
+            // Each particle's own position before the move: no copy of the array.
+            let x_prev = *x;
+            let half_new = *v_half + *a * dt;
+            *x += half_new * dt;
+            let mut v_new = half_new;
+            let acted = confine(x_prev, x, &mut v_new);
+            *v = 0.5 * (*v_half + v_new);
+            *v_half = v_new;
+            acted as u64
+        })
+        .sum()
 }

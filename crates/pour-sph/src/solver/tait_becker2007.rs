@@ -16,10 +16,19 @@
 //! The step is the Courant condition Δt ≤ λ s / (c + |v|max) (eq. 11, with the smoothing
 //! length s = h/2 of the cubic spline), integrated by symplectic Euler (v, then x).
 //! Everything else — density summation, viscosity, surface tension, XSPH, walls, guard —
-//! is the DFSPH presets' ([`crate::solver::dfsph_bender2015`]).
+//! is the DFSPH presets' ([`crate::solver::dfsph_bender2015`]), whose pairs and passes
+//! [`TaitSolver`] reuses ([`crate::solver::Dfsph::explicit_step`]).
 
+use crate::boundary::Guard;
+use crate::boundary::koschier2017::DensityMaps;
 use crate::math::Real;
+use crate::neighbors::NeighborSearch;
+use crate::particles::Particles;
 use crate::preset::DfsphParams;
+use crate::solid::{Solid, SolidState};
+use crate::solver::{
+    DfsphSolver, SolveReport, Solver, StabilityLimit, StepContext, StepOutcome, land_on,
+};
 
 /// The Tait equation of state of one liquid.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +73,78 @@ impl TaitEos {
         max_speed: Real,
     ) -> Real {
         courant_number * spacing_m / (self.sound_speed_m_s + max_speed.max(0.0))
+    }
+}
+
+/// The `water-wcsph` preset's step: the Tait equation with the DFSPH presets' pairs,
+/// forces and density-map walls ([`DfsphSolver`]'s, whose solves it does not use).
+#[derive(Debug)]
+pub struct TaitSolver {
+    base: DfsphSolver,
+    eos: TaitEos,
+}
+
+impl TaitSolver {
+    /// The solver of `params` for `solids` at `states`.
+    pub fn new(params: DfsphParams, solids: &[Solid], states: &[SolidState]) -> Self {
+        Self {
+            eos: TaitEos::new(&params),
+            base: DfsphSolver::new(params, solids, states),
+        }
+    }
+}
+
+impl Solver for TaitSolver {
+    fn refresh_density(&mut self, particles: &mut Particles, search: &NeighborSearch) {
+        self.base.refresh_density(particles, search);
+    }
+
+    /// Densities for the current positions, the Courant step (eq. 11, within the
+    /// preset's bounds, shortened to land on the interval's end), one explicit step of
+    /// the equation and the guard against the solids where they are at its end.
+    fn step(&mut self, ctx: StepContext<'_>) -> StepOutcome {
+        self.base.refresh_density(ctx.particles, ctx.search);
+        let eos = self.eos;
+        let passes = self.base.passes_mut();
+        let p = passes.params;
+        let stable = ctx.fixed_dt_s.unwrap_or_else(|| {
+            eos.courant_time_step_s(
+                p.courant_number,
+                p.particle_spacing_m,
+                ctx.particles.max_speed(),
+            )
+            .clamp(p.min_time_step_s, p.max_time_step_s) as f64
+        });
+        let (dt_s, last) = land_on(stable, ctx.remaining_s);
+        let guard = Guard::at(ctx.solids, ctx.next_states, ctx.time_s + dt_s);
+        let (density_error, guard_corrections) = passes.explicit_step(
+            ctx.particles,
+            dt_s as Real,
+            |rho_hat| eos.pressure_pa(rho_hat),
+            |_, x, v| guard.apply(x, v),
+        );
+        StepOutcome {
+            dt_s,
+            last,
+            guard_corrections,
+            solve: Some(SolveReport {
+                density_error,
+                iteration_limit: p.max_iterations,
+                ..Default::default()
+            }),
+        }
+    }
+
+    fn stability_limits(&self) -> Vec<StabilityLimit> {
+        self.base.stability_limits()
+    }
+
+    fn set_solid_states(&mut self, states: &[SolidState]) {
+        self.base.set_solid_states(states);
+    }
+
+    fn density_maps(&self) -> Option<&DensityMaps> {
+        self.base.density_maps()
     }
 }
 
