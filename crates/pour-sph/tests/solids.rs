@@ -199,3 +199,24 @@ count = 8
     assert!(e.contains("solid[0].file"), "{e}");
     assert!(e.contains("edge"), "{e}");
 }
+
+#[test]
+fn the_paper_preset_holds_liquid_in_a_mesh_cup() {
+    use pour_sph::preset::Preset;
+    use pour_sph::validation::fill;
+    // The cup's wall (1.2 cm at ×4) is thinner than the reach of its fixed particles: the
+    // far side's lining reached through it, and three quarters of the liquid were
+    // pushed out (492 of 2000 held, the guard acting on 74 % of particle-steps).
+    let r = fill::run_one(
+        fill::MESH_CUP,
+        &fill::FillConfig {
+            preset: Preset::Paper,
+            particles: 600,
+            duration_s: 2.5,
+        },
+    )
+    .unwrap();
+    assert!(r.held >= 594, "{r:?}");
+    assert_eq!(r.particles_in_wall, 0, "{r:?}");
+    assert!(r.guard_corrections_per_particle_step < 1e-3, "{r:?}");
+}

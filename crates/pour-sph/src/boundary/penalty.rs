@@ -150,18 +150,26 @@ impl PenaltyBoundary {
         if shape.material_sdf(x) >= self.contact_radius {
             return Vec3::ZERO;
         }
-        let mut nearest = (r2, usize::MAX);
+        let mut nearest = (r2, usize::MAX, Vec3::ZERO);
         grid.for_each_candidate(x, |b, x_b| {
             let q2 = (x - x_b).length_squared();
             if q2 < nearest.0 {
-                nearest = (q2, b);
+                nearest = (q2, b, x_b);
             }
         });
         if nearest.1 == usize::MAX {
             return Vec3::ZERO;
         }
         let (mut w_sum, mut depth, mut normal) = (0.0, 0.0, Vec3::ZERO);
-        let side = fixed_normal[nearest.1];
+        let mut side = fixed_normal[nearest.1];
+        if side.dot(x - nearest.2) < 0.0 {
+            // Behind the nearest fixed particle's wall: in it, or in front of the far
+            // side of a wall thinner than the fixed particles' radius, whose lining
+            // reaches through it (a mesh cup's). The side the particle is on is the
+            // material's outward normal here; with the far side's lining it would be
+            // pushed through the wall.
+            side = shape.material_normal(x);
+        }
         let inv_r2 = 1.0 / r2;
         grid.for_each_candidate(x, |b, x_b| {
             let q2 = (x - x_b).length_squared();

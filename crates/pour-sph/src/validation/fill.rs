@@ -57,6 +57,10 @@ pub struct FillResult {
     pub final_specific_kinetic_energy_j_per_kg: f64,
     /// Particles inside a wall at the end (must be 0).
     pub particles_in_wall: usize,
+    /// Times the geometric guard acted over the run, per particle-step (steps × the
+    /// final particle count): the walls alone should hold the liquid.
+    #[serde(default)]
+    pub guard_corrections_per_particle_step: f64,
     /// Wall-clock time (s).
     pub wall_time_s: f64,
 }
@@ -73,10 +77,7 @@ pub struct FillReport {
 /// Runs every built-in scene of the paper, and the mesh cup ([`MESH_CUP`]).
 pub fn run(config: &FillConfig) -> Result<FillReport> {
     let mut vessels = Vec::new();
-    // The mesh cup with `paper`: its soft liquid leaks through the lining of a mesh
-    // (an open problem, see docs/validation.md), so it is left out.
-    let mesh = (config.preset != crate::preset::Preset::Paper).then_some(MESH_CUP);
-    for name in crate::scene::PAPER_SCENES.into_iter().chain(mesh) {
+    for name in crate::scene::PAPER_SCENES.into_iter().chain([MESH_CUP]) {
         vessels.push(run_one(name, config)?);
     }
     Ok(FillReport {
@@ -201,6 +202,8 @@ pub fn run_one(name: &str, config: &FillConfig) -> Result<FillResult> {
             .iter()
             .filter(|&&x| sim.solid_distance(x) < 0.0)
             .count(),
+        guard_corrections_per_particle_step: sim.stats().guard_corrections as f64
+            / (sim.stats().steps.max(1) as f64 * p.len().max(1) as f64),
         wall_time_s,
     })
 }
