@@ -8,7 +8,7 @@ use pour_sph::particles::Particles;
 use pour_sph::preset::Preset;
 use pour_sph::scene::{Overrides, Scene, Source};
 use pour_sph::simulation::Simulation;
-use pour_sph::solver::{Solver, StabilityLimit, StepContext, StepOutcome};
+use pour_sph::solver::{Solver, StabilityLimit, StepContext, StepOutcome, land_on};
 
 /// Free fall: a = g, symplectic Euler with a fixed step, no pressure; the guard keeps
 /// the particles out of the solids.
@@ -24,11 +24,7 @@ impl Solver for Ballistic {
     }
 
     fn step(&mut self, ctx: StepContext<'_>) -> StepOutcome {
-        let (dt_s, last) = if ctx.remaining_s <= self.dt_s * (1.0 + 1e-9) {
-            (ctx.remaining_s, true)
-        } else {
-            (self.dt_s, false)
-        };
+        let (dt_s, last) = land_on(self.dt_s, ctx.remaining_s);
         let guard = Guard::at(ctx.solids, ctx.next_states, ctx.time_s + dt_s);
         let p = ctx.particles;
         let dt = dt_s as Real;
@@ -88,7 +84,8 @@ fn a_solver_of_ones_own_falls_as_free_fall_and_the_guard_stops_it_at_the_floor()
             z0 - x.z
         );
     }
-    assert_eq!(sim.stats().steps, 2000);
+    // 0.2 s in whole steps of at most 10⁻⁴ s (rounding may add one).
+    assert!((2000..=2001).contains(&sim.stats().steps), "{:?}", sim.stats());
     // Long enough to land: the guard holds every particle out of the material.
     sim.advance_to(1.0).expect("stable");
     assert!(sim.stats().guard_corrections > 0);

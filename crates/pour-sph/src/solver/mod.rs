@@ -170,7 +170,7 @@ pub fn for_model(
 
 /// A step of about `dt` (s), shortened so that `remaining` (s) is met in whole equal
 /// steps; and whether it is the last one (so frames fall on exact times).
-pub(crate) fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
+pub fn land_on(dt: f64, remaining: f64) -> (f64, bool) {
     if !remaining.is_finite() || remaining > 1.0e6 * dt {
         return (dt, false);
     }
