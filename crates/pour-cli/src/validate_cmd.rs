@@ -158,11 +158,12 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             let report = tilt::run(&config)?;
             for a in &report.angles {
                 say(format!(
-                    "tilt {}°: holds {:.1} mL, geometry {:.1} mL ({:+.2} %), {} guard corrections",
+                    "tilt {}°: holds {:.1} mL, geometry {:.1} mL ({:+.2} %), still draining {:.2} mL/s, {} guard corrections",
                     a.angle_deg,
                     a.held_m3 * 1e6,
                     a.geometric_m3 * 1e6,
                     100.0 * a.relative_error,
+                    a.final_drain_m3_per_s * 1e6,
                     a.guard_corrections
                 ));
             }

@@ -141,8 +141,9 @@ fn a_tilted_cup_keeps_about_what_its_geometry_holds() {
     assert!(r.guard_corrections < r.particle_count as u64 / 10, "{r:?}");
     // The geometry: between the cavity below the rim's centre and the full cup.
     assert!(r.geometric_m3 > 0.4 * r.initial_m3 && r.geometric_m3 < r.initial_m3);
-    // The last layer of 6 mm particles does not drain over the lip: held exceeds the
-    // geometry by about a spacing's layer (+14 % at 4 mm, docs/validation.md).
+    // Held exceeds the geometry (the cavity below the lip's crest): the top layer's
+    // centres settle at the crest and their volume stands half a spacing above it, and
+    // the surface tension keeps a rim of water over the lip (docs/validation.md).
     assert!(
         r.relative_error > -0.05 && r.relative_error < 0.35,
         "held {} vs geometry {}",
