@@ -105,10 +105,15 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                     name,
                 )?;
                 say(format!(
-                    "{name}: slope {:.1} Pa/m vs ρ0 g {:.1} ({:+.2} %), interior density error mean {:.4} % max {:.4} %, settled at {:?} s",
+                    "{name}: slope {:.1} Pa/m vs ρ0 g {:.1} ({:+.2} %; last step alone {:+.2} %), floor layer {:.1} Pa vs ρ0 g h {:.1} Pa at h = {:.4} m ({:+.2} %), interior density error mean {:.4} % max {:.4} %, settled at {:?} s",
                     r.pressure_slope_pa_per_m,
                     r.expected_slope_pa_per_m,
                     100.0 * r.pressure_slope_relative_error,
+                    100.0 * r.last_step_pressure_slope_relative_error,
+                    r.floor_layer_pressure_pa,
+                    r.floor_layer_expected_pa,
+                    r.floor_layer_depth_m,
+                    100.0 * r.floor_layer_pressure_relative_error,
                     100.0 * r.interior_mean_density_error,
                     100.0 * r.interior_max_density_error,
                     r.settle_time_s
@@ -290,7 +295,7 @@ fn plot_hydrostatic(reports: &[hydrostatic::HydrostaticReport], png: &Path) -> R
             .map(|p| p.1)
             .fold(r.expected_slope_pa_per_m * depth_max, f64::max);
         panels.push(Panel {
-            title: format!("{} at rest", r.preset),
+            title: format!("{} at rest (time-averaged)", r.preset),
             x_label: "depth (m)".into(),
             y_label: "p (Pa)".into(),
             x_range: (0.0, depth_max * 1.05),
