@@ -5,24 +5,28 @@
 //! spacing s (D/s layers) and left to settle. The free surface of liquid at ρ0 is at
 //! H = N s³/W² (volume over area); depth is H − z throughout.
 //!
-//! The pressure is averaged over time: each particle's pressure and height are summed at
-//! every sample (0.01 s) of the last half of the run, when the tank has settled (0.4–0.7 s
-//! of the 2 s run), and the figures below use those means. One step's pressures are not
-//! a measurement of the hydrostatic state: DFSPH's pressure is the multiplier of a solve
-//! stopped at a tolerance, and the fitted slope of a single step wanders by ±1.4 % (one
-//! standard deviation) from step to step in the settled 5 mm tank (from −0.9 % to +6.3 %
-//! over the last second), which is why changing only rounding once moved it by 2 %.
-//! `last_step_pressure_slope_relative_error` keeps the single-step fit for comparison.
+//! The pressure is averaged over time: each particle's pressure and height (by its id,
+//! as particles are reordered in memory) are summed at every sample (0.01 s) of the last
+//! half of the run, when the tank has settled (`water` at 5 mm settles in 0.56 s of 2 s),
+//! and the figures below use those means. One step's pressures are not a measurement of
+//! the hydrostatic state: DFSPH's pressure is the multiplier of a solve stopped at a
+//! tolerance, and the slope fitted to one step's pressures wanders from step to step
+//! (with the fit's old range, a standard deviation of 1.4 % and −0.9 % to +6.3 % over the
+//! settled last second of the 5 mm tank), which is how a change of rounding alone once
+//! moved it by two points. `last_step_pressure_slope_relative_error` keeps the fit to
+//! the last step alone for comparison.
 //!
 //! Measured:
 //! - the pressure slope: the least-squares line p = p0 + k (H − z) through the particles
 //!   more than one support radius h from the side walls, the floor and the free surface
-//!   (H − z > h), k against ρ0 g. Within h of a boundary a particle's sums are truncated:
-//!   at the free surface its density is deficient and its pressure clamped at zero
-//!   (the layer below then carries it), at the floor the wall's share stands in for the
-//!   missing neighbours, and the two layers there carry an alternating excess (the
-//!   cubic spline of support 2 s couples a lattice layer to the layers two apart, so
-//!   neighbouring layers' pressures are only weakly tied). `layers` shows every layer;
+//!   (H − z > h), k against ρ0 g. Within h of a boundary a particle's sums are
+//!   truncated: at the free surface its density is deficient and its pressure clamped
+//!   at zero (the layers below carry it), and at the floor the wall's share stands in
+//!   for the missing neighbours and the first layers carry an alternating excess (on a
+//!   lattice with the cubic spline's support of 2 s the pressure force on a layer is a
+//!   central difference of its neighbours, so alternate layers are only weakly tied).
+//!   Either boundary's layers in the fit move the slope by points, not by the physics
+//!   of the bulk. `layers` shows every layer;
 //! - the floor layer: the mean pressure of the particles whose mean height is below s
 //!   (the layer resting on the floor), more than h from the side walls, against ρ0 g h_f
 //!   with h_f = H − (their mean height): the pressure the floor layer should have at
