@@ -3,7 +3,9 @@
 //!
 //! What is saved: the particles (every array, in memory order, since sums run in that
 //! order), the simulated time and the run's figures (the step count sets the memory
-//! reordering's cadence), each stream emitter's progress, and the DFSPH warm starts.
+//! reordering's cadence), each stream emitter's progress, the DFSPH warm starts, and
+//! the solids' poses and velocities (a moving container's walls are where the last step
+//! put them, not where they stood at time zero).
 //! Everything else (neighbour grids, densities, factors, pairs) is recomputed from these
 //! at the start of every step. The scene is stored too, and a checkpoint only loads into
 //! the same scene.
@@ -15,6 +17,7 @@ use super::{Simulation, Solver};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::scene::Scene;
+use crate::solid::{Pose, RigidVelocity, SolidState};
 use serde::{Deserialize, Serialize};
 
 const MAGIC: &[u8] = b"pour checkpoint 1\n";
@@ -30,6 +33,9 @@ struct Header {
     warm_starts: [usize; 2],
     #[serde(default)]
     last_dt_s: Option<f64>,
+    /// Each solid's pose and velocity (empty in older checkpoints: then at `time_s`).
+    #[serde(default)]
+    solid_states: Vec<(Pose, RigidVelocity)>,
 }
 
 fn put_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
@@ -103,6 +109,7 @@ impl Simulation {
             mass_kg: p.mass_kg,
             warm_starts: [warm[0].len(), warm[1].len()],
             last_dt_s,
+            solid_states: self.states.iter().map(|s| (s.pose, s.velocity)).collect(),
         };
         let mut out = MAGIC.to_vec();
         // Serialising plain data to a Vec cannot fail.
@@ -195,6 +202,18 @@ impl Simulation {
         }
         sim.time_s = header.time_s;
         sim.stats = header.stats;
+        if header.solid_states.len() == sim.solids.len() {
+            for (state, &(pose, velocity)) in sim.states.iter_mut().zip(&header.solid_states) {
+                *state = SolidState { pose, velocity };
+            }
+        } else {
+            for (solid, state) in sim.solids.iter().zip(sim.states.iter_mut()) {
+                *state = solid.state_at(sim.time_s);
+            }
+        }
+        if let Solver::Dfsph(_, maps) = &mut sim.solver {
+            maps.set_states(&sim.states);
+        }
         if !sim.search.update(&sim.particles.position) {
             return Err(bad("its positions are not finite".into()));
         }
@@ -209,13 +228,15 @@ mod tests {
 
     /// A run stopped at 0.2 s, checkpointed and restored, then run to 0.4 s, ends with
     /// the same bytes as the run that never stopped, for the paper preset and DFSPH with
-    /// a stream (emitters and warm starts in flight).
+    /// a stream (emitters and warm starts in flight), and DFSPH in a moving cup.
     #[test]
     fn a_restored_run_continues_bit_for_bit() {
         for (name, preset) in [
             ("glass", crate::preset::Preset::Paper),
             ("glass", crate::preset::Preset::Water),
             ("cube", crate::preset::Preset::Water),
+            // A moving container: its walls resume where they were.
+            ("cup-to-cup", crate::preset::Preset::Water),
         ] {
             let o = Overrides {
                 particles: Some(400),
