@@ -9,10 +9,12 @@
 //! cargo run --release -p pour-bench -- paper-step
 //! cargo run --release -p pour-bench -- order
 //! cargo run --release -p pour-bench -- dam-break
+//! cargo run --release -p pour-bench -- moving-pour
 //! ```
 
 mod cases;
 mod dam_break;
+mod moving_pour;
 mod neighbors;
 mod order;
 mod paper_step;
@@ -44,6 +46,9 @@ enum Bench {
     /// A dam break: pour's `paper` and DFSPH steps against salva3d's DFSPH, per
     /// simulated second.
     DamBreak(dam_break::DamBreakArgs),
+    /// A cup of water moving against the same cup at rest: cost per particle-step and
+    /// the DFSPH iterations of each, side by side.
+    MovingPour(moving_pour::MovingPourArgs),
     /// Prototypes of the exact neighbour query, timed against each other.
     Variants(variants::VariantArgs),
 }
@@ -56,5 +61,6 @@ fn main() -> anyhow::Result<()> {
         Bench::Order(args) => order::run(&args),
         Bench::Variants(args) => variants::run(&args),
         Bench::DamBreak(args) => dam_break::run(&args),
+        Bench::MovingPour(args) => moving_pour::run(&args),
     }
 }
