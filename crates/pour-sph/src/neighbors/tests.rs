@@ -225,6 +225,56 @@ fn parallel_sort_is_independent_of_threads_and_exact() {
 }
 
 #[test]
+fn parallel_sort_of_points_in_cell_order_is_independent_of_threads() {
+    // Points in the grid's cell order, as a simulation keeps them, then a few moved
+    // across the grid: the sort's tasks skip the blocks of others' cells, and must
+    // still find every point of their own.
+    let n = 70_000;
+    let scrambled: Vec<Vec3> = (0..n)
+        .map(|i| {
+            let f = ((i * 7919) % n) as f32;
+            Vec3::new(
+                (f * 0.618).fract(),
+                (f * 0.414).fract(),
+                (f * 0.732).fract(),
+            )
+        })
+        .collect();
+    let h = 0.04;
+    let mut grid = UniformGrid::new(0.5 * h);
+    assert!(grid.rebuild(&scrambled));
+    let mut positions: Vec<Vec3> = grid
+        .sorted_indices()
+        .iter()
+        .map(|&i| scrambled[i as usize])
+        .collect();
+    for i in (0..n).step_by(4999) {
+        positions[i] = Vec3::ONE - positions[i];
+    }
+    let slots = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut grid = UniformGrid::new(0.5 * h);
+        assert!(pool.install(|| grid.rebuild(&positions)));
+        grid.sorted_indices().to_vec()
+    };
+    let one = slots(1);
+    assert_eq!(one, slots(2));
+    assert_eq!(one, slots(3));
+    // The stable sort: by cell (the grid's origin is 0 here), then by index.
+    let inv_cell = 1.0 / (0.5 * h);
+    let cell = |p: Vec3| {
+        let c = (p * inv_cell).floor();
+        (c.z as i64, c.y as i64, c.x as i64)
+    };
+    let mut expected: Vec<u32> = (0..n as u32).collect();
+    expected.sort_by_key(|&i| cell(positions[i as usize]));
+    assert_eq!(one, expected);
+}
+
+#[test]
 fn grid_queries_agree_on_coarse_cells() {
     // `for_each_candidate` (27 cells) and `for_each_within` (rows within reach) find the
     // same points within one cell edge.
