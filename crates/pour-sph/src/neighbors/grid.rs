@@ -7,7 +7,7 @@
 //! so that the inner loop streams memory. The arrays are kept across rebuilds and only
 //! grow, so a running simulation does not allocate here.
 
-use super::sort::{BLOCK, SortScratch, Sorted, counting_sort};
+use super::sort::{SortScratch, Sorted, counting_sort};
 use crate::math::{Aabb, Real, Vec3};
 use rayon::prelude::*;
 
@@ -24,8 +24,6 @@ pub struct UniformGrid {
     dims: [i32; 3],
     /// Cell index of each point, in the caller's order.
     cell_of: Vec<u32>,
-    /// The least and greatest cell of each block of `BLOCK` points, for the sort.
-    block_cells: Vec<(u32, u32)>,
     /// `cell_start[c]..cell_start[c + 1]` are the sorted slots of cell `c`.
     cell_start: Vec<u32>,
     /// The caller's index of each sorted slot.
@@ -140,22 +138,14 @@ impl UniformGrid {
 
         let (origin, inv, dims) = (self.origin, self.inv_cell, self.dims);
         self.cell_of
-            .par_chunks_mut(BLOCK)
-            .zip(points.par_chunks(BLOCK))
-            .map(|(cells, points)| {
-                let (mut lo, mut hi) = (u32::MAX, 0);
-                for (c, &p) in cells.iter_mut().zip(points) {
-                    *c = linear_cell(cell_coords(p, origin, inv, dims), dims);
-                    (lo, hi) = (lo.min(*c), hi.max(*c));
-                }
-                (lo, hi)
-            })
-            .collect_into_vec(&mut self.block_cells);
+            .par_iter_mut()
+            .zip(points.par_iter())
+            .with_min_len(4096)
+            .for_each(|(c, &p)| *c = linear_cell(cell_coords(p, origin, inv, dims), dims));
 
         // Counting sort, stable: slots of a cell are in the caller's order.
         counting_sort(
             &self.cell_of,
-            &self.block_cells,
             points,
             n_cells,
             &mut self.scratch,

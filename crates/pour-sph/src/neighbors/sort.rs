@@ -1,24 +1,15 @@
 //! The grid's counting sort of points by cell, stable and in parallel.
 //!
 //! The cells are cut into as many consecutive ranges as there are threads (fewer for
-//! few points); each task reads the points' cells in order and counts, then places,
+//! few points); each task reads all the points' cells in order and counts, then places,
 //! only those of its own range, into its own part of the output. Each point's slot is
 //! therefore the one of the sequential stable sort, whatever the number of threads.
-//!
-//! The points come in blocks of [`BLOCK`] with the least and greatest cell of each
-//! (the caller gathers them while it computes the cells): a task skips the blocks that
-//! hold none of its cells. A simulation keeps its particles in cell order (reordered
-//! every few steps), so each task reads little more than its own share of the points
-//! instead of all of them; in a scrambled order no block is skipped, as before.
 
 use crate::math::Vec3;
 use rayon::prelude::*;
 
 /// Points per task below which one task does it all.
 const MIN_POINTS_PER_TASK: usize = 16_384;
-
-/// Points per block of the cell bounds given to [`counting_sort`].
-pub(super) const BLOCK: usize = 4096;
 
 /// Scratch kept across sorts, so that rebuilding does not allocate.
 #[derive(Clone, Debug, Default)]
@@ -40,11 +31,9 @@ pub(super) struct Sorted<'a> {
 }
 
 /// Sorts the points (`cell_of[i]` is the cell of `points[i]`, all `< n_cells`) by cell,
-/// stably. `block_cells[b]` is the least and the greatest cell of the points of block
-/// `b` (`b·BLOCK..(b + 1)·BLOCK`).
+/// stably.
 pub(super) fn counting_sort(
     cell_of: &[u32],
-    block_cells: &[(u32, u32)],
     points: &[Vec3],
     n_cells: usize,
     scratch: &mut SortScratch,
@@ -66,11 +55,9 @@ pub(super) fn counting_sort(
         .enumerate()
         .map(|(k, counts)| {
             let first = k * range;
-            for (_, cells) in blocks_within(cell_of, block_cells, first, counts.len()) {
-                for &c in cells {
-                    if let Some(count) = counts.get_mut((c as usize).wrapping_sub(first)) {
-                        *count += 1;
-                    }
+            for &c in cell_of {
+                if let Some(count) = counts.get_mut((c as usize).wrapping_sub(first)) {
+                    *count += 1;
                 }
             }
             let mut sum = 0;
@@ -97,7 +84,6 @@ pub(super) fn counting_sort(
     scratch.cursor.extend_from_slice(&cell_start[..n_cells]);
     let parts = Parts {
         cell_of,
-        block_cells,
         points,
         cell_start,
         range,
@@ -111,25 +97,8 @@ pub(super) fn counting_sort(
     );
 }
 
-/// The blocks of `cell_of` that may hold cells `first..first + len`: (the first point's
-/// index, the block's cells), in order.
-fn blocks_within<'a>(
-    cell_of: &'a [u32],
-    block_cells: &'a [(u32, u32)],
-    first: usize,
-    len: usize,
-) -> impl Iterator<Item = (usize, &'a [u32])> + 'a {
-    cell_of
-        .chunks(BLOCK)
-        .zip(block_cells)
-        .enumerate()
-        .filter(move |&(_, (_, &(lo, hi)))| hi as usize >= first && (lo as usize) < first + len)
-        .map(|(b, (cells, _))| (b * BLOCK, cells))
-}
-
 struct Parts<'a> {
     cell_of: &'a [u32],
-    block_cells: &'a [(u32, u32)],
     points: &'a [Vec3],
     cell_start: &'a [u32],
     range: usize,
@@ -154,16 +123,12 @@ impl Parts<'_> {
             return;
         }
         let base = self.cell_start[first_cell];
-        let blocks = blocks_within(self.cell_of, self.block_cells, first_cell, cursor.len());
-        for (i0, cells) in blocks {
-            let points = &self.points[i0..i0 + cells.len()];
-            for (i, (&c, &p)) in (i0..).zip(cells.iter().zip(points)) {
-                if let Some(slot) = cursor.get_mut((c as usize).wrapping_sub(first_cell)) {
-                    let s = (*slot - base) as usize;
-                    index[s] = i as u32;
-                    pos[s] = p;
-                    *slot += 1;
-                }
+        for (i, (&c, &p)) in self.cell_of.iter().zip(self.points).enumerate() {
+            if let Some(slot) = cursor.get_mut((c as usize).wrapping_sub(first_cell)) {
+                let s = (*slot - base) as usize;
+                index[s] = i as u32;
+                pos[s] = p;
+                *slot += 1;
             }
         }
     }
