@@ -13,7 +13,7 @@
 //! - **moving**: the cup follows the first segment of the built-in `cup-to-cup` scene's
 //!   keyframes, lifted 15 cm, moved 2 cm along x and tilted 30° about y over 0.8 s
 //!   (Hermite position, eased slerp: at rest at both keys, fastest at 0.4 s, 0.28 m/s
-//!   and 56 °/s). Over the default span (0.1 s to 0.4 s) it turns from 1° to 15°; the
+//!   and 56 °/s). Over the default span (0.15 s to 0.25 s) it turns from 3° to 7°; the
 //!   liquid sloshes but stays in the cup (the `held` column), so both cases simulate the
 //!   same particles in a comparable state.
 //!
@@ -215,6 +215,11 @@ fn run_once(
     pool: &rayon::ThreadPool,
 ) -> anyhow::Result<Sample> {
     let mut sim = Simulation::from_checkpoint(scene.clone(), checkpoint, "<warm-up>")?;
+    // The meshes' lazily built coarse distance (the guard's quick test) is built here,
+    // not in the first timed step.
+    for solid in sim.solids() {
+        solid.shape.may_touch_material(glam::Vec3::ZERO);
+    }
     let (t0, s0) = (sim.time_s(), sim.stats());
     let (r, wall_s) = timed(|| pool.install(|| timed_span(&mut sim, args.warm_up_s + args.span_s)));
     r.context("the timed span")?;
@@ -332,7 +337,10 @@ pub fn run(args: &MovingPourArgs) -> anyhow::Result<()> {
             let mut built = Vec::new();
             for &case in &cases {
                 let name = format!("{}-{}-{n}", preset.name(), case.name());
-                let scene = cup_scene(preset, case, n, args.volume_ml, end, args.time_step_s)
+                // The scene lasts the motion's 0.8 s at least, whatever the span, so that
+                // a warm-up's checkpoint serves every span.
+                let duration = end.max(0.8);
+                let scene = cup_scene(preset, case, n, args.volume_ml, duration, args.time_step_s)
                     .with_context(|| format!("the {} {} scene", preset.name(), case.name()))?;
                 let (checkpoint, particles) = warm_up(&scene, args, &pools[widest], &name)?;
                 built.push((case, scene, checkpoint, particles));
