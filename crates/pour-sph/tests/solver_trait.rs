@@ -85,7 +85,11 @@ fn a_solver_of_ones_own_falls_as_free_fall_and_the_guard_stops_it_at_the_floor()
         );
     }
     // 0.2 s in whole steps of at most 10⁻⁴ s (rounding may add one).
-    assert!((2000..=2001).contains(&sim.stats().steps), "{:?}", sim.stats());
+    assert!(
+        (2000..=2001).contains(&sim.stats().steps),
+        "{:?}",
+        sim.stats()
+    );
     // Long enough to land: the guard holds every particle out of the material.
     sim.advance_to(1.0).expect("stable");
     assert!(sim.stats().guard_corrections > 0);

@@ -200,9 +200,7 @@ impl Simulation {
                 *state = solid.state_at(sim.time_s);
             }
         }
-        if let Solver::Dfsph(_, maps) = &mut sim.solver {
-            maps.set_states(&sim.states);
-        }
+        sim.solver.set_solid_states(&sim.states);
         if !sim.search.update(&sim.particles.position) {
             return Err(bad("its positions are not finite".into()));
         }
