@@ -220,3 +220,38 @@ fn the_paper_preset_holds_liquid_in_a_mesh_cup() {
     assert_eq!(r.particles_in_wall, 0, "{r:?}");
     assert!(r.guard_corrections_per_particle_step < 1e-3, "{r:?}");
 }
+
+#[test]
+fn the_guard_never_puts_a_particle_through_a_thin_wall() {
+    // The cup's wall is 4 mm thick (inner radius 41 mm, outer 45 mm). A step that takes
+    // a particle from the cavity past the wall's middle must not leave it outside.
+    let scene = two_cups(0.006, 50.0, 0.1, "");
+    let solids = scene.build_solids().unwrap();
+    let cup = solids.iter().position(|s| s.name == "target").unwrap();
+    let solids = &solids[cup..=cup];
+    let states: Vec<_> = solids.iter().map(|s| s.state_at(0.0)).collect();
+    for (x_prev, x_new) in [
+        (0.0405, 0.0435),
+        (0.0400, 0.0446),
+        (0.0455, 0.0425), // from outside, into the wall past its middle: stays outside
+    ] {
+        let before = Vec3::new(x_prev, 0.0, 0.05);
+        let mut x = Vec3::new(x_new, 0.0, 0.05);
+        let mut v = Vec3::new(if x_new > x_prev { 1.0 } else { -1.0 }, 0.0, 0.0);
+        assert!(pour_sph::boundary::confine(
+            solids, &states, before, &mut x, &mut v
+        ));
+        let d = pour_sph::simulation::solid_distance(solids, &states, x);
+        assert!(d >= -1e-6, "{x} is {d} m in the wall");
+        let r = x.truncate().length();
+        if x_prev < 0.043 {
+            assert!(r < 0.0412, "put through the wall, at r = {r} m");
+        } else {
+            assert!(r > 0.0448, "put through the wall, at r = {r} m");
+        }
+        assert!(
+            v.x.abs() < 1e-6,
+            "the velocity into the wall is removed: {v}"
+        );
+    }
+}

@@ -30,9 +30,10 @@ impl Solver for Ballistic {
         let dt = dt_s as Real;
         let mut corrections = 0;
         for (x, v) in p.position.iter_mut().zip(p.velocity.iter_mut()) {
+            let x_prev = *x;
             *v += Vec3::new(0.0, 0.0, -9.81) * dt;
             *x += *v * dt;
-            corrections += guard.apply(x, v) as u64;
+            corrections += guard.apply(x_prev, x, v) as u64;
         }
         p.velocity_half.copy_from_slice(&p.velocity);
         self.steps += 1;

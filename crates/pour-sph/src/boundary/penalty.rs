@@ -204,7 +204,18 @@ impl PenaltyBoundary {
 /// solid's material (or a solid moved onto) is put back on the nearest surface and its
 /// velocity into that surface, relative to the solid's, is removed. Returns whether it
 /// acted.
-pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Vec3) -> bool {
+///
+/// `x_prev` is where the particle was before the step. If it was outside the material
+/// and the nearest surface now lies on the far side of a thin wall (the step took the
+/// particle past the wall's middle), the particle goes back to where its path entered
+/// the material instead, so that no step takes it through a wall.
+pub fn confine(
+    solids: &[Solid],
+    states: &[SolidState],
+    x_prev: Vec3,
+    x: &mut Vec3,
+    v: &mut Vec3,
+) -> bool {
     let mut acted = false;
     for (solid, state) in solids.iter().zip(states) {
         let pose = &state.pose;
@@ -217,6 +228,7 @@ pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Ve
             continue;
         }
         acted = true;
+        let inside = local;
         let mut n = Vec3::Z;
         // The distance of a vessel's wall is a lower bound away from the surface: a few
         // steps along the normal reach it.
@@ -228,6 +240,11 @@ pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Ve
             local -= n * phi;
             phi = solid.shape.material_sdf(local);
         }
+        let before = pose.to_local(x_prev);
+        if n.dot(before - local) < 0.0 && solid.shape.material_sdf(before) >= 0.0 {
+            // The surface reached is behind where the particle came from: the far side.
+            (local, n) = entry_point(&solid.shape, before, inside);
+        }
         *x = pose.to_world(local);
         let n_world = pose.rotate(n);
         let wall_v = state.velocity.at(pose, *x);
@@ -237,6 +254,23 @@ pub fn confine(solids: &[Solid], states: &[SolidState], x: &mut Vec3, v: &mut Ve
         }
     }
     acted
+}
+
+/// Where the segment from `outside` (not in `shape`'s material) to `inside` (in it)
+/// enters the material, on the outside to within 2⁻¹⁶ of the segment, and the surface
+/// normal there (bisection: the distance need not be exact).
+fn entry_point(shape: &Shape, outside: Vec3, inside: Vec3) -> (Vec3, Vec3) {
+    let (mut a, mut b) = (outside, inside);
+    for _ in 0..16 {
+        let mid = 0.5 * (a + b);
+        if shape.material_sdf(mid) >= 0.0 {
+            a = mid;
+        } else {
+            b = mid;
+        }
+    }
+    let n = shape.material_normal(b);
+    (a, if n.dot(outside - a) >= 0.0 { n } else { -n })
 }
 
 /// The guard of one step: [`confine`] against the solids where they are at the step's
@@ -256,10 +290,10 @@ impl<'a> Guard<'a> {
         Self { solids, states }
     }
 
-    /// Puts a particle that is in a solid's material back ([`confine`]); whether it
-    /// acted.
+    /// Puts a particle that is in a solid's material back ([`confine`]; `x_prev` is
+    /// where it was before the step); whether it acted.
     #[inline]
-    pub fn apply(&self, x: &mut Vec3, v: &mut Vec3) -> bool {
-        confine(self.solids, self.states, x, v)
+    pub fn apply(&self, x_prev: Vec3, x: &mut Vec3, v: &mut Vec3) -> bool {
+        confine(self.solids, self.states, x_prev, x, v)
     }
 }

@@ -864,7 +864,9 @@ impl Solver for DfsphSolver {
         d.last_dt_s = Some(dt_s);
         let guard = Guard::at(solids, next_states, time_s + dt_s);
         let (density_iterations, density_error, guard_corrections) =
-            d.advance(particles, dt_s as Real, |_, x, v| guard.apply(x, v));
+            d.advance(particles, dt_s as Real, |x_prev, x, v| {
+                guard.apply(x_prev, x, v)
+            });
         StepOutcome {
             dt_s,
             last,

@@ -251,7 +251,7 @@ impl Solver for PaperSolver {
         let stable = paper_time_step(&self.forces, p, fixed_dt_s.map(|dt| dt as Real));
         let (dt_s, last) = land_on(stable, remaining_s);
         let guard = Guard::at(solids, next_states, time_s + dt_s);
-        let guard_corrections = leapfrog(p, dt_s as Real, |_, x, v| guard.apply(x, v));
+        let guard_corrections = leapfrog(p, dt_s as Real, |x_prev, x, v| guard.apply(x_prev, x, v));
         StepOutcome {
             dt_s,
             last,

@@ -121,7 +121,7 @@ impl Solver for TaitSolver {
             ctx.particles,
             dt_s as Real,
             |rho_hat| eos.pressure_pa(rho_hat),
-            |_, x, v| guard.apply(x, v),
+            |x_prev, x, v| guard.apply(x_prev, x, v),
         );
         StepOutcome {
             dt_s,
