@@ -204,7 +204,7 @@ count = 8
 fn the_paper_preset_holds_liquid_in_a_mesh_cup() {
     use pour_sph::preset::Preset;
     use pour_sph::validation::fill;
-    // The cup's wall (1.2 cm at ×4) is thinner than the reach of its fixed particles: the
+    // The cup's wall (1.6 cm at ×4) is thinner than the reach of its fixed particles: the
     // far side's lining reached through it, and three quarters of the liquid were
     // pushed out (492 of 2000 held, the guard acting on 74 % of particle-steps).
     let r = fill::run_one(
