@@ -231,19 +231,8 @@ impl<'a> MeshAccel<'a> {
             let Some((t, _, _)) = tri.hit(o, d, t_min, t_max) else {
                 return true;
             };
-            if n == out.len() && t >= out[n - 1].0 {
-                return true;
-            }
             let entering = tri.e1.cross(tri.e2).normalize_or_zero().dot(d) < 0.0;
-            let mut i = n.min(out.len() - 1);
-            while i > 0 && out[i - 1].0 > t {
-                if i < out.len() {
-                    out[i] = out[i - 1];
-                }
-                i -= 1;
-            }
-            out[i] = (t, entering);
-            n = (n + 1).min(out.len());
+            n = insert_crossing(out, n, t, entering);
             true
         });
         n
@@ -331,6 +320,24 @@ impl SphereAccel {
             colour: self.colours[k as usize],
         })
     }
+}
+
+/// Inserts the crossing `(t, entering)` into the first `n` of `out`, kept sorted by `t`
+/// and at most `out.len()` long (a crossing beyond a full list is dropped); returns the
+/// new count. `out` is not empty.
+pub(crate) fn insert_crossing(out: &mut [(f32, bool)], n: usize, t: f32, entering: bool) -> usize {
+    if n == out.len() && t >= out[n - 1].0 {
+        return n;
+    }
+    let mut i = n.min(out.len() - 1);
+    while i > 0 && out[i - 1].0 > t {
+        if i < out.len() {
+            out[i] = out[i - 1];
+        }
+        i -= 1;
+    }
+    out[i] = (t, entering);
+    (n + 1).min(out.len())
 }
 
 #[cfg(test)]

@@ -254,19 +254,8 @@ impl SolidAccel {
                 blocked = true;
                 return false;
             }
-            if n == out.len() && t >= out[n - 1].0 {
-                return true;
-            }
             let entering = tri.e1.cross(tri.e2).dot(d) < 0.0;
-            let mut i = n.min(out.len() - 1);
-            while i > 0 && out[i - 1].0 > t {
-                if i < out.len() {
-                    out[i] = out[i - 1];
-                }
-                i -= 1;
-            }
-            out[i] = (t, entering);
-            n = (n + 1).min(out.len());
+            n = crate::accel::insert_crossing(out, n, t, entering);
             true
         });
         if blocked {

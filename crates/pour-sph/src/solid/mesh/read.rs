@@ -57,6 +57,23 @@ fn parse(name: &str, message: String) -> Error {
     }
 }
 
+/// The next three tokens of a text line as a point; `err` makes the line's error.
+fn three_coordinates<'a>(
+    tokens: &mut impl Iterator<Item = &'a str>,
+    err: impl Fn(String) -> Error,
+) -> Result<Vec3> {
+    let mut xyz = [0.0f32; 3];
+    for x in &mut xyz {
+        let token = tokens
+            .next()
+            .ok_or_else(|| err("a vertex needs 3 coordinates".into()))?;
+        *x = token
+            .parse()
+            .map_err(|_| err(format!("cannot read coordinate `{token}`")))?;
+    }
+    Ok(Vec3::from_array(xyz))
+}
+
 /// OBJ: `v x y z [w]` and `f i j k …` lines, `i` as `i`, `i/t`, `i//n` or `i/t/n`,
 /// 1-based or negative (counted back from the last vertex so far); polygons are fanned
 /// from their first corner. Indices may refer to vertices further down the file.
@@ -72,16 +89,7 @@ fn obj(bytes: &[u8], name: &str) -> Result<Soup> {
         let mut tokens = line.split_whitespace();
         match tokens.next() {
             Some("v") => {
-                let mut xyz = [0.0f32; 3];
-                for x in &mut xyz {
-                    let token = tokens
-                        .next()
-                        .ok_or_else(|| err("a vertex needs 3 coordinates".into()))?;
-                    *x = token
-                        .parse()
-                        .map_err(|_| err(format!("cannot read coordinate `{token}`")))?;
-                }
-                vertices.push(Vec3::from_array(xyz));
+                vertices.push(three_coordinates(&mut tokens, err)?);
             }
             Some("f") => {
                 corners.clear();
@@ -239,19 +247,11 @@ fn ascii_stl(bytes: &[u8], name: &str) -> Result<Soup> {
         let mut tokens = line.split_whitespace();
         match tokens.next() {
             Some("vertex") => {
-                let mut xyz = [0.0f32; 3];
-                for x in &mut xyz {
-                    let token = tokens
-                        .next()
-                        .ok_or_else(|| err("a vertex needs 3 coordinates".into()))?;
-                    *x = token
-                        .parse()
-                        .map_err(|_| err(format!("cannot read coordinate `{token}`")))?;
-                }
+                let xyz = three_coordinates(&mut tokens, err)?;
                 if corners.is_empty() {
                     loop_line = line_no;
                 }
-                corners.push(welder.add(Vec3::from_array(xyz)));
+                corners.push(welder.add(xyz));
             }
             Some("endloop") => {
                 if corners.len() < 3 {
