@@ -5,8 +5,9 @@
 //! walls) standing at the origin in a domain 0.5 m across and 0.45 m tall, filled with
 //! `--volume-ml` of liquid at rest by a `fill` source. The particle spacing is chosen so
 //! that the fill holds about `n` particles, s = (V/n)^⅓, and the preset's parameters
-//! follow it (`water`: its spacing; `paper`: the mass ρ0 s³ and the support radius at
-//! the paper's ratio to the spacing, with the scene's default fixed-particle lining).
+//! follow it (`water`: its spacing; `paper`: `PaperParams::at_spacing`, the mass, the
+//! support radius and the walls' penalty scaled with the spacing, and the default
+//! fixed-particle lining, which scales with the particles).
 //! It is built twice:
 //!
 //! - **static**: the cup stays where it stands;
@@ -137,13 +138,17 @@ impl Preset {
                 format!("[liquid]\npreset = \"water\"\n[liquid.params]\nparticle_spacing_m = {s}\n")
             }
             Preset::Paper => {
-                let p = PaperParams::default();
-                let ratio = (p.support_radius_m / p.rest_spacing_m()) as f64;
+                let p = PaperParams::default().at_spacing(s as f32);
                 format!(
                     "[liquid]\npreset = \"paper\"\n[liquid.params]\nparticle_mass_kg = {}\n\
-                     support_radius_m = {}\n",
-                    p.rest_density_kg_m3 as f64 * s * s * s,
-                    ratio * s
+                     support_radius_m = {}\nsurface_threshold_per_m = {}\n\
+                     boundary_stiffness = {}\nboundary_damping = {}\nmax_time_step_s = {}\n",
+                    p.particle_mass_kg,
+                    p.support_radius_m,
+                    p.surface_threshold_per_m,
+                    p.boundary_stiffness,
+                    p.boundary_damping,
+                    p.max_time_step_s
                 )
             }
         }

@@ -77,6 +77,32 @@ impl Default for PaperParams {
 }
 
 impl PaperParams {
+    /// These parameters for particles at rest spacing `spacing_m` (m), everything tied
+    /// to the particle size scaled by k = spacing_m / (the rest spacing now):
+    ///
+    /// - the mass ρ0 s³, the support radius and the surface threshold (|∇c| ∝ 1/h) at
+    ///   their ratio to the spacing;
+    /// - the walls' penalty, so that they hold the same number of layers: a liquid
+    ///   column of n layers presses its floor layer with n g, and the penalty reaches
+    ///   at most stiffness × (r_fixed + r_liquid) ∝ k, with n ∝ 1/k for a given
+    ///   depth, so the stiffness goes as 1/k², the damping as 1/k (the same damping
+    ///   ratio) and the largest time step as k (the same ωΔt). Unscaled at 4 mm
+    ///   particles (k = 0.14) the penalty holds about 12 g: a drinking cup leaks.
+    ///
+    /// The liquid's gas stiffness, viscosity and surface tension are the paper's.
+    pub fn at_spacing(self, spacing_m: Real) -> Self {
+        let k = spacing_m / self.rest_spacing_m();
+        Self {
+            particle_mass_kg: self.rest_density_kg_m3 * spacing_m.powi(3),
+            support_radius_m: self.support_radius_m * k,
+            surface_threshold_per_m: self.surface_threshold_per_m / k,
+            boundary_stiffness: self.boundary_stiffness / (k * k),
+            boundary_damping: self.boundary_damping / k,
+            max_time_step_s: self.max_time_step_s * k,
+            ..self
+        }
+    }
+
     /// Rest spacing (m/ρ0)^⅓ of the particles (m).
     pub fn rest_spacing_m(&self) -> Real {
         (self.particle_mass_kg / self.rest_density_kg_m3).cbrt()

@@ -59,13 +59,21 @@ pub struct Liquid {
     pub params: LiquidModel,
 }
 
-/// How the walls are lined with fixed particles.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FixedParticles {
-    /// Distance between neighbouring fixed particles (m).
-    pub spacing_m: Real,
-    /// Radius of a fixed particle (m), larger than a liquid particle's (paper §3.3).
-    pub radius_m: Real,
+pub use crate::boundary::FixedParticles;
+
+impl FixedParticles {
+    /// The paper's lining, 12 mm apart with a 15 mm radius for its liquid particles of
+    /// radius 13.6 mm (0.02 kg at 1000 kg/m³), scaled to liquid particles of radius
+    /// `particle_radius_m` (m): the same lining relative to the particles. Not scaled,
+    /// a lining of 15 mm reaches a third of the way across a drinking cup lined for
+    /// particles of 4 mm.
+    pub fn scaled_to(particle_radius_m: Real) -> Self {
+        let k = particle_radius_m / crate::preset::PaperParams::default().particle_radius_m();
+        Self {
+            spacing_m: 0.012 * k,
+            radius_m: 0.015 * k,
+        }
+    }
 }
 
 /// Where the liquid comes from.
@@ -294,6 +302,15 @@ impl Scene {
     /// The solids, built (meshes shared, not read again).
     pub fn build_solids(&self) -> crate::Result<Vec<crate::solid::Solid>> {
         self.solids.iter().map(SolidSpec::build).collect()
+    }
+
+    /// Each solid's fixed-particle lining (`paper`), in the order of
+    /// [`Self::build_solids`]: its own or the scene's.
+    pub fn linings(&self) -> Vec<FixedParticles> {
+        self.solids
+            .iter()
+            .map(|s| s.lining.unwrap_or(self.fixed_particles))
+            .collect()
     }
 
     /// Number of output frames after the initial one.

@@ -290,7 +290,7 @@ impl Simulation {
         }
         let solver = match make_solver {
             Some(make) => make(&solids, &states),
-            None => crate::solver::for_model(&model, &scene.fixed_particles, &solids, &states),
+            None => crate::solver::for_model(&model, &scene.linings(), &solids, &states),
         };
         // A solver that reads each particle's neighbours in two passes gains from lists
         // cached once per step (8–18 % for `paper`); one that keeps its own pairs would

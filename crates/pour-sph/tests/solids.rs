@@ -222,6 +222,52 @@ fn the_paper_preset_holds_liquid_in_a_mesh_cup() {
 }
 
 #[test]
+fn the_paper_preset_holds_liquid_in_a_cup_at_its_real_size() {
+    // The drinking cup at 1× (4 mm walls, 8 cm inside) with `paper` particles of 4 mm.
+    // With the lining of the paper's 27 mm particles (15 mm fixed particles) it reached
+    // a third of the way across the cavity, and with the paper's wall penalty the floor
+    // layer under 15 layers sank through it: 36 % of the liquid was held.
+    // `particle_spacing_m` scales the paper's model (`PaperParams::at_spacing`).
+    let text = r#"
+name = "paper-cup"
+duration_s = 0.5
+fps = 10
+[liquid]
+preset = "paper"
+[liquid.params]
+particle_spacing_m = 0.004
+[[solid]]
+name = "cup"
+shape = "mesh"
+file = "meshes/cup.obj"
+[[source]]
+kind = "fill"
+solid = "cup"
+volume_ml = 150
+[domain]
+half_width_m = 0.15
+height_m = 0.2
+"#;
+    let scene = Scene::from_toml_in(text, "<test>", None, &Overrides::default()).unwrap();
+    let lining = scene.linings()[0];
+    assert!(
+        (lining.radius_m - 0.015 * 0.004 / 0.0271).abs() < 1e-4,
+        "{lining:?}"
+    );
+    let mut sim = Simulation::new(scene).unwrap();
+    sim.advance_to(0.5).unwrap();
+    let r = sim.readout();
+    let stats = sim.stats();
+    assert_eq!(r.containers[0].held_particles, r.total_particles, "{r:?}");
+    let particle_steps = stats.steps as f64 * r.total_particles as f64;
+    assert!(
+        (stats.guard_corrections as f64) < 1e-3 * particle_steps,
+        "guard {} of {particle_steps} particle-steps",
+        stats.guard_corrections
+    );
+}
+
+#[test]
 fn the_guard_never_puts_a_particle_through_a_thin_wall() {
     // The cup's wall is 4 mm thick (inner radius 41 mm, outer 45 mm). A step that takes
     // a particle from the cavity past the wall's middle must not leave it outside.

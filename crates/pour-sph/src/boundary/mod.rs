@@ -10,7 +10,7 @@ pub mod akinci2012;
 pub mod penalty;
 
 pub use akinci2012::AkinciBoundary;
-pub use penalty::{Domain, Guard, PenaltyBoundary, confine};
+pub use penalty::{Domain, FixedParticles, Guard, PenaltyBoundary, confine};
 
 pub mod koschier2017;
 

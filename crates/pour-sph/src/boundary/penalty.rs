@@ -30,6 +30,15 @@ pub struct Domain {
     pub bounds: Aabb,
 }
 
+/// How a solid is lined with fixed particles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FixedParticles {
+    /// Distance between neighbouring fixed particles (m).
+    pub spacing_m: Real,
+    /// Radius of a fixed particle (m), larger than a liquid particle's (paper §3.3).
+    pub radius_m: Real,
+}
+
 /// The penalty response of one solid: fixed particles lining it (in its own frame), or
 /// the plane itself.
 #[derive(Clone, Debug)]
@@ -39,6 +48,8 @@ enum Lining {
         normal: Vec<Vec3>,
         grid: Box<UniformGrid>,
         count: usize,
+        /// Fixed radius + liquid radius (m).
+        contact_radius: Real,
     },
 }
 
@@ -47,30 +58,30 @@ enum Lining {
 #[derive(Clone, Debug)]
 pub struct PenaltyBoundary {
     linings: Vec<Lining>,
-    contact_radius: Real,
     particle_radius: Real,
     stiffness: Real,
     damping: Real,
 }
 
 impl PenaltyBoundary {
-    /// Lines `solids` with fixed particles `fixed_spacing` apart of radius `fixed_radius`
-    /// (m), for liquid particles of radius `particle_radius` (m).
+    /// Lines each of `solids` with fixed particles as `linings` says (one per solid),
+    /// for liquid particles of radius `particle_radius` (m).
     pub fn new(
         solids: &[Solid],
-        fixed_spacing: Real,
-        fixed_radius: Real,
+        linings: &[FixedParticles],
         particle_radius: Real,
         stiffness: Real,
         damping: Real,
     ) -> Self {
-        let contact_radius = fixed_radius + particle_radius;
+        assert_eq!(solids.len(), linings.len(), "one lining per solid");
         let linings = solids
             .iter()
-            .map(|solid| match solid.shape {
+            .zip(linings)
+            .map(|(solid, fixed)| match solid.shape {
                 Shape::Plane => Lining::Plane,
                 _ => {
-                    let lining = solid.shape.lining(fixed_spacing, fixed_radius);
+                    let contact_radius = fixed.radius_m + particle_radius;
+                    let lining = solid.shape.lining(fixed.spacing_m, fixed.radius_m);
                     let positions: Vec<Vec3> = lining.iter().map(|f| f.position).collect();
                     let mut grid = UniformGrid::new(contact_radius);
                     grid.rebuild(&positions);
@@ -78,13 +89,13 @@ impl PenaltyBoundary {
                         normal: lining.iter().map(|f| f.normal).collect(),
                         grid: Box::new(grid),
                         count: positions.len(),
+                        contact_radius,
                     }
                 }
             })
             .collect();
         Self {
             linings,
-            contact_radius,
             particle_radius,
             stiffness,
             damping,
@@ -125,8 +136,13 @@ impl PenaltyBoundary {
             };
             let a_local = match lining {
                 Lining::Plane => self.response(self.particle_radius - local.z, Vec3::Z, v_rel),
-                Lining::Fixed { normal, grid, .. } => {
-                    self.lined_response(&solid.shape, normal, grid, local, v_rel)
+                &Lining::Fixed {
+                    ref normal,
+                    ref grid,
+                    contact_radius,
+                    ..
+                } => {
+                    self.lined_response(&solid.shape, (normal, grid, contact_radius), local, v_rel)
                 }
             };
             if a_local != Vec3::ZERO {
@@ -139,15 +155,14 @@ impl PenaltyBoundary {
     fn lined_response(
         &self,
         shape: &Shape,
-        fixed_normal: &[Vec3],
-        grid: &UniformGrid,
+        (fixed_normal, grid, contact_radius): (&[Vec3], &UniformGrid, Real),
         x: Vec3,
         v: Vec3,
     ) -> Vec3 {
-        let r2 = self.contact_radius * self.contact_radius;
+        let r2 = contact_radius * contact_radius;
         // Every fixed particle is in or on the wall, so none is in reach of a particle
         // farther than the contact radius from it: most particles skip the search.
-        if shape.material_sdf(x) >= self.contact_radius {
+        if shape.material_sdf(x) >= contact_radius {
             return Vec3::ZERO;
         }
         let mut nearest = (r2, usize::MAX, Vec3::ZERO);
@@ -178,7 +193,7 @@ impl PenaltyBoundary {
                 let w = 1.0 - q2 * inv_r2;
                 let w = w * w;
                 w_sum += w;
-                depth += w * (self.contact_radius - n.dot(x - x_b));
+                depth += w * (contact_radius - n.dot(x - x_b));
                 normal += w * n;
             }
         });

@@ -64,6 +64,20 @@ fn raw_of(scene: &Scene) -> Result<(RawScene, Preloaded)> {
         }
         solid.push(raw_solid(spec, &mut preloaded)?);
     }
+    // Without a `[vessel]` table the scene's lining is the scaled default; one set in
+    // code goes to each lined solid that has none of its own.
+    let scaled = super::FixedParticles::scaled_to(scene.liquid.params.particle_radius_m());
+    if vessel.is_none() && scene.fixed_particles != scaled {
+        for r in solid
+            .iter_mut()
+            .filter(|r| r.shape.as_deref() != Some("plane"))
+        {
+            r.fixed_particle_spacing_m
+                .get_or_insert(scene.fixed_particles.spacing_m);
+            r.fixed_particle_radius_m
+                .get_or_insert(scene.fixed_particles.radius_m);
+        }
+    }
     let source = scene
         .sources
         .iter()
@@ -162,6 +176,8 @@ fn raw_solid(
         axis_angle_deg: (!keyframed && angle != 0.0)
             .then(|| [axis.x, axis.y, axis.z, angle.to_degrees()]),
         motion: Some(raw_motion(&spec.motion)?),
+        fixed_particle_spacing_m: spec.lining.map(|l| l.spacing_m),
+        fixed_particle_radius_m: spec.lining.map(|l| l.radius_m),
         ..Default::default()
     };
     match &spec.shape {

@@ -2,7 +2,8 @@
 //! field checked against that preset.
 
 use super::validate::Checker;
-use crate::preset::{DfsphParams, LiquidModel, Preset};
+use crate::math::Real;
+use crate::preset::{DfsphParams, LiquidModel, PaperParams, Preset};
 use crate::{Error, Result};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -15,7 +16,7 @@ pub(super) fn resolve_params(
     overrides: Option<&toml::Table>,
 ) -> Result<LiquidModel> {
     let model = match preset.defaults() {
-        LiquidModel::Paper(p) => LiquidModel::Paper(overlay(c, preset, &p, overrides)?),
+        LiquidModel::Paper(p) => LiquidModel::Paper(paper_params(c, preset, p, overrides)?),
         LiquidModel::Dfsph(p) => {
             let p = overlay(c, preset, &p, overrides)?;
             check_dfsph(c, &p)?;
@@ -23,6 +24,44 @@ pub(super) fn resolve_params(
         }
     };
     Ok(model)
+}
+
+/// The `paper` parameters: `defaults` with `overrides`. `particle_spacing_m`, a field
+/// of the DFSPH presets, is taken here too: the paper's model at that rest spacing
+/// ([`PaperParams::at_spacing`], mass, support radius and walls scaled), then the other
+/// fields given, as given.
+fn paper_params(
+    c: &Checker,
+    preset: Preset,
+    defaults: PaperParams,
+    overrides: Option<&toml::Table>,
+) -> Result<PaperParams> {
+    const SPACING: &str = "particle_spacing_m";
+    let Some(spacing) = overrides.and_then(|o| o.get(SPACING)) else {
+        return overlay(c, preset, &defaults, overrides);
+    };
+    let field = format!("liquid.params.{SPACING}");
+    let s = match spacing {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(x) => *x as f64,
+        other => {
+            return Err(c.err(
+                &field,
+                format!("expected a number (m), found {}", other.type_str()),
+            ));
+        }
+    };
+    let s = c.range(&field, s as Real, 1.0e-4, 1.0, "m")?;
+    let mut rest = overrides.cloned().unwrap_or_default();
+    rest.remove(SPACING);
+    if rest.contains_key("particle_mass_kg") {
+        return Err(c.err(
+            &field,
+            "give the particle mass or the spacing, not both: the spacing sets the mass ρ0 s³",
+        ));
+    }
+    let given = overlay(c, preset, &defaults, Some(&rest))?;
+    overlay(c, preset, &given.at_spacing(s), Some(&rest))
 }
 
 /// `defaults` with the fields of `overrides` replaced.

@@ -76,9 +76,11 @@ pub struct RawVessel {
     /// Centre of the outside bottom; default the origin.
     #[serde(default, deserialize_with = "super::de::exact3_opt")]
     pub position_m: Option<[f32; 3]>,
-    /// Fixed-particle spacing; default 0.012 m.
+    /// Fixed-particle spacing (`paper`); default 0.012 m for the paper's particles,
+    /// scaled with the particle size.
     pub fixed_particle_spacing_m: Option<f32>,
-    /// Fixed-particle radius; default 0.015 m.
+    /// Fixed-particle radius (`paper`); default 0.015 m for the paper's particles,
+    /// scaled with the particle size.
     pub fixed_particle_radius_m: Option<f32>,
 }
 

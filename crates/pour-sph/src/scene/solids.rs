@@ -1,9 +1,10 @@
 //! The solids of a scene: `[[solid]]` tables (and the `[vessel]` table, a solid named
 //! `vessel`), checked, and the floor and side walls of the domain as plane solids.
 
+use super::FixedParticles;
 use super::de::exact3_opt;
 use super::raw::RawVessel;
-use super::validate::{Checker, resolve_vessel};
+use super::validate::{Checker, resolve_lining, resolve_vessel};
 use crate::Result;
 use crate::boundary::Domain;
 use crate::math::{Aabb, Real, Vec3};
@@ -41,6 +42,10 @@ pub struct SolidSpec {
     pub motion: Motion,
     /// Whether read-outs count what it holds.
     pub container: bool,
+    /// Its own fixed-particle lining (`paper`), if it sets one; otherwise the scene's
+    /// ([`crate::scene::Scene::fixed_particles`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lining: Option<FixedParticles>,
 }
 
 /// A shape with its dimensions.
@@ -155,6 +160,10 @@ pub struct RawSolid {
     pub axis_angle_deg: Option<[f32; 4]>,
     /// Whether read-outs count what it holds; default true except for planes.
     pub container: Option<bool>,
+    /// Fixed-particle spacing of its lining (`paper`); default the scene's.
+    pub fixed_particle_spacing_m: Option<f32>,
+    /// Fixed-particle radius of its lining (`paper`); default the scene's.
+    pub fixed_particle_radius_m: Option<f32>,
     /// How it moves; default static.
     pub motion: Option<RawMotion>,
 }
@@ -387,7 +396,7 @@ pub(super) fn resolve_solids(
     c: &Checker,
     raw_solids: &[RawSolid],
     vessel: Option<&(Vessel, Pose)>,
-    params: &LiquidModel,
+    (params, scene_lining): (&LiquidModel, FixedParticles),
     dir: Option<&Path>,
     preloaded: &[(String, Arc<MeshSolid>)],
 ) -> Result<Vec<SolidSpec>> {
@@ -399,6 +408,7 @@ pub(super) fn resolve_solids(
             placement: *placement,
             motion: Motion::Static,
             container: true,
+            lining: None,
         });
     }
     for (k, raw) in raw_solids.iter().enumerate() {
@@ -441,14 +451,30 @@ pub(super) fn resolve_solids(
                 None => Ok(()),
             }
         };
+        let lining_given = (raw.fixed_particle_spacing_m, raw.fixed_particle_radius_m);
+        let mut lining = None;
         let shape = match kind {
             "plane" => {
                 stray(&mesh_fields)?;
                 stray(&vessel_fields)?;
+                // A plane responds as a plane, unlined.
+                stray(&[
+                    ("fixed_particle_spacing_m", lining_given.0.is_some()),
+                    ("fixed_particle_radius_m", lining_given.1.is_some()),
+                ])?;
                 ShapeSpec::Plane
             }
             "mesh" => {
                 stray(&vessel_fields)?;
+                if lining_given != (None, None) {
+                    lining = Some(resolve_lining(
+                        c,
+                        &field,
+                        lining_given,
+                        scene_lining,
+                        params,
+                    )?);
+                }
                 let file = c.required(
                     &format!("{field}.file"),
                     raw.file.clone(),
@@ -510,9 +536,12 @@ pub(super) fn resolve_solids(
                     bottom_width_m: raw.bottom_width_m,
                     top_width_m: raw.top_width_m,
                     wall_thickness_m: raw.wall_thickness_m,
+                    fixed_particle_spacing_m: lining_given.0,
+                    fixed_particle_radius_m: lining_given.1,
                     ..Default::default()
                 };
-                let (v, _) = resolve_vessel(c, &field, &rv, params)?;
+                let (v, own) = resolve_vessel(c, &field, &rv, params, scene_lining)?;
+                lining = (lining_given != (None, None)).then_some(own);
                 ShapeSpec::Vessel(v)
             }
         };
@@ -537,6 +566,7 @@ pub(super) fn resolve_solids(
             shape,
             placement,
             motion,
+            lining,
         });
     }
     Ok(out)
@@ -564,6 +594,7 @@ pub fn domain_solids(domain: &Domain) -> Vec<SolidSpec> {
         },
         motion: Motion::Static,
         container: false,
+        lining: None,
     };
     vec![
         plane(DOMAIN_NAMES[0], Vec3::new(0.0, 0.0, lo.z), Vec3::Z),

@@ -179,3 +179,97 @@ fn scene_round_trips_through_json() {
     let back: Scene = serde_json::from_str(&json).unwrap();
     assert_eq!(s, back);
 }
+
+#[test]
+fn a_solid_sets_its_own_lining_and_the_default_follows_the_particles() {
+    let cups = |lining: &str| {
+        format!(
+            "[liquid]\npreset = \"paper\"\n[liquid.params]\nparticle_spacing_m = 0.006\n\
+             [[solid]]\nname = \"a\"\nshape = \"mesh\"\nfile = \"meshes/cup.obj\"\n{lining}\n\
+             [[source]]\nkind = \"fill\"\nsolid = \"a\"\nvolume_ml = 50\n"
+        )
+    };
+    // No lining given: the paper's, scaled from its 27.1 mm particles to these 6 mm.
+    let s = load(&cups("")).unwrap();
+    let k = 0.006 / 0.0271;
+    let l = s.linings()[0];
+    assert!((l.radius_m - 0.015 * k).abs() < 2e-5, "{l:?}");
+    assert!((l.spacing_m - 0.012 * k).abs() < 2e-5, "{l:?}");
+    // Its own, kept through a round trip as a file.
+    let s = load(&cups(
+        "fixed_particle_radius_m = 0.004\nfixed_particle_spacing_m = 0.003",
+    ))
+    .unwrap();
+    assert_eq!(s.linings()[0].radius_m, 0.004);
+    assert_eq!(s.linings()[0].spacing_m, 0.003);
+    s.validate().unwrap();
+    let json = serde_json::to_string(&s).unwrap();
+    assert_eq!(serde_json::from_str::<Scene>(&json).unwrap(), s);
+    // Checked with its own name.
+    expect_error(
+        &cups("fixed_particle_spacing_m = 0.1"),
+        "solid[0].fixed_particle_spacing_m",
+    );
+    // A plane responds as a plane: no lining.
+    let plane = cups("").replace(
+        "[[source]]",
+        "[[solid]]\nname = \"p\"\nshape = \"plane\"\nposition_m = [0.0, 0.0, -0.5]\nfixed_particle_radius_m = 0.01\n[[source]]",
+    );
+    expect_error(&plane, "solid[1].fixed_particle_radius_m");
+    // The paper's own particles keep the paper's lining exactly.
+    let glass = Scene::built_in("glass", &Overrides::default()).unwrap();
+    assert_eq!(glass.fixed_particles.radius_m, 0.015);
+    assert_eq!(glass.fixed_particles.spacing_m, 0.012);
+}
+
+#[test]
+fn the_paper_preset_takes_a_particle_spacing() {
+    use crate::preset::{LiquidModel, PaperParams};
+    let with = |params: &str| {
+        load(&MINIMAL.replace(
+            "[vessel]",
+            &format!("[liquid]\npreset = \"paper\"\n[liquid.params]\n{params}\n[vessel]"),
+        ))
+    };
+    let LiquidModel::Paper(p) = with("particle_spacing_m = 0.01").unwrap().liquid.params else {
+        panic!("not the paper model");
+    };
+    let expected = PaperParams::default().at_spacing(0.01);
+    let close = |a: f32, b: f32| (a - b).abs() <= 1e-6 * b.abs();
+    for (a, b) in [
+        (p.particle_mass_kg, expected.particle_mass_kg),
+        (p.support_radius_m, expected.support_radius_m),
+        (p.boundary_stiffness, expected.boundary_stiffness),
+        (p.boundary_damping, expected.boundary_damping),
+        (p.max_time_step_s, expected.max_time_step_s),
+        (p.surface_threshold_per_m, expected.surface_threshold_per_m),
+    ] {
+        assert!(close(a, b), "{p:?}");
+    }
+    assert!((p.rest_spacing_m() - 0.01).abs() < 1e-7);
+    // A field given besides is kept as given, not scaled.
+    let LiquidModel::Paper(p) = with("particle_spacing_m = 0.01\nboundary_stiffness = 50000.0")
+        .unwrap()
+        .liquid
+        .params
+    else {
+        panic!("not the paper model");
+    };
+    assert_eq!(p.boundary_stiffness, 50000.0);
+    assert!(
+        close(p.boundary_damping, expected.boundary_damping),
+        "{p:?}"
+    );
+    // Mass and spacing say the same thing twice.
+    let e = with("particle_spacing_m = 0.01\nparticle_mass_kg = 0.001")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("liquid.params.particle_spacing_m"), "{e}");
+    expect_error(
+        &MINIMAL.replace(
+            "[vessel]",
+            "[liquid]\npreset = \"paper\"\n[liquid.params]\nparticle_spacing_m = \"big\"\n[vessel]",
+        ),
+        "liquid.params.particle_spacing_m",
+    );
+}

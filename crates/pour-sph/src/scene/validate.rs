@@ -183,14 +183,14 @@ pub(super) fn resolve_with(
     }
     let neighbors = overrides.neighbors.or(raw.neighbors).unwrap_or_default();
 
+    // The lining of every solid that does not set its own: the `[vessel]` table's, or
+    // the paper's scaled to the liquid's particles.
+    let scaled_lining = FixedParticles::scaled_to(params.particle_radius_m());
     let vessel = match &raw.vessel {
-        Some(rv) => Some(resolve_vessel(&c, "vessel", rv, &params)?),
+        Some(rv) => Some(resolve_vessel(&c, "vessel", rv, &params, scaled_lining)?),
         None => None,
     };
-    let fixed_particles = vessel.map(|(_, f)| f).unwrap_or(FixedParticles {
-        spacing_m: 0.012,
-        radius_m: 0.015,
-    });
+    let fixed_particles = vessel.map_or(scaled_lining, |(_, f)| f);
     // The vessel in its own frame (standing on the origin), placed where it stands.
     let placed = vessel.map(|(v, _)| {
         (
@@ -201,8 +201,14 @@ pub(super) fn resolve_with(
             crate::solid::Pose::at(v.position_m),
         )
     });
-    let mut solids =
-        super::solids::resolve_solids(&c, &raw.solid, placed.as_ref(), &params, dir, preloaded)?;
+    let mut solids = super::solids::resolve_solids(
+        &c,
+        &raw.solid,
+        placed.as_ref(),
+        (&params, fixed_particles),
+        dir,
+        preloaded,
+    )?;
     if !solids.iter().any(|s| s.container) {
         return Err(c.err(
             "vessel",
@@ -568,6 +574,7 @@ pub(super) fn resolve_vessel(
     prefix: &str,
     v: &RawVessel,
     p: &LiquidModel,
+    default_lining: FixedParticles,
 ) -> Result<(Vessel, FixedParticles)> {
     let shape_name = c.required(
         &format!("{prefix}.shape"),
@@ -659,26 +666,14 @@ pub(super) fn resolve_vessel(
             ));
         }
     };
-    let radius = c.positive(
-        &format!("{prefix}.fixed_particle_radius_m"),
-        v.fixed_particle_radius_m.unwrap_or(0.015),
-        1.0,
-        "m",
+    let lining = resolve_lining(
+        c,
+        prefix,
+        (v.fixed_particle_spacing_m, v.fixed_particle_radius_m),
+        default_lining,
+        p,
     )?;
-    let spacing = v.fixed_particle_spacing_m.unwrap_or(0.012);
-    c.range(&format!("{prefix}.fixed_particle_spacing_m"), spacing, (0.25 * radius) as f64, (2.0 * radius) as f64, &format!(
-        "m (from a quarter of the fixed-particle radius {radius} m, so the lining stays a sensible size, to twice it, so that it has no holes)"))?;
-    c.range(
-        &format!("{prefix}.fixed_particle_radius_m"),
-        radius,
-        (0.25 * p.particle_radius_m()) as f64,
-        1.0,
-        "m (at least a quarter of a liquid particle's radius)",
-    )?;
-    let liquid_r = p.particle_radius_m();
-    if radius + liquid_r <= spacing * 0.75 {
-        return Err(c.err(&format!("{prefix}.fixed_particle_spacing_m"), "the lining would let particles through: spacing must be below 4/3 of fixed radius + particle radius"));
-    }
+    let radius = lining.radius_m;
     let t = v.wall_thickness_m.unwrap_or(0.03);
     if let LiquidModel::Paper(_) = p {
         c.range(&format!("{prefix}.wall_thickness_m"), t, (2.0 * radius) as f64, 10.0, &format!(
@@ -701,11 +696,44 @@ pub(super) fn resolve_vessel(
             position_m,
             wall_thickness_m: t,
         },
-        FixedParticles {
-            spacing_m: spacing,
-            radius_m: radius,
-        },
+        lining,
     ))
+}
+
+/// The fixed-particle lining of `prefix` (a vessel or a solid) from its fields
+/// `fixed_particle_spacing_m` and `fixed_particle_radius_m` (`given`), each defaulting
+/// to `default`'s, checked against the liquid `p`.
+pub(super) fn resolve_lining(
+    c: &Checker,
+    prefix: &str,
+    given: (Option<f32>, Option<f32>),
+    default: FixedParticles,
+    p: &LiquidModel,
+) -> Result<FixedParticles> {
+    let radius = c.positive(
+        &format!("{prefix}.fixed_particle_radius_m"),
+        given.1.unwrap_or(default.radius_m),
+        1.0,
+        "m",
+    )?;
+    let spacing = given.0.unwrap_or(default.spacing_m);
+    c.range(&format!("{prefix}.fixed_particle_spacing_m"), spacing, (0.25 * radius) as f64, (2.0 * radius) as f64, &format!(
+        "m (from a quarter of the fixed-particle radius {radius} m, so the lining stays a sensible size, to twice it, so that it has no holes)"))?;
+    c.range(
+        &format!("{prefix}.fixed_particle_radius_m"),
+        radius,
+        (0.25 * p.particle_radius_m()) as f64,
+        1.0,
+        "m (at least a quarter of a liquid particle's radius)",
+    )?;
+    let liquid_r = p.particle_radius_m();
+    if radius + liquid_r <= spacing * 0.75 {
+        return Err(c.err(&format!("{prefix}.fixed_particle_spacing_m"), "the lining would let particles through: spacing must be below 4/3 of fixed radius + particle radius"));
+    }
+    Ok(FixedParticles {
+        spacing_m: spacing,
+        radius_m: radius,
+    })
 }
 
 fn resolve_source(

@@ -19,13 +19,13 @@ pub use morris1997_viscosity::Morris1997Viscosity;
 pub use muller2003::{Muller2003, PaperSolver};
 pub use tait_becker2007::{TaitEos, TaitSolver};
 
+use crate::boundary::FixedParticles;
 use crate::boundary::PenaltyBoundary;
 use crate::boundary::koschier2017::DensityMaps;
 use crate::math::Real;
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
 use crate::preset::{LiquidModel, PressureSolver};
-use crate::scene::FixedParticles;
 use crate::solid::{Solid, SolidState};
 use serde::{Deserialize, Serialize};
 
@@ -146,18 +146,18 @@ pub trait Solver: std::fmt::Debug + Send + Sync {
     }
 }
 
-/// The solver of liquid `model` for `solids` at `states` (`fixed` lines them for a
-/// penalty boundary).
+/// The solver of liquid `model` for `solids` at `states` (`linings`, one per solid,
+/// line them for a penalty boundary).
 pub fn for_model(
     model: &LiquidModel,
-    fixed: &FixedParticles,
+    linings: &[FixedParticles],
     solids: &[Solid],
     states: &[SolidState],
 ) -> Box<dyn Solver> {
     match *model {
         LiquidModel::Paper(params) => Box::new(PaperSolver::new(
             params,
-            fixed,
+            linings,
             model.particle_radius_m(),
             solids,
         )),

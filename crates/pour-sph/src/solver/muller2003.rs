@@ -10,13 +10,13 @@
 //!
 //! Both passes are gather loops: each particle writes only its own slots.
 
+use crate::boundary::FixedParticles;
 use crate::boundary::{Guard, PenaltyBoundary};
 use crate::kernel::Muller2003Kernels;
 use crate::math::{Real, Vec3};
 use crate::neighbors::NeighborSearch;
 use crate::particles::Particles;
 use crate::preset::{PaperParams, PressureForm};
-use crate::scene::FixedParticles;
 use crate::solid::{Solid, SolidState};
 use crate::solver::{Solver, StabilityLimit, StepContext, StepOutcome, land_on};
 use rayon::prelude::*;
@@ -207,11 +207,12 @@ pub struct PaperSolver {
 }
 
 impl PaperSolver {
-    /// The solver of `params` for `solids`, lined with fixed particles as `fixed` says
+    /// The solver of `params` for `solids`, each lined with fixed particles as its
+    /// entry of `linings` says
     /// (`particle_radius_m`: a liquid particle's radius, for the contact distance).
     pub fn new(
         params: PaperParams,
-        fixed: &FixedParticles,
+        linings: &[FixedParticles],
         particle_radius_m: Real,
         solids: &[Solid],
     ) -> Self {
@@ -219,8 +220,7 @@ impl PaperSolver {
             forces: Muller2003::new(params),
             walls: PenaltyBoundary::new(
                 solids,
-                fixed.spacing_m,
-                fixed.radius_m,
+                linings,
                 particle_radius_m,
                 params.boundary_stiffness,
                 params.boundary_damping,
