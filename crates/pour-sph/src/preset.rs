@@ -258,6 +258,33 @@ impl DfsphParams {
     pub fn support_radius_m(&self) -> Real {
         2.0 * self.particle_spacing_m
     }
+
+    /// The largest step surface tension allows (s): the capillary condition of
+    /// Brackbill, Kothe & Zemach 1992 ("A continuum method for modeling surface
+    /// tension", J. Comput. Phys. 100), Δt < √(ρ0 Δx³ / (2π σ)), with Δx the particle
+    /// spacing and a factor ½: a capillary wave of the particles' own length must be
+    /// resolved in time. Infinite without surface tension. Measured in a cup of
+    /// `water` at rest: at 3 mm (limit 3.85 ms) 5 ms steps pumped the liquid up (bulk
+    /// density 1.36 ρ0 and 7 cm/s after 1 s) while 4 ms steps settled (1.005 ρ0,
+    /// 1 cm/s); at 4 mm the limit is 5.9 ms, above the presets' 5 ms.
+    pub fn capillary_time_step_s(&self) -> f64 {
+        let sigma = self.surface_tension_n_m as f64;
+        if sigma <= 0.0 {
+            return f64::INFINITY;
+        }
+        let s = self.particle_spacing_m as f64;
+        0.5 * (self.rest_density_kg_m3 as f64 * s * s * s / (2.0 * std::f64::consts::PI * sigma))
+            .sqrt()
+    }
+
+    /// The adaptive step (s) for a step `courant_s` (s) that the liquid's speed allows:
+    /// within the capillary limit, then within [`Self::min_time_step_s`] and
+    /// [`Self::max_time_step_s`].
+    pub fn adaptive_step_s(&self, courant_s: Real) -> Real {
+        courant_s
+            .min(self.capillary_time_step_s() as Real)
+            .clamp(self.min_time_step_s, self.max_time_step_s)
+    }
 }
 
 impl Default for DfsphParams {

@@ -1,6 +1,8 @@
 //! Each built-in scene run to rest: particles and mass kept, nothing inside a wall or
 //! below the floor, everything that did not spill in the vessel, motion settled.
 
+mod common;
+
 use pour_sph::scene::{Overrides, Scene};
 use pour_sph::simulation::Simulation;
 use pour_sph::surface::{SurfaceParams, reconstruct_surface};
@@ -201,4 +203,32 @@ fn frames_are_written_by_particle_id_after_reordering() {
         assert_eq!(frame.position[id as usize], p.position[slot]);
         assert_eq!(frame.velocity[id as usize], p.velocity[slot]);
     }
+}
+
+#[test]
+fn small_particles_with_surface_tension_stay_at_rest() {
+    // `water` at 3 mm in the drinking cup: with the presets' 5 ms step the surface
+    // tension pumped the liquid up (bulk density 1.36 ρ0 and 7 cm/s after 1 s); the
+    // capillary limit (3.85 ms here) keeps it at rest.
+    let scene = common::filled_cup("water", 0.003, 150.0, 1.0);
+    let pour_sph::preset::LiquidModel::Dfsph(params) = scene.liquid.params else {
+        panic!("water is DFSPH");
+    };
+    let limit = params.capillary_time_step_s();
+    assert!(
+        (limit - 0.5 * (1000.0 * 0.003f64.powi(3) / (2.0 * std::f64::consts::PI * 0.0728)).sqrt())
+            .abs()
+            < 1e-5
+    );
+    let mut sim = Simulation::new(scene).unwrap();
+    sim.advance_to(1.0).unwrap();
+    assert!(sim.stats().max_time_step_s <= limit + 1e-9);
+    let p = sim.particles();
+    let top = p.position.iter().map(|x| x.z).fold(f32::MIN, f32::max);
+    // Below the surface layers, where every particle has its neighbours.
+    let bulk = (0..p.len()).filter(|&i| p.position[i].z < top - 0.009);
+    let max_rho = bulk.map(|i| p.density[i]).fold(0.0, f32::max);
+    let mean_speed = p.velocity.iter().map(|v| v.length() as f64).sum::<f64>() / p.len() as f64;
+    assert!(max_rho < 1020.0, "bulk density up to {max_rho} kg/m³");
+    assert!(mean_speed < 0.03, "mean speed {mean_speed} m/s at rest");
 }

@@ -2,6 +2,8 @@
 //! material (recomputed from the motions, not from the simulation's own state), mass is
 //! conserved, the read-outs add up, and results do not depend on the thread count.
 
+mod common;
+
 use pour_sph::math::Vec3;
 use pour_sph::scene::{Overrides, Scene};
 use pour_sph::simulation::Simulation;
@@ -228,27 +230,7 @@ fn the_paper_preset_holds_liquid_in_a_cup_at_its_real_size() {
     // a third of the way across the cavity, and with the paper's wall penalty the floor
     // layer under 15 layers sank through it: 36 % of the liquid was held.
     // `particle_spacing_m` scales the paper's model (`PaperParams::at_spacing`).
-    let text = r#"
-name = "paper-cup"
-duration_s = 0.5
-fps = 10
-[liquid]
-preset = "paper"
-[liquid.params]
-particle_spacing_m = 0.004
-[[solid]]
-name = "cup"
-shape = "mesh"
-file = "meshes/cup.obj"
-[[source]]
-kind = "fill"
-solid = "cup"
-volume_ml = 150
-[domain]
-half_width_m = 0.15
-height_m = 0.2
-"#;
-    let scene = Scene::from_toml_in(text, "<test>", None, &Overrides::default()).unwrap();
+    let scene = common::filled_cup("paper", 0.004, 150.0, 0.5);
     let lining = scene.linings()[0];
     assert!(
         (lining.radius_m - 0.015 * 0.004 / 0.0271).abs() < 1e-4,

@@ -230,19 +230,19 @@ pub(super) fn resolve_with(
             params.boundary_stiffness, params.boundary_damping))?)
         }
         (Some(dt), LiquidModel::Dfsph(params)) => Some(match params.pressure_solver {
-            PressureSolver::Dfsph => c.positive(
-                "time_step_s",
-                dt,
-                params.max_time_step_s as f64,
-                "s (at most liquid.params.max_time_step_s)",
-            )?,
+            PressureSolver::Dfsph => {
+                let max_dt = (params.max_time_step_s as f64).min(params.capillary_time_step_s());
+                c.positive("time_step_s", dt, max_dt, &format!(
+                    "s (at most liquid.params.max_time_step_s and the capillary limit ½√(ρ0 s³/(2πσ)) = {max_dt:.6} s of the surface tension)"))?
+            }
             PressureSolver::Tait => {
                 // The Courant limit of the explicit Tait step: sound crosses at most one
                 // particle spacing per step.
                 let max_dt = (params.particle_spacing_m / params.sound_speed_m_s)
-                    .min(params.max_time_step_s);
+                    .min(params.max_time_step_s)
+                    .min(params.capillary_time_step_s() as Real);
                 c.positive("time_step_s", dt, max_dt as f64, &format!(
-                    "s: the Tait equation is explicit, so a step must be below spacing / sound speed = {max_dt:.6} s"))?
+                    "s: the Tait equation is explicit, so a step must be below spacing / sound speed and the capillary limit of the surface tension: {max_dt:.6} s"))?
             }
         }),
         (None, _) => None,

@@ -423,8 +423,7 @@ impl Dfsph {
     pub fn cfl_time_step(&self, particles: &Particles) -> Real {
         let p = &self.params;
         let max_speed = particles.max_speed();
-        (p.courant_number * p.particle_spacing_m / max_speed.max(1.0e-9))
-            .clamp(p.min_time_step_s, p.max_time_step_s)
+        p.adaptive_step_s(p.courant_number * p.particle_spacing_m / max_speed.max(1.0e-9))
     }
 
     /// The mean of the sources computed by `source` (each particle's own value), with
@@ -789,17 +788,26 @@ impl Dfsph {
         (error, corrections)
     }
 
-    /// The explicit terms' stability limits (the viscosity's).
+    /// The explicit terms' stability limits (the viscosity's and the surface tension's).
     pub fn stability_limits(&self) -> Vec<StabilityLimit> {
         let p = &self.params;
         let h = p.support_radius_m() as f64;
-        vec![StabilityLimit {
-            parameter: "kinematic_viscosity_m2_s",
-            value: p.kinematic_viscosity_m2_s,
-            max_dt_s: h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64),
-            why: "for the explicit viscosity",
-            lower: "the viscosity",
-        }]
+        vec![
+            StabilityLimit {
+                parameter: "kinematic_viscosity_m2_s",
+                value: p.kinematic_viscosity_m2_s,
+                max_dt_s: h * h / (8.0 * p.kinematic_viscosity_m2_s.max(1e-12) as f64),
+                why: "for the explicit viscosity",
+                lower: "the viscosity",
+            },
+            StabilityLimit {
+                parameter: "surface_tension_n_m",
+                value: p.surface_tension_n_m,
+                max_dt_s: p.capillary_time_step_s(),
+                why: "for capillary waves (Brackbill 1992)",
+                lower: "the surface tension",
+            },
+        ]
     }
 }
 

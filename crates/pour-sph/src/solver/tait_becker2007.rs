@@ -108,12 +108,11 @@ impl Solver for TaitSolver {
         let passes = self.base.passes_mut();
         let p = passes.params;
         let stable = ctx.fixed_dt_s.unwrap_or_else(|| {
-            eos.courant_time_step_s(
+            p.adaptive_step_s(eos.courant_time_step_s(
                 p.courant_number,
                 p.particle_spacing_m,
                 ctx.particles.max_speed(),
-            )
-            .clamp(p.min_time_step_s, p.max_time_step_s) as f64
+            )) as f64
         });
         let (dt_s, last) = land_on(stable, ctx.remaining_s);
         let guard = Guard::at(ctx.solids, ctx.next_states, ctx.time_s + dt_s);
