@@ -8,8 +8,9 @@ use pour_render::{
     ContactSheet, GifWriter, LiquidLook, Mp4Outcome, ParticleStyle, RenderSettings, SolidSurface,
     View, contact_sheet_frames, encode_mp4, render_particles_solids, render_surface_solids,
 };
+use pour_sph::io::GrowingFile;
 use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
-use pour_sph::io::vtu::{TimeStep, write_pvd, write_series};
+use pour_sph::io::vtu::{TimeStep, create_pvd, create_series, pvd_entry, series_entry};
 use pour_sph::io::{ParticleFormat, ParticleFrame};
 use pour_sph::math::Vec3;
 use pour_sph::scene::{CameraConfig, Scene};
@@ -114,10 +115,13 @@ pub struct FrameSink {
     gif: Option<GifWriter>,
     sheet: ContactSheet,
     sheet_frames: Vec<usize>,
-    /// The VTU frames written so far, for the `.pvd` collections.
-    particle_steps: Vec<TimeStep>,
-    surface_steps: Vec<TimeStep>,
-    solid_steps: Vec<TimeStep>,
+    /// The `.pvd` collections and the `.series` of the VTU frames, growing frame by frame.
+    particle_pvd: Index<TimeStep>,
+    particle_series: Index<TimeStep>,
+    surface_pvd: Index<TimeStep>,
+    solid_pvd: Index<TimeStep>,
+    /// `readouts.csv`, row by row.
+    readout_csv: Index<String>,
     /// The scene's solids, and the meshes of those that have one (own frame).
     solids: Vec<Solid>,
     solid_meshes: Vec<Option<TriangleMesh>>,
@@ -248,9 +252,11 @@ impl FrameSink {
             sheet: ContactSheet::new(SHEET_PANEL_W, panel_h),
             sheet_frames: contact_sheet_frames(frames, 6),
             scene: scene.clone(),
-            particle_steps: Vec::new(),
-            surface_steps: Vec::new(),
-            solid_steps: Vec::new(),
+            particle_pvd: Index::default(),
+            particle_series: Index::default(),
+            surface_pvd: Index::default(),
+            solid_pvd: Index::default(),
+            readout_csv: Index::default(),
             poses: vec![Vec::new(); solids.len()],
             solids,
             solid_meshes,
@@ -319,14 +325,16 @@ impl FrameSink {
             let name = format!("frame_{index:05}");
             let t = index as f64 / self.fps;
             if self.choice.particles.contains(&ParticleFormat::Vtu) {
-                self.particle_steps.push(TimeStep {
+                let step = TimeStep {
                     file: format!("particles/{name}.vtu"),
                     time_s: t,
                     part: 0,
-                });
+                };
+                self.particle_series.pending.push(step.clone());
+                self.particle_pvd.pending.push(step);
             }
             if self.choice.surface && self.choice.meshes.contains(&MeshFormat::Vtu) {
-                self.surface_steps.push(TimeStep {
+                self.surface_pvd.pending.push(TimeStep {
                     file: format!("surface/{name}.vtu"),
                     time_s: t,
                     part: 0,
@@ -396,16 +404,18 @@ impl FrameSink {
                 let file = format!("particles/{name}.{}", format.extension());
                 frame.write(&self.target(&file)?, t)?;
                 if format == ParticleFormat::Vtu {
-                    self.particle_steps.push(TimeStep {
+                    let step = TimeStep {
                         file,
                         time_s: t,
                         part: 0,
-                    });
+                    };
+                    let path = self.target("particles.pvd")?;
+                    self.particle_pvd
+                        .push(vec![step.clone()], &path, create_pvd, pvd_entry)?;
+                    let path = self.target("particles.vtu.series")?;
+                    self.particle_series
+                        .push(vec![step], &path, create_series, series_entry)?;
                 }
-            }
-            if self.choice.particles.contains(&ParticleFormat::Vtu) {
-                write_pvd(&self.target("particles.pvd")?, &self.particle_steps)?;
-                write_series(&self.target("particles.vtu.series")?, &self.particle_steps)?;
             }
             if !self.choice.meshes.is_empty() {
                 self.record_solids(index, t, states)?;
@@ -428,15 +438,15 @@ impl FrameSink {
                 let file = format!("surface/{name}.{}", format.extension());
                 write_mesh_at(&self.target(&file)?, mesh, Some(t))?;
                 if format == MeshFormat::Vtu {
-                    self.surface_steps.push(TimeStep {
+                    let step = TimeStep {
                         file,
                         time_s: t,
                         part: 0,
-                    });
+                    };
+                    let path = self.target("surface.pvd")?;
+                    self.surface_pvd
+                        .push(vec![step], &path, create_pvd, pvd_entry)?;
                 }
-            }
-            if self.choice.meshes.contains(&MeshFormat::Vtu) {
-                write_pvd(&self.target("surface.pvd")?, &self.surface_steps)?;
             }
         }
         self.times.files_s += clock.elapsed().as_secs_f64();
@@ -530,7 +540,9 @@ impl FrameSink {
             writeln!(w, "{text}")
         })?;
         if self.choice.meshes.contains(&MeshFormat::Vtu) {
-            write_pvd(&self.target("solids.pvd")?, &self.solid_steps)?;
+            let path = self.target("solids.pvd")?;
+            let frame = std::mem::take(&mut self.solid_pvd.pending);
+            self.solid_pvd.push(frame, &path, create_pvd, pvd_entry)?;
         }
         Ok(())
     }
@@ -566,21 +578,22 @@ impl FrameSink {
         let model = &self.scene.liquid.params;
         let volume_each = model.particle_mass_kg() as f64 / model.rest_density_kg_m3() as f64;
         let r = pour_sph::readout::readout(&self.solids, states, volume_each, positions, time_s);
-        let mut text = pour_sph::readout::Readout::csv_header(&r.containers);
-        text.push('\n');
-        for row in &self.replayed_rows {
-            text += row;
-            text.push('\n');
+        let header = pour_sph::readout::Readout::csv_header(&r.containers) + "\n";
+        if self.readout_csv.file.is_none() {
+            self.readout_csv.pending = self.replayed_rows.clone();
         }
+        let row = r.csv_row();
         self.readouts.push(r);
-        for r in &self.readouts {
-            text += &r.csv_row();
-            text.push('\n');
-        }
-        pour_sph::io::write_atomic(&self.target("readouts.csv")?, |w| {
-            use std::io::Write;
-            w.write_all(text.as_bytes())
-        })?;
+        let path = self.target("readouts.csv")?;
+        self.readout_csv.push(
+            vec![row],
+            &path,
+            |path: &std::path::Path, rows: &[String]| {
+                let rows: Vec<String> = rows.iter().map(|r| format!("{r}\n")).collect();
+                GrowingFile::create(path, &header, &rows, "", "")
+            },
+            |row: &String| format!("{row}\n"),
+        )?;
         Ok(())
     }
 
@@ -709,7 +722,7 @@ impl FrameSink {
                     }
                     file
                 };
-                self.solid_steps.push(TimeStep {
+                self.solid_pvd.pending.push(TimeStep {
                     file,
                     time_s,
                     part: k as u32,
@@ -849,5 +862,48 @@ pub fn camera_record(c: &pour_render::Camera) -> pour_sph::summary::CameraRecord
         fov_deg: 2.0 * c.tan_half_fov.atan().to_degrees(),
         width_px: c.width_px,
         height_px: c.height_px,
+    }
+}
+
+/// An index file of a run (`.pvd`, `.series`, `readouts.csv`) that grows by one frame's
+/// entries at a time ([`GrowingFile`]): created at the first frame this run writes,
+/// with the entries of the frames replayed from an earlier run (`pending`) before it.
+#[derive(Debug)]
+struct Index<T> {
+    pending: Vec<T>,
+    file: Option<GrowingFile>,
+}
+
+impl<T> Default for Index<T> {
+    fn default() -> Self {
+        Self {
+            pending: Vec::new(),
+            file: None,
+        }
+    }
+}
+
+impl<T> Index<T> {
+    /// Adds one frame's `entries`: creates the file at `path` by `create` with every
+    /// entry so far, or appends them as `entry` writes each.
+    fn push(
+        &mut self,
+        entries: Vec<T>,
+        path: &std::path::Path,
+        create: impl FnOnce(&std::path::Path, &[T]) -> pour_sph::Result<GrowingFile>,
+        entry: impl Fn(&T) -> String,
+    ) -> Result<()> {
+        match &mut self.file {
+            Some(file) => {
+                let lines: Vec<String> = entries.iter().map(entry).collect();
+                file.append(&lines)?;
+            }
+            None => {
+                self.pending.extend(entries);
+                self.file = Some(create(path, &self.pending)?);
+                self.pending.clear();
+            }
+        }
+        Ok(())
     }
 }

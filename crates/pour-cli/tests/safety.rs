@@ -381,3 +381,43 @@ fn messages_name_the_field_in_the_users_words() {
     let once = err.matches("os error").count();
     assert!(o.status.code() == Some(1) && once == 1, "{err}");
 }
+
+#[test]
+fn the_index_files_are_whole_documents_at_every_moment_of_a_run() {
+    // They grow in place by a frame's entries (one write over the closing tail): read
+    // while the run goes, each is whole, never shorter than before, and at the end has
+    // one entry per frame.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let mut child = spawn(&[LONG.as_slice(), &["--out", out.to_str().unwrap()]].concat());
+    let (mut last_pvd, mut last_series, mut reads) = (0, 0, 0);
+    let mut check = |final_read: bool| {
+        let (Ok(pvd), Ok(series), Ok(csv)) = (
+            std::fs::read_to_string(out.join("particles.pvd")),
+            std::fs::read_to_string(out.join("particles.vtu.series")),
+            std::fs::read_to_string(out.join("readouts.csv")),
+        ) else {
+            assert!(!final_read, "an index file is missing at the end");
+            return;
+        };
+        assert!(pvd.ends_with("  </Collection>\n</VTKFile>\n"), "{pvd}");
+        let n = pvd.matches("<DataSet ").count();
+        let doc: serde_json::Value = serde_json::from_str(&series).expect("whole JSON");
+        let m = doc["files"].as_array().expect("files").len();
+        assert!(n >= last_pvd && m >= last_series, "an index got shorter");
+        assert!(csv.ends_with('\n'), "a CSV row cut short");
+        (last_pvd, last_series) = (n, m);
+        reads += 1;
+    };
+    while child.try_wait().unwrap().is_none() {
+        check(false);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    check(true);
+    assert!(child.wait().unwrap().success());
+    // 1.2 s at 25 frames per second: frames 0 to 30.
+    assert_eq!((last_pvd, last_series), (31, 31));
+    let csv = std::fs::read_to_string(out.join("readouts.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 32);
+    assert!(reads > 2, "the run was not caught in the middle");
+}

@@ -1,9 +1,11 @@
 //! Reading and writing files: particle frames (VTU, PLY, BGEO), meshes (VTU, PLY, OBJ),
-//! time collections (PVD, `.series`), point files of other programs, and atomic writes.
+//! time collections (PVD, `.series`), point files of other programs, atomic writes and
+//! index files that grow by a frame's entries.
 
 pub mod atomic;
 pub mod bgeo;
 pub mod frame;
+pub mod growing;
 pub mod mesh_io;
 pub mod ply;
 pub mod points_in;
@@ -12,6 +14,7 @@ pub mod vtu;
 
 pub use atomic::write_atomic;
 pub use frame::{ParticleFormat, ParticleFrame, read_particle_frame, write_particle_frame};
+pub use growing::GrowingFile;
 
 use crate::error::{Error, Result};
 use std::io::Read;

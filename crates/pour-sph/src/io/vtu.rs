@@ -11,6 +11,7 @@
 //! Float64 (and integer types for point arrays), little- or big-endian. Compressed
 //! arrays are refused with a message that says so.
 
+use super::GrowingFile;
 use super::scalar::Scalar;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -225,36 +226,58 @@ pub struct TimeStep {
     pub part: u32,
 }
 
+/// A ParaView collection (`.pvd`) of `steps`, created atomically and kept open to grow
+/// by [`pvd_entry`]s.
+pub fn create_pvd(path: &Path, steps: &[TimeStep]) -> Result<GrowingFile> {
+    let entries: Vec<String> = steps.iter().map(pvd_entry).collect();
+    GrowingFile::create(
+        path,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+        &entries,
+        "",
+        "  </Collection>\n</VTKFile>\n",
+    )
+}
+
+/// One data set of a `.pvd` collection, a line.
+pub fn pvd_entry(s: &TimeStep) -> String {
+    format!(
+        "    <DataSet timestep=\"{}\" group=\"\" part=\"{}\" file=\"{}\"/>\n",
+        s.time_s,
+        s.part,
+        xml_escape(&s.file)
+    )
+}
+
 /// Writes a ParaView collection (`.pvd`) of `steps`, atomically.
 pub fn write_pvd(path: &Path, steps: &[TimeStep]) -> Result<()> {
-    super::write_atomic(path, |w| {
-        writeln!(w, "<?xml version=\"1.0\"?>")?;
-        writeln!(
-            w,
-            "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>"
-        )?;
-        for s in steps {
-            writeln!(
-                w,
-                "    <DataSet timestep=\"{}\" group=\"\" part=\"{}\" file=\"{}\"/>",
-                s.time_s,
-                s.part,
-                xml_escape(&s.file)
-            )?;
-        }
-        writeln!(w, "  </Collection>\n</VTKFile>")
-    })
+    create_pvd(path, steps).map(drop)
+}
+
+/// A ParaView file series (`NAME.vtu.series`, JSON) of `steps`, created atomically and
+/// kept open to grow by [`series_entry`]s.
+pub fn create_series(path: &Path, steps: &[TimeStep]) -> Result<GrowingFile> {
+    let entries: Vec<String> = steps.iter().map(series_entry).collect();
+    GrowingFile::create(
+        path,
+        "{\n  \"file-series-version\": \"1.0\",\n  \"files\": [\n",
+        &entries,
+        ",\n",
+        "\n  ]\n}\n",
+    )
+}
+
+/// One file of a `.series`, a JSON object.
+pub fn series_entry(s: &TimeStep) -> String {
+    format!(
+        "    {}",
+        serde_json::json!({ "name": s.file, "time": s.time_s })
+    )
 }
 
 /// Writes a ParaView file series (`NAME.vtu.series`, JSON) of `steps`, atomically.
 pub fn write_series(path: &Path, steps: &[TimeStep]) -> Result<()> {
-    let files: Vec<serde_json::Value> = steps
-        .iter()
-        .map(|s| serde_json::json!({ "name": s.file, "time": s.time_s }))
-        .collect();
-    let doc = serde_json::json!({ "file-series-version": "1.0", "files": files });
-    let text = serde_json::to_string_pretty(&doc).unwrap_or_default();
-    super::write_atomic(path, |w| writeln!(w, "{text}"))
+    create_series(path, steps).map(drop)
 }
 
 fn xml_escape(s: &str) -> String {
