@@ -21,7 +21,7 @@ pub struct RunSummary {
     /// Boundary particles per liquid particle (none, as above).
     #[serde(default)]
     pub boundary_particles_per_liquid_particle: f64,
-    /// Grid nodes of the solids' density maps (DFSPH presets; 16 bytes each).
+    /// Grid nodes of the solids' density maps (DFSPH presets; 52 bytes each).
     #[serde(default)]
     pub density_map_nodes: usize,
     /// The geometric guard's corrections per particle and step: the share of the work

@@ -26,6 +26,20 @@
 //! 1 − Σ_lattice V W = P(s/2). Particles closer to the wall than s/2 are then
 //! compressed (ρ̂ grows by ≈ 0.3 between s/2 and the surface), so the pressure solve
 //! keeps them off it by itself.
+//!
+//! The first moment (ours, for the walls' pressure): besides ρ̂_B and ∇ρ̂_B each map
+//! holds, in the same frame and on the same nodes,
+//!
+//!   M(x) = ∫ γ(y) (y − x) ⊗ ∇W(x − y) dy,
+//!
+//! so that a wall pressure varying linearly in the wall, κ_b(y) = κ_i + g·(y − x_i), has
+//! the force ∫ γ κ_b ∇W = κ_i ∇ρ̂_B + Mᵀg: one more interpolation (g taken into the
+//! solid's frame, so a moving solid carries its map; the wall's own acceleration, which
+//! Adami, Hu & Adams 2012 subtract from g, is left out: our solids turn slowly). Deep in
+//! the material M is the identity; a plane's is diagonal, diag(m_t, m_t, m_n) in its
+//! frame, with m_t = P (by parts in the tangential direction) and m_n from the kernel in
+//! spherical shells ([`PlaneProfile::moment_at`]). On a grid it is the discrete
+//! convolution, normalised to the identity deep in the material.
 
 use super::{BoundarySample, FluidBoundary};
 use crate::kernel::CubicSpline;
@@ -43,6 +57,9 @@ pub struct MapSample {
     pub density_hat: Real,
     /// ∇ρ̂_B (1/m).
     pub gradient: Vec3,
+    /// The first moment M = ∫ γ(y) (y − x) ⊗ ∇W(x − y) dy by rows: `moment[a]` is
+    /// ∫ γ (y − x)_a ∇W dy (dimensionless; the identity deep in the material).
+    pub moment: [Vec3; 3],
 }
 
 /// ρ̂_B of a half-space against the signed distance d (m): a table over [−h, h].
@@ -51,6 +68,8 @@ pub struct PlaneProfile {
     h: Real,
     /// (P, dP/dd) at d = −h + k·2h/steps.
     table: Vec<(Real, Real)>,
+    /// The moment's (normal m_n, tangential m_t) diagonal at the same d.
+    moments: Vec<(Real, Real)>,
 }
 
 impl PlaneProfile {
@@ -86,7 +105,36 @@ impl PlaneProfile {
                 (value(d) as Real, -marginal(d + delta) as Real)
             })
             .collect();
-        Self { h: kernel.h, table }
+        let moments = (0..=steps)
+            .into_par_iter()
+            .map(|k| {
+                let (n, t) = plane_moment(kernel, (-h + k as f64 * dd + delta) as Real);
+                (n, t)
+            })
+            .collect();
+        Self {
+            h: kernel.h,
+            table,
+            moments,
+        }
+    }
+
+    /// The moment's diagonal (m_n, m_t) at signed distance `d` (m): M = diag(m_t, m_t,
+    /// m_n) in the plane's frame; the identity below the table, zero above.
+    #[inline]
+    pub fn moment_at(&self, d: Real) -> (Real, Real) {
+        let steps = self.moments.len() - 1;
+        let f = (d + self.h) / (2.0 * self.h) * steps as Real;
+        if f <= 0.0 {
+            return self.moments[0];
+        }
+        if f >= steps as Real {
+            return (0.0, 0.0);
+        }
+        let k = f as usize;
+        let t = f - k as Real;
+        let (a, b) = (self.moments[k], self.moments[k + 1]);
+        (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
     }
 
     /// (P(d), dP/dd) at signed distance `d` (m), linear between table entries; 1 and 0
@@ -161,14 +209,42 @@ fn plane_share(kernel: &CubicSpline, u0: Real) -> Real {
     sum as Real
 }
 
+/// The first moment of a half-space whose surface is `u0` (m) away (below): with
+/// u = y − x, M = −∫_{u_z < −u0} u ⊗ u W'(|u|)/|u| du is diagonal; in spherical shells,
+/// with c = clamp(−u0/r, −1, 1) the cosine bounding the cap,
+///
+///   m_n = −∫ W'(r) r³ 2π (1 + c³)/3 dr,   m_t = −∫ W'(r) r³ π [(1 + c) − (1 + c³)/3] dr,
+///
+/// (m_n, m_t) = (1, 1) for the whole space (−∫ W' r³ 4π/3 dr = ∫ 4π r² W dr = 1) and
+/// (½, ½) at the surface.
+fn plane_moment(kernel: &CubicSpline, u0: Real) -> (Real, Real) {
+    let h = kernel.h as f64;
+    let u0 = u0 as f64;
+    let n = 2000;
+    let dr = h / n as f64;
+    let (mut normal, mut tangential) = (0.0f64, 0.0f64);
+    for k in 0..n {
+        let r = (k as f64 + 0.5) * dr;
+        let c = (-u0 / r).clamp(-1.0, 1.0);
+        let dw = kernel.gradient(Vec3::new(r as Real, 0.0, 0.0), r as Real).x as f64;
+        let w = -dw * r * r * r * dr;
+        normal += w * std::f64::consts::TAU * (1.0 + c * c * c) / 3.0;
+        tangential += w * std::f64::consts::PI * ((1.0 + c) - (1.0 + c * c * c) / 3.0);
+    }
+    (normal as Real, tangential as Real)
+}
+
+/// Values per grid node: ρ̂_B, ∇ρ̂_B and the nine of the moment.
+const NODE: usize = 13;
+
 /// A density map on a grid in a solid's frame.
 #[derive(Clone, Debug)]
 pub struct GridMap {
     origin: Vec3,
     inv_cell: Real,
     dims: [usize; 3],
-    /// (ρ̂_B, ∇ρ̂_B) per node, x fastest.
-    nodes: Vec<[Real; 4]>,
+    /// (ρ̂_B, ∇ρ̂_B, the moment's rows M_x·, M_y·, M_z·) per node, x fastest.
+    nodes: Vec<[Real; NODE]>,
     bounds: Aabb,
 }
 
@@ -199,7 +275,7 @@ impl GridMap {
             .collect();
         // The stencil: offsets within the support, with W and ∇W (of x_n − x_m).
         let mut stencil = Vec::new();
-        let mut full = 0.0f64;
+        let (mut full, mut full_moment) = (0.0f64, 0.0f64);
         for dk in -reach..=reach {
             for dj in -reach..=reach {
                 for di in -reach..=reach {
@@ -209,22 +285,28 @@ impl GridMap {
                     if w > 0.0 {
                         full += w as f64;
                         // r is x_m − x_n: the gradient at x_n is ∇W(x_n − x_m).
-                        stencil.push((di, dj, dk, w, kernel.gradient(-r, len)));
+                        let grad = kernel.gradient(-r, len);
+                        full_moment += (r.z * grad.z) as f64;
+                        stencil.push((di, dj, dk, w, grad, r));
                     }
                 }
             }
         }
         let norm = (1.0 / full) as Real;
+        // The moment normalised as the density: the identity deep in the material.
+        let norm_moment = (1.0 / full_moment) as Real;
         let band = h + 2.0 * cell;
-        let nodes: Vec<[Real; 4]> = (0..nx * ny * nz)
+        let nodes: Vec<[Real; NODE]> = (0..nx * ny * nz)
             .into_par_iter()
             .map(|n| {
                 let p = phi[n];
                 if p > band {
-                    return [0.0; 4];
+                    return [0.0; NODE];
                 }
                 if p < -band {
-                    return [1.0, 0.0, 0.0, 0.0];
+                    let mut deep = [0.0; NODE];
+                    (deep[0], deep[4], deep[8], deep[12]) = (1.0, 1.0, 1.0, 1.0);
+                    return deep;
                 }
                 let (i, j, k) = (
                     (n % nx) as i32,
@@ -232,7 +314,8 @@ impl GridMap {
                     (n / (nx * ny)) as i32,
                 );
                 let (mut v, mut g) = (0.0, Vec3::ZERO);
-                for &(di, dj, dk, w, grad) in &stencil {
+                let mut moment = [Vec3::ZERO; 3];
+                for &(di, dj, dk, w, grad, r) in &stencil {
                     let (a, b2, c) = (i + di, j + dj, k + dk);
                     // Outside the grid is beyond the band: no material.
                     if a < 0 || b2 < 0 || c < 0 {
@@ -246,10 +329,28 @@ impl GridMap {
                     if s > 0.0 {
                         v += s * w;
                         g += grad * s;
+                        moment[0] += grad * (s * r.x);
+                        moment[1] += grad * (s * r.y);
+                        moment[2] += grad * (s * r.z);
                     }
                 }
                 let g = g * norm;
-                [v * norm, g.x, g.y, g.z]
+                let [mx, my, mz] = moment.map(|m| m * norm_moment);
+                [
+                    v * norm,
+                    g.x,
+                    g.y,
+                    g.z,
+                    mx.x,
+                    mx.y,
+                    mx.z,
+                    my.x,
+                    my.y,
+                    my.z,
+                    mz.x,
+                    mz.y,
+                    mz.z,
+                ]
             })
             .collect();
         Self {
@@ -278,13 +379,13 @@ impl GridMap {
         let j = (f.y as usize).min(ny - 2);
         let k = (f.z as usize).min(nz - 2);
         let t = f - Vec3::new(i as Real, j as Real, k as Real);
-        let mut out = [0.0; 4];
+        let mut out = [0.0; NODE];
         for (dk, wz) in [(0, 1.0 - t.z), (1, t.z)] {
             for (dj, wy) in [(0, 1.0 - t.y), (1, t.y)] {
                 let row = nx * (j + dj + ny * (k + dk));
                 let w = wz * wy;
                 let (a, b) = (self.nodes[row + i], self.nodes[row + i + 1]);
-                for c in 0..4 {
+                for c in 0..NODE {
                     out[c] += w * (a[c] * (1.0 - t.x) + b[c] * t.x);
                 }
             }
@@ -292,6 +393,11 @@ impl GridMap {
         MapSample {
             density_hat: out[0],
             gradient: Vec3::new(out[1], out[2], out[3]),
+            moment: [
+                Vec3::new(out[4], out[5], out[6]),
+                Vec3::new(out[7], out[8], out[9]),
+                Vec3::new(out[10], out[11], out[12]),
+            ],
         }
     }
 }
@@ -312,9 +418,15 @@ impl DensityMap {
         match self {
             DensityMap::Plane(profile) => {
                 let (value, slope) = profile.at(p.z);
+                let (normal, tangential) = profile.moment_at(p.z);
                 MapSample {
                     density_hat: value,
                     gradient: Vec3::new(0.0, 0.0, slope),
+                    moment: [
+                        Vec3::new(tangential, 0.0, 0.0),
+                        Vec3::new(0.0, tangential, 0.0),
+                        Vec3::new(0.0, 0.0, normal),
+                    ],
                 }
             }
             DensityMap::Grid(grid) => grid.at(p),
@@ -328,16 +440,19 @@ pub struct DensityMaps {
     maps: Vec<DensityMap>,
     states: Vec<SolidState>,
     contact_share: Real,
+    /// Gravity (world, m/s²).
+    gravity: Vec3,
 }
 
 impl DensityMaps {
     /// The maps of `solids` for `kernel` and rest spacing `spacing` (m), posed at
-    /// `states`.
+    /// `states`, with `gravity` (world, m/s²) for the walls' pressure rise.
     pub fn new(
         solids: &[Solid],
         states: &[SolidState],
         kernel: &CubicSpline,
         spacing: Real,
+        gravity: Vec3,
     ) -> Self {
         let offset = wall_offset(kernel, spacing);
         let maps = solids
@@ -351,6 +466,7 @@ impl DensityMaps {
             maps,
             states: states.to_vec(),
             contact_share: PlaneProfile::new(kernel, offset).at(0.5 * spacing).0,
+            gravity,
         }
     }
 
@@ -360,7 +476,7 @@ impl DensityMaps {
         self.states.extend_from_slice(states);
     }
 
-    /// Number of grid nodes over all maps (memory: 16 bytes each).
+    /// Number of grid nodes over all maps (memory: 52 bytes each).
     pub fn node_count(&self) -> usize {
         self.maps
             .iter()
@@ -389,6 +505,10 @@ impl FluidBoundary for DensityMaps {
             let gradient = pose.rotate(s.gradient);
             out.density_hat += s.density_hat;
             out.gradient += gradient;
+            // Mᵀg in the solid's frame, back in the world.
+            let g = pose.unrotate(self.gravity);
+            let [mx, my, mz] = s.moment;
+            out.pressure_rise += pose.rotate(mx * g.x + my * g.y + mz * g.z);
             if !state.velocity.is_zero() {
                 out.flux_per_s += state.velocity.at(pose, x).dot(gradient);
             }
@@ -400,6 +520,93 @@ impl FluidBoundary for DensityMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_half_space_has_half_the_identity_as_its_moment_at_its_surface() {
+        let k = CubicSpline::new(0.04);
+        let (n, t) = plane_moment(&k, -k.h);
+        assert!((n - 1.0).abs() < 1e-3 && (t - 1.0).abs() < 1e-3, "{n} {t}");
+        let (n, t) = plane_moment(&k, 0.0);
+        assert!((n - 0.5).abs() < 1e-3 && (t - 0.5).abs() < 1e-3, "{n} {t}");
+        assert_eq!(plane_moment(&k, k.h), (0.0, 0.0));
+        // The tangential diagonal is the share itself; the normal one falls off slower.
+        for u in [0.1, 0.25, 0.5, 0.75] {
+            let (n, t) = plane_moment(&k, u * k.h);
+            let p = plane_share(&k, u * k.h);
+            assert!((t - p).abs() < 2e-3, "{u}: {t} vs {p}");
+            assert!(n > t, "{u}: {n} {t}");
+        }
+    }
+
+    #[test]
+    fn a_grid_has_the_moment_of_a_plane_over_a_floor_and_beside_a_wall() {
+        let s = 0.02;
+        let k = CubicSpline::new(2.0 * s);
+        let d = wall_offset(&k, s);
+        let plane = PlaneProfile::new(&k, d);
+        let v = crate::vessel::Vessel {
+            shape: crate::vessel::VesselShape::Cube {
+                width_m: 0.4,
+                height_m: 0.3,
+            },
+            position_m: Vec3::ZERO,
+            wall_thickness_m: 0.03,
+        };
+        let shape = Shape::Vessel(v);
+        let grid = GridMap::new(&shape, v.bounds(), &k, d);
+        // At a layer's centre (s/2) and beyond within 0.03; a quarter spacing from the
+        // wall within 0.07 (4 nodes per h resolve the kernel's gradient coarsely there;
+        // the grid's ρ̂_B is 0.02 off the plane's there too).
+        for (z, tolerance) in [(0.25, 0.07), (0.5, 0.03), (1.0, 0.03)] {
+            // Over the floor (its top at 0.03 m), and beside the wall at y = −0.2 m.
+            let (n, t) = plane.moment_at(z * s);
+            let floor = grid.at(Vec3::new(0.0, 0.0, 0.03 + z * s));
+            let side = grid.at(Vec3::new(0.0, -0.2 + z * s, 0.1));
+            for (m, normal) in [(floor.moment, 2), (side.moment, 1)] {
+                for (a, row) in m.iter().enumerate() {
+                    for (b, &got) in row.to_array().iter().enumerate() {
+                        let want = match (a == b, a == normal) {
+                            (false, _) => 0.0,
+                            (true, true) => n,
+                            (true, false) => t,
+                        };
+                        assert!(
+                            (got - want).abs() < tolerance,
+                            "{z}s M[{a}][{b}] {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_maps_rise_is_m_transposed_g_in_the_world() {
+        let s = 0.02;
+        let k = CubicSpline::new(2.0 * s);
+        let plane = |inward: Vec3| {
+            let pose = crate::solid::Pose {
+                position_m: Vec3::ZERO,
+                orientation: glam::Quat::from_rotation_arc(Vec3::Z, inward),
+            };
+            Solid::new("plane", Shape::Plane, pose, crate::solid::Motion::Static)
+        };
+        let g = Vec3::new(0.0, 0.0, -9.81);
+        let (n, t) = PlaneProfile::new(&k, wall_offset(&k, s)).moment_at(0.5 * s);
+        // A floor pushes up with the normal moment, a wall (inward +x) with the
+        // tangential one, both along g: the liquid under and beside the particle is
+        // deeper.
+        for (inward, at, want) in [
+            (Vec3::Z, Vec3::new(0.1, 0.2, 0.5 * s), g * n),
+            (Vec3::X, Vec3::new(0.5 * s, 0.2, 0.1), g * t),
+        ] {
+            let solid = plane(inward);
+            let states = [solid.state_at(0.0)];
+            let maps = DensityMaps::new(std::slice::from_ref(&solid), &states, &k, s, g);
+            let rise = maps.sample(at).pressure_rise;
+            assert!((rise - want).length() < 1e-4, "{rise:?} vs {want:?}");
+        }
+    }
 
     #[test]
     #[ignore = "prints the profile and a cube map for a look"]

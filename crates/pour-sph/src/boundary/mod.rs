@@ -27,6 +27,10 @@ pub struct BoundarySample {
     pub gradient: Vec3,
     /// v_B·∇ρ̂_B (1/s), zero for walls at rest.
     pub flux_per_s: Real,
+    /// ∫ γ (κ_b(y) − κ_i) ∇W(x − y) dy for the hydrostatic rise of the walls' pressure
+    /// κ_b(y) = κ_i + g·(y − x) (m/s²; zero where a method has none): see
+    /// [`koschier2017`].
+    pub pressure_rise: Vec3,
 }
 
 /// A boundary method as the pressure solvers see it (one per scene, generic in the
@@ -56,7 +60,7 @@ impl FluidBoundary for AkinciBoundary {
         BoundarySample {
             density_hat,
             gradient,
-            flux_per_s: 0.0,
+            ..BoundarySample::default()
         }
     }
 }

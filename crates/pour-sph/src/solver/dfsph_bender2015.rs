@@ -815,7 +815,13 @@ impl DfsphSolver {
     /// The solver of `params` for `solids` at `states`.
     pub fn new(params: DfsphParams, solids: &[Solid], states: &[SolidState]) -> Self {
         let dfsph = Dfsph::new(params);
-        let maps = DensityMaps::new(solids, states, dfsph.kernel(), params.particle_spacing_m);
+        let maps = DensityMaps::new(
+            solids,
+            states,
+            dfsph.kernel(),
+            params.particle_spacing_m,
+            Vec3::new(0.0, 0.0, -params.gravity_m_s2),
+        );
         Self { dfsph, maps }
     }
 
