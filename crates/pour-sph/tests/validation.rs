@@ -58,13 +58,23 @@ fn assert_hydrostatic(preset: Preset, width_m: f64) {
         "{:?}",
         r.kinetic_energy_series.last()
     );
-    // The pressure is averaged over the last half of the run (41 samples of 0.01 s); the
-    // floor layer is reported (its pressure against ρ0 g h is in docs/validation.md: not
-    // within the 5 %, so not asserted here).
+    // The pressure is averaged over the last half of the run (41 samples of 0.01 s).
     assert_eq!(r.average_samples, 41);
     assert!(r.floor_layer_particles > 0);
     assert!(r.floor_layer_depth_m > 0.5 * r.surface_height_m);
     assert!(r.floor_layer_expected_pa > 0.0 && r.floor_layer_pressure_pa > 0.0);
+    // The layer on the floor carries ρ0 g h within the 5 % with DFSPH, whose
+    // walls' pressure is extrapolated from the liquid (−0.65 % here; +20 % with the
+    // particle's own pressure mirrored). The Tait step keeps the mirrored pressure
+    // (+109 %, docs/validation.md): only reported.
+    if preset == Preset::Water {
+        assert!(
+            r.floor_layer_pressure_relative_error.abs() < 0.05,
+            "floor layer {} Pa vs {} Pa",
+            r.floor_layer_pressure_pa,
+            r.floor_layer_expected_pa
+        );
+    }
     // Ten layers of 1 cm, each reported (the surface layer may spread over two bins).
     assert!(r.layers.len() >= 9, "{}", r.layers.len());
 }

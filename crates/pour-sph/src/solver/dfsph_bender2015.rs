@@ -11,10 +11,19 @@
 //!
 //!   Δv_i = −Δt [Σ_j V (κ_i + κ_j) ∇W_ij + κ_i ∇ρ̂_B]
 //!
-//! (pressure p_i = ρ0 κ_i; the boundary takes the particle's own pressure, with the one
-//! term p_i/ρ_i² of Akinci 2012 eq. 10, as SPlisHSPlasH's DFSPH does; the doubled term
-//! of full pressure mirroring, κ_b = κ_i in the symmetric form, made our hydrostatic tank
-//! gain energy). With G_f = Σ_j V ∇W_ij and G_b = Σ_b V_b ∇W_ib the factor (2017,
+//! (pressure p_i = ρ0 κ_i; the boundary with the one term of Akinci 2012 eq. 10, as
+//! SPlisHSPlasH's DFSPH does; the doubled term of full pressure mirroring, κ_b = κ_i in
+//! the symmetric form, made our hydrostatic tank gain energy). The one term is the
+//! walls' own pressure, −Δt ∫ γ(y) κ_b(y) ∇W(x_i − y) dy; mirrored, κ_b = κ_i, it is
+//! the κ_i ∇ρ̂_B above. With density maps the walls' pressure is instead extrapolated
+//! from the particle as in a liquid at rest, κ_b(y) = κ_i + g·(y − x_i) (Adami, Hu &
+//! Adams 2012, "A generalized wall boundary condition for SPH", JCP 231, eq. 27, for a
+//! wall at rest; Band et al. 2018 extrapolate by MLS), which adds −Δt Mᵀg, with M the
+//! maps' first moment ([`crate::boundary::koschier2017`]): it does not depend on κ and
+//! is applied with gravity, to particles inside the liquid (a drop or a film is not at
+//! rest). Mirrored, the layer on a floor carried +21 % of ρ0 g h in our hydrostatic tank
+//! (the wall pushed as if the liquid under it were at the layer's own pressure);
+//! extrapolated, +0.8 %. With G_f = Σ_j V ∇W_ij and G_b = Σ_b V_b ∇W_ib the factor (2017,
 //! eq. 11; 2015, eq. 8, for equal masses) is
 //!
 //!   α_i = 1 / (|G_f + G_b|² + Σ_j |V ∇W_ij|²)
@@ -27,7 +36,7 @@
 //!
 //! One step (2017 Algorithm 1, in the order of SPlisHSPlasH: one neighbour search per
 //! step): densities and α; divergence-free solve; non-pressure accelerations (gravity,
-//! Morris 1997 viscosity, Akinci 2013 surface tension, XSPH); CFL time step
+//! the walls' pressure rise, Morris 1997 viscosity, Akinci 2013 surface tension, XSPH); CFL time step
 //! Δt ≤ λ s/|v|max (2017 §4.4); v* = v + Δt a; constant-density solve on v*; x += Δt v*;
 //! the geometric guard. Both solves are warm-started with half of the previous step's κ
 //! where the particle's error has the same sign (2017 §4.2–4.3 warm-start with the
@@ -229,6 +238,9 @@ pub struct Dfsph {
     boundary_flux: Vec<Real>,
     /// ρ̂_B, the walls' share of the normalised density.
     boundary_share: Vec<Real>,
+    /// ∫ γ (κ_b − κ_i) ∇W, the walls' pressure beyond the particle's own (m/s²):
+    /// [`crate::boundary::BoundarySample::pressure_rise`].
+    boundary_rise: Vec<Vec3>,
     /// The walls' share of a particle at rest against them ([`FluidBoundary::rest_contact_share`]).
     contact_share: Real,
     /// The current iteration's push off the walls alone, κ̃_w (as `kappa_step`).
@@ -272,6 +284,7 @@ impl Dfsph {
             boundary_gradient: Vec::new(),
             boundary_flux: Vec::new(),
             boundary_share: Vec::new(),
+            boundary_rise: Vec::new(),
             contact_share: Real::INFINITY,
             kappa_wall: Vec::new(),
             wall_relaxation: 1.0,
@@ -319,6 +332,7 @@ impl Dfsph {
             self.boundary_gradient.resize(n, Vec3::ZERO);
             self.boundary_flux.resize(n, 0.0);
             self.boundary_share.resize(n, 0.0);
+            self.boundary_rise.resize(n, Vec3::ZERO);
             self.kappa_wall.resize(n, 0.0);
             self.kappa_step.resize(n, 0.0);
             self.kappa_density.resize(n, 0.0);
@@ -363,11 +377,18 @@ impl Dfsph {
             .zip(self.volume.par_chunks_mut(BLOCK))
             .zip(self.boundary_flux.par_chunks_mut(BLOCK))
             .zip(self.boundary_share.par_chunks_mut(BLOCK))
+            .zip(self.boundary_rise.par_chunks_mut(BLOCK))
             .enumerate()
             .for_each(
                 |(
                     b,
-                    ((((((((block, alpha), rho_hat), count), rho), b_grad), vol), b_flux), b_share),
+                    (
+                        (
+                            (((((((block, alpha), rho_hat), count), rho), b_grad), vol), b_flux),
+                            b_share,
+                        ),
+                        b_rise,
+                    ),
                 )| {
                     let PairBlock { offsets, pairs } = block;
                     offsets.clear();
@@ -403,6 +424,7 @@ impl Dfsph {
                         total += (walls.density_hat * FULL_NEIGHBOURHOOD).round() as u32;
                         b_flux[slot] = walls.flux_per_s;
                         b_share[slot] = walls.density_hat;
+                        b_rise[slot] = walls.pressure_rise;
                         let denominator = (grad + g_b).length_squared() + grad_sq;
                         *alpha = if denominator > 1.0e-6 {
                             1.0 / denominator
@@ -685,7 +707,7 @@ impl Dfsph {
         guard: impl Fn(Vec3, &mut Vec3, &mut Vec3) -> bool + Sync,
     ) -> (u32, f64, u64) {
         self.resize(particles.len());
-        self.apply_non_pressure(particles, dt);
+        self.apply_non_pressure(particles, dt, true);
 
         let p = self.params;
         let (inv_dt, dt2) = (1.0 / dt, dt * dt);
@@ -718,15 +740,25 @@ impl Dfsph {
         (iterations, error, corrections)
     }
 
-    /// v += Δt a with the non-pressure accelerations a of [`Self::compute_non_pressure`].
-    fn apply_non_pressure(&mut self, particles: &mut Particles, dt: Real) {
+    /// v += Δt a with the non-pressure accelerations a of [`Self::compute_non_pressure`],
+    /// and with `wall_rise` the walls' hydrostatic pressure rise, v −= Δt Mᵀg (module
+    /// docs), on the particles inside the liquid (as many neighbours as the
+    /// divergence-free solve asks; not a drop or a film, which are not hydrostatic).
+    fn apply_non_pressure(&mut self, particles: &mut Particles, dt: Real, wall_rise: bool) {
         self.compute_non_pressure(particles, dt);
+        let (rise, count) = (&self.boundary_rise, &self.neighbour_count);
         particles
             .velocity
             .par_iter_mut()
             .zip(particles.acceleration.par_iter())
+            .enumerate()
             .with_min_len(2048)
-            .for_each(|(v, a)| *v += *a * dt);
+            .for_each(|(i, (v, a))| {
+                *v += *a * dt;
+                if wall_rise && count[i] >= MIN_NEIGHBOURS_FOR_DIVERGENCE {
+                    *v -= rise[i] * dt;
+                }
+            });
     }
 
     /// x += Δt v, then `guard(x_prev, &mut x, &mut v)`; returns the guard's corrections.
@@ -757,7 +789,9 @@ impl Dfsph {
     /// current positions ([`crate::solver::tait_becker2007`]): non-pressure forces,
     /// v += Δt (a + a_p) with p_i = `pressure_of(ρ̂_i)` (Pa), x += Δt v, the guard. Fills
     /// `particles.pressure` (Pa). Returns (mean density error (ρ̂ − 1)⁺, guard
-    /// corrections).
+    /// corrections). The walls' pressure stays the particle's own (mirrored): with the
+    /// extrapolated rise the Tait tank (1 cm) did not settle in 0.8 s (KE/M 5.5·10⁻³
+    /// J/kg against 9·10⁻⁵) though its floor layer fell from +109 % to +50 %.
     pub fn explicit_step(
         &mut self,
         particles: &mut Particles,
@@ -769,7 +803,7 @@ impl Dfsph {
         self.wall_relaxation = 0.0;
         let error = self.source_pass(particles, dt, true);
         self.wall_relaxation = 1.0;
-        self.apply_non_pressure(particles, dt);
+        self.apply_non_pressure(particles, dt, false);
         // κ_i = p_i/(ρ0 ρ̂_i²) makes the velocity pass's Σ_j V (κ_i + κ_j) ∇W_ij
         // + κ_i Σ_b V_b ∇W_ib the symmetric pressure acceleration; κ̃ = κ Δt² as there.
         let rho0 = self.params.rest_density_kg_m3;
