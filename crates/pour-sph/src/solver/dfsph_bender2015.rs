@@ -23,7 +23,7 @@
 //! is applied with gravity, to particles inside the liquid (a drop or a film is not at
 //! rest). Mirrored, the layer on a floor carried +21 % of ρ0 g h in our hydrostatic tank
 //! (the wall pushed as if the liquid under it were at the layer's own pressure);
-//! extrapolated, +0.8 %. With G_f = Σ_j V ∇W_ij and G_b = Σ_b V_b ∇W_ib the factor (2017,
+//! extrapolated, +1.0 %. With G_f = Σ_j V ∇W_ij and G_b = Σ_b V_b ∇W_ib the factor (2017,
 //! eq. 11; 2015, eq. 8, for equal masses) is
 //!
 //!   α_i = 1 / (|G_f + G_b|² + Σ_j |V ∇W_ij|²)
@@ -36,8 +36,8 @@
 //!
 //! One step (2017 Algorithm 1, in the order of SPlisHSPlasH: one neighbour search per
 //! step): densities and α; divergence-free solve; non-pressure accelerations (gravity,
-//! the walls' pressure rise, Morris 1997 viscosity, Akinci 2013 surface tension, XSPH); CFL time step
-//! Δt ≤ λ s/|v|max (2017 §4.4); v* = v + Δt a; constant-density solve on v*; x += Δt v*;
+//! the walls' pressure rise, Morris 1997 viscosity, Akinci 2013 surface tension, XSPH);
+//! CFL time step Δt ≤ λ s/|v|max (2017 §4.4); v* = v + Δt a; constant-density solve on v*; x += Δt v*;
 //! the geometric guard. Both solves are warm-started with half of the previous step's κ
 //! where the particle's error has the same sign (2017 §4.2–4.3 warm-start with the
 //! previous values; the half damps what a changed neighbourhood makes stale): 5–8 %
