@@ -64,7 +64,7 @@ fn assert_hydrostatic(preset: Preset, width_m: f64) {
     assert!(r.floor_layer_depth_m > 0.5 * r.surface_height_m);
     assert!(r.floor_layer_expected_pa > 0.0 && r.floor_layer_pressure_pa > 0.0);
     // The layer on the floor carries ρ0 g h within the 5 % with DFSPH, whose
-    // walls' pressure is extrapolated from the liquid (−0.65 % here; +20 % with the
+    // walls' pressure is extrapolated from the liquid (+1.25 % here; +20 % with the
     // particle's own pressure mirrored). The Tait step keeps the mirrored pressure
     // (+109 %, docs/validation.md): only reported.
     if preset == Preset::Water {
