@@ -128,6 +128,11 @@ impl Tri {
 /// metres to centimetre triangles.
 const EDGE_MARGIN: f32 = 1e-4;
 
+/// How far [`MeshAccel::may_meet`] grows the leaves' boxes (m): a hundred times the
+/// rounding of a slab test a few metres from the origin, and of where the tracer's
+/// origins lie on a camera ray after its passes through glass.
+const MAY_MEET_PAD_M: f32 = 1e-4;
+
 /// A hit on the liquid mesh.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct MeshHit {
@@ -211,6 +216,12 @@ impl<'a> MeshAccel<'a> {
         self.bvh.bounds()
     }
 
+    /// Whether the ray `o + t·d` (`t ≥ 0`) may meet the surface: `false` only where no
+    /// query along that line can hit it ([`Bvh::meets_leaf`] with [`MAY_MEET_PAD_M`]).
+    pub(crate) fn may_meet(&self, o: Vec3, d: Vec3) -> bool {
+        self.bvh.meets_leaf(o, d, MAY_MEET_PAD_M)
+    }
+
     /// Every crossing of the surface after `t_min` and before `t_max` in one traversal,
     /// as `(t, entering)`: the `out.len()` nearest, sorted by `t`. Returns how many.
     pub(crate) fn crossings(
@@ -274,6 +285,11 @@ impl SphereAccel {
     /// The box around all spheres (`None` without any).
     pub(crate) fn bounds(&self) -> Option<(Vec3, Vec3)> {
         self.bvh.bounds()
+    }
+
+    /// Whether the ray `o + t·d` (`t ≥ 0`) may meet a sphere, as [`MeshAccel::may_meet`].
+    pub(crate) fn may_meet(&self, o: Vec3, d: Vec3) -> bool {
+        self.bvh.meets_leaf(o, d, MAY_MEET_PAD_M)
     }
 
     /// Spheres of radius `radius_m` at the finite `centres`, each with a linear colour.
@@ -366,6 +382,7 @@ mod tests {
         mesh.triangles.push([900, 1, 2]);
         mesh.triangles.push([0, 1, 99999]);
         let accel = MeshAccel::new(&mesh);
+        let mut may = 0;
         for _ in 0..500 {
             let o = Vec3::new(rnd(), rnd(), -1.0);
             let d = (Vec3::new(rnd(), rnd(), rnd()) - o).normalize();
@@ -386,7 +403,20 @@ mod tests {
                 .collect();
             all.sort_by(f32::total_cmp);
             assert_eq!(out[..n].iter().map(|c| c.0).collect::<Vec<_>>(), all);
+            // A line that cannot meet the surface meets no triangle, from any origin
+            // along it.
+            if !accel.may_meet(o, d) {
+                assert!(all.is_empty());
+                let ahead = o + 0.37 * d;
+                assert!(accel.intersect(ahead, d, 0.0, f32::INFINITY).is_none());
+            } else {
+                may += 1;
+            }
         }
+        assert!(
+            may > 100 && may < 500,
+            "{may} of 500 rays may meet the mesh"
+        );
     }
 
     #[test]

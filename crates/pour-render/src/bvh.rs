@@ -100,6 +100,27 @@ impl WideRay {
         let t1 = x1.min(y1).min(z1).min(Vec4::splat(t_max));
         (t0, t0.cmple(t1).bitmask())
     }
+
+    /// As [`WideRay::test`] without an end, for the boxes grown by `pad` on every side.
+    #[inline(always)]
+    fn test_padded(&self, w: &Wide, pad: Vec4) -> u32 {
+        let slab = |a: usize| {
+            let n = self.near[a];
+            let (lo, hi) = if n < 3 {
+                (w.bounds[n] - pad, w.bounds[n + 3] + pad)
+            } else {
+                (w.bounds[n] + pad, w.bounds[n - 3] - pad)
+            };
+            (
+                (lo - self.origin[a]) * self.inv[a],
+                (hi - self.origin[a]) * self.inv[a],
+            )
+        };
+        let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+        let t0 = x0.max(y0).max(z0).max(Vec4::ZERO);
+        let t1 = x1.min(y1).min(z1);
+        t0.cmple(t1).bitmask()
+    }
 }
 
 /// A BVH over primitives given by their boxes; `order` lists primitives leaf by leaf.
@@ -422,6 +443,41 @@ impl Bvh {
         }
     }
 
+    /// Whether the ray `o + t·d` (`t ≥ 0`) meets the box of some leaf grown by `pad_m`
+    /// on every side: a test without primitives that errs only towards `true`. With
+    /// `pad_m` far above the rounding of a slab test, a ray that a primitive's own test
+    /// hits (from any origin on the same line, whatever its rounding) answers `true`.
+    pub(crate) fn meets_leaf(&self, o: Vec3, d: Vec3, pad_m: f32) -> bool {
+        let Some(root) = self.wide.first() else {
+            return false;
+        };
+        let ray = WideRay::new(o, d);
+        let pad = Vec4::splat(pad_m);
+        let mut stack = [0u32; STACK];
+        let mut top = 0usize;
+        let mut node = root;
+        loop {
+            let mask = ray.test_padded(node, pad);
+            for lane in 0..4 {
+                if mask & (1 << lane) == 0 {
+                    continue;
+                }
+                if node.count[lane] > 0 {
+                    return true;
+                }
+                if top < STACK {
+                    stack[top] = node.child[lane];
+                    top += 1;
+                }
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            node = &self.wide[stack[top] as usize];
+        }
+    }
+
     /// The least `distance_squared(primitive)` below `limit_squared` (or
     /// `limit_squared`), visiting only boxes nearer than the best found so far divided
     /// by `slack` (≥ 1): the result is at most `slack` times the least.
@@ -648,6 +704,50 @@ mod tests {
                 assert_eq!(found, best);
             }
         }
+        // `meets_leaf` answers `true` for every ray that meets a box, and `false` for
+        // every ray that misses all leaves' boxes grown by twice its padding.
+        let leaf_boxes = |tree: &Bvh| -> Vec<(Vec3, Vec3)> {
+            let grown = |w: &Wide, l: usize| {
+                let b = |a: usize| w.bounds[a][l];
+                let pad = Vec3::splat(2e-4);
+                (
+                    Vec3::new(b(0), b(1), b(2)) - pad,
+                    Vec3::new(b(3), b(4), b(5)) + pad,
+                )
+            };
+            let leaves = |w: &Wide| {
+                (0..4)
+                    .filter(|&l| w.count[l] > 0)
+                    .map(|l| grown(w, l))
+                    .collect::<Vec<_>>()
+            };
+            tree.wide.iter().flat_map(leaves).collect()
+        };
+        let (mut met, mut found_any) = (0, 0);
+        for i in 0..2000 {
+            let o = Vec3::new(rnd(), rnd(), rnd()) * 3.0 - 1.0;
+            // Half the rays aimed at a box's corner, where rounding decides.
+            let target = if i % 2 == 0 {
+                all[i % all.len()].0
+            } else {
+                Vec3::new(rnd(), rnd(), rnd())
+            };
+            let d = (target - o).normalize();
+            let any = all.iter().any(|&bx| meets(o, d, bx, f32::INFINITY));
+            for tree in [&whole, &joined] {
+                let found = tree.meets_leaf(o, d, 1e-4);
+                assert!(!any || found, "a ray that meets a box is found");
+                let near = leaf_boxes(tree)
+                    .into_iter()
+                    .any(|bx| meets(o, d, bx, f32::INFINITY));
+                assert!(!found || near, "a ray found meets a leaf's grown box");
+                found_any += found as usize;
+            }
+            met += any as usize;
+        }
+        assert!(met > 500 && met < 1900, "{met} of 2000 rays meet a box");
+        assert!(found_any < 2 * 1990, "{found_any} of 4000 found");
+        assert!(!Bvh::default().meets_leaf(Vec3::ZERO, Vec3::X, 1.0));
         // An axis-aligned ray in the plane of a box's face still meets it.
         let flat = Bvh::build(&[(Vec3::ZERO, Vec3::ONE)]);
         let mut hit = false;

@@ -68,6 +68,7 @@ pub mod font;
 pub mod image;
 pub mod particles;
 pub mod rest;
+mod reuse;
 pub mod shading;
 mod solid_accel;
 pub mod solids;
@@ -88,8 +89,8 @@ use pour_sph::scene::CameraConfig;
 use pour_sph::surface::TriangleMesh;
 use pour_sph::vessel::Vessel;
 use rayon::prelude::*;
+use reuse::{Fresh, Kept, Still};
 use shading::{Environment, Event, Liquid, Scene, linear_to_srgb, tonemap};
-use solid_accel::SolidAccel;
 
 /// What a frame shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -231,32 +232,46 @@ fn surface_frame(
     settings: &RenderSettings,
 ) -> Image {
     let mesh = mesh.filter(|m| !m.is_empty());
-    let floor_z = floor_height(floor_z);
-    // The two hierarchies are independent: build them side by side.
-    let ((solids, contact), liquid) = rayon::join(
-        || prepare_solids(solids, floor_z),
-        || mesh.map(|m| Liquid::new(MeshAccel::new(m), look)),
-    );
-    let scene = Scene {
-        solids,
-        contact,
-        liquid,
-        spheres: None,
-        env: Environment::new(camera.forward, floor_z),
-    };
-    render_scene(&scene, camera, settings.antialiasing)
+    let liquid = || mesh.map(|m| Liquid::new(MeshAccel::new(m), look));
+    let frame = (floor_height(floor_z), settings.antialiasing, true);
+    frame_among_solids(camera, solids, frame, || (liquid(), None))
 }
 
-/// The solids' hierarchy and the floor's distances to them.
-fn prepare_solids(
+/// Renders the solids above a floor at `floor_z` (m) with what `moving` builds (the
+/// liquid, the particles), side by side with the solids' hierarchy; `frame` is the
+/// floor's height, the anti-aliasing and whether to reuse the last frame's samples
+/// (see [`reuse`]).
+fn frame_among_solids<'m>(
+    camera: &Camera,
     solids: &[SolidSurface<'_>],
-    floor_z: f32,
-) -> (Option<SolidAccel>, Option<contact::Contact>) {
-    let accel = SolidAccel::new(solids);
-    let contact = accel
-        .as_ref()
-        .and_then(|a| contact::Contact::new(a, floor_z));
-    (accel, contact)
+    (floor_z, aa, reuse): (f32, Antialiasing, bool),
+    moving: impl FnOnce() -> (Option<Liquid<'m>>, Option<SphereAccel>) + Send,
+) -> Image {
+    let (mut still, (liquid, spheres)) = rayon::join(
+        || {
+            if reuse {
+                Still::take(camera, solids, floor_z)
+            } else {
+                Still::new(camera, solids, floor_z)
+            }
+        },
+        moving,
+    );
+    let (image, fresh) = {
+        let scene = Scene {
+            solids: still.accel.as_ref(),
+            contact: still.contact.as_ref(),
+            liquid,
+            spheres,
+            env: Environment::new(camera.forward, floor_z),
+        };
+        render_scene(&scene, camera, aa, reuse.then_some(&still))
+    };
+    if reuse {
+        still.keep(fresh);
+        still.put_back();
+    }
+    image
 }
 
 /// The floor's height for the tracer: no floor (infinitely far down) if not finite.
@@ -352,19 +367,9 @@ fn particles_frame(
         .radius_m
         .filter(|r| r.is_finite() && *r > 0.0)
         .unwrap_or_else(|| default_particle_radius(positions, size));
-    let floor_z = floor_height(floor_z);
-    let ((solids, contact), spheres) = rayon::join(
-        || prepare_solids(solids, floor_z),
-        || SphereAccel::new(positions, &colours, radius),
-    );
-    let scene = Scene {
-        solids,
-        contact,
-        liquid: None,
-        spheres: Some(spheres),
-        env: Environment::new(camera.forward, floor_z),
-    };
-    let mut image = render_scene(&scene, camera, antialiasing);
+    let frame = (floor_height(floor_z), antialiasing, true);
+    let spheres = || (None, Some(SphereAccel::new(positions, &colours, radius)));
+    let mut image = frame_among_solids(camera, solids, frame, spheres);
     particles::draw_legend(&mut image, style.label, range);
     image
 }
@@ -392,11 +397,76 @@ fn default_particle_radius(positions: &[Vec3], size: f32) -> f32 {
     (0.5 * spacing).clamp(0.004 * size, 0.1 * size)
 }
 
-/// One sample: display colour (tonemapped, linear) and the code of surfaces met.
-fn sample(scene: &Scene<'_>, camera: &Camera, x: f32, y: f32, k: usize) -> (Vec3, u32) {
-    let d = camera.ray_direction(x, y);
-    let (c, code) = scene.radiance(camera.eye_m, d, k);
-    (tonemap(c), code)
+/// A sample's display colour (tonemapped, linear) and the code of surfaces met.
+type Traced = (Vec3, u32);
+
+/// Where sample `k` of pixel `(x, y)` lies in the picture (pixels from the top-left
+/// corner): the pixel's centre for 0, the rotated grid's point `k − 1` for 1–4.
+fn sample_point(x: usize, y: usize, k: usize) -> (f32, f32) {
+    let (dx, dy) = if k == 0 { (0.5, 0.5) } else { RGSS[k - 1] };
+    (x as f32 + dx, y as f32 + dy)
+}
+
+/// Traces the samples of one frame, taking those that cannot meet the liquid or the
+/// particles from `still` where an earlier frame traced them.
+struct Tracer<'a> {
+    scene: &'a Scene<'a>,
+    camera: &'a Camera,
+    still: Option<&'a Still>,
+}
+
+impl Tracer<'_> {
+    /// Sample `k` of pixel `(x, y)`: display colour (tonemapped, linear) and the code
+    /// of surfaces met. A sample traced here that a later frame may reuse is added to
+    /// `fresh`.
+    fn sample(&self, x: usize, y: usize, k: usize, fresh: &mut Vec<Fresh>) -> (Vec3, u32) {
+        let (px, py) = sample_point(x, y, k);
+        let d = self.camera.ray_direction(px, py);
+        let trace = || {
+            let (c, code, opaque) = self.scene.radiance(self.camera.eye_m, d, k);
+            (tonemap(c), code, opaque)
+        };
+        let Some(still) = self.still else {
+            let (c, code, _) = trace();
+            return (c, code);
+        };
+        if self.may_meet_moving(d, k) {
+            let (c, code, _) = trace();
+            return (c, code);
+        }
+        if let Some(kept) = still.get(x, y, k) {
+            return (kept.colour, kept.code);
+        }
+        let (colour, code, opaque) = trace();
+        if !opaque {
+            let p = y * self.camera.width_px as usize + x;
+            fresh.push((p as u32, k as u8, Kept { colour, code }));
+        }
+        (colour, code)
+    }
+
+    /// Whether the camera ray along `d`, or the shadow ray of sample `k` from where it
+    /// meets the floor, may meet the liquid or a particle (see [`reuse`]).
+    fn may_meet_moving(&self, d: Vec3, k: usize) -> bool {
+        let scene = self.scene;
+        let meets = |o: Vec3, dir: Vec3| {
+            scene
+                .liquid
+                .as_ref()
+                .is_some_and(|l| l.mesh.may_meet(o, dir))
+                || scene.spheres.as_ref().is_some_and(|s| s.may_meet(o, dir))
+        };
+        let eye = self.camera.eye_m;
+        if meets(eye, d) {
+            return true;
+        }
+        let floor_t = (scene.env.floor_z() - eye.z) / d.z;
+        if d.z < -1e-6 && floor_t.is_finite() && floor_t > 0.0 {
+            let dirs = scene.env.shadow_dirs();
+            return meets(eye + d * floor_t, dirs[k % dirs.len()]);
+        }
+        false
+    }
 }
 
 /// Largest difference (display units) between the four corners of a 2×2 block of open
@@ -452,17 +522,38 @@ fn detail_rects(scene: &Scene<'_>, camera: &Camera) -> Vec<[f32; 4]> {
     rects
 }
 
-fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
+/// Renders `scene` seen by `camera`; with `still`, samples an earlier frame traced are
+/// reused where they cannot have changed. Returns the picture and the samples traced
+/// here that a later frame may reuse.
+fn render_scene(
+    scene: &Scene<'_>,
+    camera: &Camera,
+    aa: Antialiasing,
+    still: Option<&Still>,
+) -> (Image, Vec<Fresh>) {
     let (w, h) = (camera.width_px as usize, camera.height_px as usize);
-    let trace = |x: usize, y: usize| sample(scene, camera, x as f32 + 0.5, y as f32 + 0.5, 0);
+    let tracer = Tracer {
+        scene,
+        camera,
+        still,
+    };
+    let mut fresh = Vec::new();
     // Adaptive: first every other pixel of every other row; a 2×2 block of open floor
     // or sky whose four corners agree gets its other pixels interpolated.
     let coarse = aa == Antialiasing::Adaptive;
-    let grid: Vec<Vec<(Vec3, u32)>> = if coarse {
-        (0..h.div_ceil(2))
+    let grid: Vec<Vec<Traced>> = if coarse {
+        let (grid, kept): (Vec<Vec<Traced>>, Vec<Vec<Fresh>>) = (0..h.div_ceil(2))
             .into_par_iter()
-            .map(|gy| (0..w.div_ceil(2)).map(|gx| trace(2 * gx, 2 * gy)).collect())
-            .collect()
+            .map(|gy| {
+                let mut fresh = Vec::new();
+                let row = (0..w.div_ceil(2))
+                    .map(|gx| tracer.sample(2 * gx, 2 * gy, 0, &mut fresh))
+                    .collect();
+                (row, fresh)
+            })
+            .unzip();
+        fresh.extend(kept.into_iter().flatten());
+        grid
     } else {
         Vec::new()
     };
@@ -499,25 +590,28 @@ fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
         let hi = c.iter().fold(Vec3::NEG_INFINITY, |m, s| m.max(s.0));
         ((hi - lo).max_element() <= FLAT_THRESHOLD).then_some(c)
     };
-    let rows: Vec<Vec<(Vec3, u32)>> = (0..h)
+    // The rotated-grid samples added to `acc` one by one (the order of the sums fixes
+    // the bytes).
+    let rgss = |x: usize, y: usize, mut acc: Vec3, fresh: &mut Vec<Fresh>| {
+        for k in 1..=RGSS.len() {
+            acc += tracer.sample(x, y, k, fresh).0;
+        }
+        acc
+    };
+    let (rows, kept): (Vec<Vec<Traced>>, Vec<Vec<Fresh>>) = (0..h)
         .into_par_iter()
         .map(|y| {
-            (0..w)
+            let mut fresh = Vec::new();
+            let row = (0..w)
                 .map(|x| match aa {
-                    Antialiasing::Full => {
-                        let mut acc = Vec3::ZERO;
-                        for (k, (dx, dy)) in RGSS.iter().enumerate() {
-                            acc += sample(scene, camera, x as f32 + dx, y as f32 + dy, k + 1).0;
-                        }
-                        (acc * 0.25, 0)
-                    }
+                    Antialiasing::Full => (rgss(x, y, Vec3::ZERO, &mut fresh) * 0.25, 0),
                     Antialiasing::Adaptive if coarse => {
                         let (bx, by) = (x / 2, y / 2);
                         if x % 2 == 0 && y % 2 == 0 {
                             return grid[by][bx];
                         }
                         let Some(c) = flat_block(bx, by) else {
-                            return trace(x, y);
+                            return tracer.sample(x, y, 0, &mut fresh);
                         };
                         let v = match (x % 2, y % 2) {
                             (1, 0) => 0.5 * (c[0].0 + c[1].0),
@@ -526,18 +620,21 @@ fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
                         };
                         (v, c[0].1)
                     }
-                    _ => trace(x, y),
+                    _ => tracer.sample(x, y, 0, &mut fresh),
                 })
-                .collect()
+                .collect();
+            (row, fresh)
         })
-        .collect();
+        .unzip();
+    fresh.extend(kept.into_iter().flatten());
     let differs = |a: &(Vec3, u32), b: &(Vec3, u32)| {
         a.1 != b.1 || (a.0 - b.0).abs().max_element() > EDGE_THRESHOLD
     };
-    let refined: Vec<Vec<Vec3>> = (0..h)
+    let (refined, kept): (Vec<Vec<Vec3>>, Vec<Vec<Fresh>>) = (0..h)
         .into_par_iter()
         .map(|y| {
-            (0..w)
+            let mut fresh = Vec::new();
+            let row = (0..w)
                 .map(|x| {
                     let here = &rows[y][x];
                     if aa != Antialiasing::Adaptive {
@@ -550,17 +647,15 @@ fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
                     if !edge {
                         return here.0;
                     }
-                    let mut acc = here.0;
-                    for (k, (dx, dy)) in RGSS.iter().enumerate() {
-                        acc += sample(scene, camera, x as f32 + dx, y as f32 + dy, k + 1).0;
-                    }
-                    acc / 5.0
+                    rgss(x, y, here.0, &mut fresh) / 5.0
                 })
-                .collect()
+                .collect();
+            (row, fresh)
         })
-        .collect();
+        .unzip();
+    fresh.extend(kept.into_iter().flatten());
     let mut rgb = Vec::with_capacity(w * h * 3);
-    for row in &refined {
+    for row in refined {
         for c in row {
             rgb.extend_from_slice(&[
                 linear_to_srgb(c.x),
@@ -569,9 +664,10 @@ fn render_scene(scene: &Scene<'_>, camera: &Camera, aa: Antialiasing) -> Image {
             ]);
         }
     }
-    Image {
+    let image = Image {
         width: w as u32,
         height: h as u32,
         rgb,
-    }
+    };
+    (image, fresh)
 }

@@ -306,9 +306,9 @@ impl<'a> Liquid<'a> {
 
 /// What a frame holds: optionally solids, a liquid and particles, and the studio.
 pub(crate) struct Scene<'a> {
-    pub solids: Option<SolidAccel>,
+    pub solids: Option<&'a SolidAccel>,
     /// The floor's distances to the solids (`None` if none comes near it).
-    pub contact: Option<Contact>,
+    pub contact: Option<&'a Contact>,
     pub liquid: Option<Liquid<'a>>,
     pub spheres: Option<SphereAccel>,
     pub env: Environment,
@@ -336,13 +336,15 @@ const LIGHT_JITTER: [(f32, f32); 5] = [
 ];
 
 impl Scene<'_> {
-    /// The radiance (linear) along the ray from `o` in unit direction `d`, and a code
-    /// of the first surfaces it met. `sample` selects the shadow ray's light offset.
-    pub(crate) fn radiance(&self, mut o: Vec3, mut d: Vec3, sample: usize) -> (Vec3, u32) {
+    /// The radiance (linear) along the ray from `o` in unit direction `d`, a code of
+    /// the first surfaces it met, and whether it met an opaque solid (whose shadow ray
+    /// leaves the ray's line). `sample` selects the shadow ray's light offset.
+    pub(crate) fn radiance(&self, mut o: Vec3, mut d: Vec3, sample: usize) -> (Vec3, u32, bool) {
         let mut acc = Vec3::ZERO;
         let mut throughput = Vec3::ONE;
         let mut in_liquid = false;
         let mut code = 0u32;
+        let mut opaque = false;
         // The liquid's and the particles' nearest hits along the current line, kept
         // across glass passes, which do not bend rays: the solids' query is then
         // bounded by them. `ahead` is how far the origin has moved since.
@@ -463,6 +465,7 @@ impl Scene<'_> {
                 }
                 Event::Opaque => {
                     let h = solid_hit.expect("opaque event has a hit");
+                    opaque = true;
                     let Material::Opaque(albedo) = h.material else {
                         break;
                     };
@@ -516,7 +519,7 @@ impl Scene<'_> {
                 break;
             }
         }
-        (acc, code)
+        (acc, code, opaque)
     }
 
     /// An opaque surface at `p` of unit normal `n` (facing the ray `d`) and linear
