@@ -123,7 +123,8 @@ pub enum Antialiasing {
     Off,
     /// One sample at each centre, then four more on a rotated grid where a pixel
     /// differs from a neighbour or sees a different surface: edges get 5 samples,
-    /// flat areas 1. Open floor and sky away from the liquid are first sampled at
+    /// flat areas 1. An edge seen through the liquid first gets the two of the four
+    /// opposite about its centre, and stops at 3 samples where they agree with it. Open floor and sky away from the liquid are first sampled at
     /// every other pixel of every other row, and where a 2×2 block's four corners
     /// agree closely its other pixels are interpolated instead of traced.
     #[default]
@@ -469,6 +470,17 @@ impl Tracer<'_> {
     }
 }
 
+/// Largest difference (display units) between an edge pixel's centre sample through
+/// the liquid and each of its first two rotated-grid samples for which the other two
+/// are not traced: the liquid's rippled surface makes most of its pixels edges, and
+/// their samples were three quarters of a frame's work once the rest was reused.
+const STOP_THRESHOLD: f32 = 0.0175;
+
+/// Whether a sample's code (its first three surfaces, three bits each) has the liquid.
+fn through_liquid(code: u32) -> bool {
+    (0..3).any(|i| (code >> (3 * i)) & 7 == Event::Liquid as u32)
+}
+
 /// Largest difference (display units) between the four corners of a 2×2 block of open
 /// floor or sky whose other pixels are interpolated instead of traced.
 const FLAT_THRESHOLD: f32 = 0.01;
@@ -647,7 +659,22 @@ fn render_scene(
                     if !edge {
                         return here.0;
                     }
-                    rgss(x, y, here.0, &mut fresh) / 5.0
+                    if !through_liquid(here.1) {
+                        return rgss(x, y, here.0, &mut fresh) / 5.0;
+                    }
+                    // Through the liquid, first the two samples opposite about the
+                    // centre: where they agree with it, the other two are not traced.
+                    let s1 = tracer.sample(x, y, 1, &mut fresh);
+                    let s3 = tracer.sample(x, y, 3, &mut fresh);
+                    let agrees = |s: &Traced| {
+                        s.1 == here.1 && (s.0 - here.0).abs().max_element() <= STOP_THRESHOLD
+                    };
+                    if agrees(&s1) && agrees(&s3) {
+                        return (here.0 + s1.0 + s3.0) / 3.0;
+                    }
+                    let s2 = tracer.sample(x, y, 2, &mut fresh);
+                    let s4 = tracer.sample(x, y, 4, &mut fresh);
+                    (here.0 + s1.0 + s2.0 + s3.0 + s4.0) / 5.0
                 })
                 .collect();
             (row, fresh)
@@ -670,4 +697,29 @@ fn render_scene(
         rgb,
     };
     (image, fresh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A code holds the first three surfaces a sample met, three bits each.
+    #[test]
+    fn through_liquid_reads_the_codes_three_surfaces() {
+        let code = |events: &[Event]| events.iter().fold(0, |c, &e| c * 8 + e as u32);
+        assert!(through_liquid(code(&[Event::Liquid])));
+        assert!(through_liquid(code(&[Event::Glass, Event::Liquid])));
+        assert!(through_liquid(code(&[
+            Event::Glass,
+            Event::Glass,
+            Event::Liquid
+        ])));
+        assert!(!through_liquid(code(&[
+            Event::Glass,
+            Event::Glass,
+            Event::Floor
+        ])));
+        assert!(!through_liquid(code(&[Event::Sky])));
+        assert!(!through_liquid(0));
+    }
 }
