@@ -309,11 +309,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .collect();
     log.line(&format!("pour: time per stage: {}", per_stage.join(", ")));
     log.line(&format!(
-        "pour: done in {wall:.1} s ({} steps); {} of {} particles in the vessel; max density error {:.1} %; summary in {}",
+        "pour: done in {wall:.1} s ({} steps); {} of {} particles in the vessel; densest particle {:+.2} % over the rest density; summary in {}",
         summary.run.steps,
         summary.particle_count - summary.particles_outside_vessel,
         summary.particle_count,
-        100.0 * summary.max_density_error,
+        100.0 * summary.max_compression,
         summary_path.display()
     ));
     Ok(())

@@ -73,6 +73,7 @@ fn run_writes_frames_and_summary() {
     assert_eq!(summary["neighbor_search"]["missed_pairs"], 0);
     for key in [
         "max_density_error",
+        "max_compression",
         "mean_density_error",
         "particles_outside_vessel",
         "simulated_time_s",
@@ -80,6 +81,10 @@ fn run_writes_frames_and_summary() {
     ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
+    // The surface's deficient densities count in the density error, not in the
+    // compression.
+    let compression = summary["max_compression"].as_f64().unwrap();
+    assert!((0.0..=summary["max_density_error"].as_f64().unwrap()).contains(&compression));
 }
 
 #[test]

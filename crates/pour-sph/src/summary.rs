@@ -49,8 +49,14 @@ pub struct RunSummary {
     /// Particles inside a solid's material at the end (always 0 unless something is
     /// wrong).
     pub particles_in_wall: usize,
-    /// max |ρ − ρ0|/ρ0 at the end.
+    /// max |ρ − ρ0|/ρ0 at the end. Surface particles lack neighbours, so their
+    /// densities fall short of ρ0 in any SPH (a third of it at a corner, an error of
+    /// 67 %) without the liquid being compressed: see `max_compression`.
     pub max_density_error: f64,
+    /// max (ρ − ρ0)⁺/ρ0 at the end: how far the densest particle is compressed, the
+    /// incompressibility error.
+    #[serde(default)]
+    pub max_compression: f64,
     /// mean |ρ − ρ0|/ρ0 at the end.
     pub mean_density_error: f64,
     /// Mean density at the end (kg/m³).
@@ -148,6 +154,11 @@ impl RunSummary {
             particles_outside_vessel: outside,
             particles_in_wall: in_wall,
             max_density_error: max_err,
+            max_compression: p
+                .density
+                .iter()
+                .map(|&rho| ((rho - rho0).max(0.0) / rho0) as f64)
+                .fold(0.0, f64::max),
             mean_density_error: mean_err,
             mean_density_kg_m3: p.density.iter().map(|&d| d as f64).sum::<f64>() / n,
             kinetic_energy_j: p.kinetic_energy(),
