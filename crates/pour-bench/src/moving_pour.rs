@@ -29,7 +29,6 @@
 
 use crate::stats::{median, pool, timed};
 use anyhow::Context;
-use pour_sph::preset::PaperParams;
 use pour_sph::scene::Scene;
 use pour_sph::simulation::Simulation;
 
@@ -131,27 +130,13 @@ impl Preset {
         }
     }
 
-    /// The `[liquid]` table at spacing `s` (m).
+    /// The `[liquid]` table at spacing `s` (m): `particle_spacing_m` scales `paper`
+    /// too (`PaperParams::at_spacing`).
     fn liquid_toml(self, s: f64) -> String {
-        match self {
-            Preset::Water => {
-                format!("[liquid]\npreset = \"water\"\n[liquid.params]\nparticle_spacing_m = {s}\n")
-            }
-            Preset::Paper => {
-                let p = PaperParams::default().at_spacing(s as f32);
-                format!(
-                    "[liquid]\npreset = \"paper\"\n[liquid.params]\nparticle_mass_kg = {}\n\
-                     support_radius_m = {}\nsurface_threshold_per_m = {}\n\
-                     boundary_stiffness = {}\nboundary_damping = {}\nmax_time_step_s = {}\n",
-                    p.particle_mass_kg,
-                    p.support_radius_m,
-                    p.surface_threshold_per_m,
-                    p.boundary_stiffness,
-                    p.boundary_damping,
-                    p.max_time_step_s
-                )
-            }
-        }
+        format!(
+            "[liquid]\npreset = \"{}\"\n[liquid.params]\nparticle_spacing_m = {s}\n",
+            self.name()
+        )
     }
 }
 

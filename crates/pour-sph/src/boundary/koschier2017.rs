@@ -538,12 +538,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_grid_has_the_moment_of_a_plane_over_a_floor_and_beside_a_wall() {
-        let s = 0.02;
-        let k = CubicSpline::new(2.0 * s);
-        let d = wall_offset(&k, s);
-        let plane = PlaneProfile::new(&k, d);
+    /// The map of a cube vessel 0.4 m wide and 0.3 m deep, its floor's top at 0.03 m and
+    /// a side wall's inner face at y = −0.2 m.
+    fn cube_map(k: &CubicSpline, offset: Real) -> (Shape, GridMap) {
         let v = crate::vessel::Vessel {
             shape: crate::vessel::VesselShape::Cube {
                 width_m: 0.4,
@@ -553,7 +550,17 @@ mod tests {
             wall_thickness_m: 0.03,
         };
         let shape = Shape::Vessel(v);
-        let grid = GridMap::new(&shape, v.bounds(), &k, d);
+        let map = GridMap::new(&shape, v.bounds(), k, offset);
+        (shape, map)
+    }
+
+    #[test]
+    fn a_grid_has_the_moment_of_a_plane_over_a_floor_and_beside_a_wall() {
+        let s = 0.02;
+        let k = CubicSpline::new(2.0 * s);
+        let d = wall_offset(&k, s);
+        let plane = PlaneProfile::new(&k, d);
+        let (_, grid) = cube_map(&k, d);
         // At a layer's centre (s/2) and beyond within 0.03; a quarter spacing from the
         // wall within 0.07 (4 nodes per h resolve the kernel's gradient coarsely there;
         // the grid's ρ̂_B is 0.02 off the plane's there too).
@@ -623,16 +630,7 @@ mod tests {
             p.at(0.5 * s),
             p.at(s)
         );
-        let v = crate::vessel::Vessel {
-            shape: crate::vessel::VesselShape::Cube {
-                width_m: 0.4,
-                height_m: 0.3,
-            },
-            position_m: Vec3::ZERO,
-            wall_thickness_m: 0.03,
-        };
-        let shape = Shape::Vessel(v);
-        let g = GridMap::new(&shape, v.bounds(), &k, d);
+        let (shape, g) = cube_map(&k, d);
         let c = Vec3::new(0.0, -0.2, 0.03);
         for (a, b) in [(0.0, 0.0), (0.5, 0.5), (0.5, 1.5), (1.5, 0.5), (0.25, 0.25)] {
             let x = c + Vec3::new(0.0, a * s, b * s);
