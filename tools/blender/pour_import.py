@@ -230,6 +230,7 @@ def import_run(run_dir, clear=False):
     poses_path = run / "solids" / "poses.json"
     if poses_path.is_file():
         poses = json.loads(poses_path.read_text())
+        objects = {}
         for solid in poses["solids"]:
             files = [run / f for f in solid["meshes"] if f.endswith((".ply", ".obj"))]
             if not files:
@@ -238,13 +239,19 @@ def import_run(run_dir, clear=False):
             obj = make_mesh_object(solid["name"], verts, tris, scene.collection)
             obj.data.materials.append(glass_mat)
             obj.rotation_mode = "QUATERNION"
-            for pose in solid["frames"]:
+            objects[solid["name"]] = obj
+            made["solids"].append(obj.name)
+        # One entry per frame, each solid's rigid motion from its mesh file.
+        for frame in poses["frames"]:
+            for pose in frame["poses"]:
+                obj = objects.get(pose["solid"])
+                if obj is None:
+                    continue
                 x, y, z, w = pose["quaternion_xyzw"]
                 obj.location = Vector(pose["position_m"])
                 obj.rotation_quaternion = Quaternion((w, x, y, z))
-                obj.keyframe_insert("location", frame=pose["frame"])
-                obj.keyframe_insert("rotation_quaternion", frame=pose["frame"])
-            made["solids"].append(obj.name)
+                obj.keyframe_insert("location", frame=frame["frame"])
+                obj.keyframe_insert("rotation_quaternion", frame=frame["frame"])
 
     cam_spec = summary.get("camera")
     if cam_spec:

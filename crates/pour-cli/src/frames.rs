@@ -129,8 +129,8 @@ pub struct FrameSink {
     picture_meshes: Vec<Option<TriangleMesh>>,
     /// Each solid's pose at frame 0: its mesh files are written there.
     first_poses: Vec<Pose>,
-    /// The solids' poses per frame so far (one list per solid).
-    poses: Vec<Vec<FramePose>>,
+    /// `solids/poses.json`, a frame's poses of every solid per entry.
+    poses: Index<String>,
     /// Time spent per stage.
     times: StageTimes,
     /// The read-outs of every frame so far (`readouts.csv`).
@@ -152,16 +152,10 @@ pub struct StageTimes {
     pub encode_s: f64,
 }
 
-/// A solid's pose at one frame: the rigid motion from its mesh file's coordinates.
-#[derive(Clone, Copy, Debug)]
-struct FramePose {
-    frame: usize,
-    time_s: f64,
-    /// Translation (m).
-    position_m: [f32; 3],
-    /// Rotation as a unit quaternion, scalar last (x, y, z, w).
-    quaternion_xyzw: [f32; 4],
-}
+/// What `solids/poses.json` holds, said in the file.
+const POSES_ABOUT: &str = "each solid's mesh file (metres, z up, at the pose of frame 0) and, per frame, the rigid motion of each solid from its file's coordinates: x' = R x + position_m, R the unit quaternion (x, y, z, w)";
+/// The end of `solids/poses.json`, after its last frame.
+const POSES_TAIL: &str = "\n  ]\n}\n";
 
 /// Side of a contact-sheet panel and of a GIF frame, relative to the full picture.
 const GIF_SCALE: u32 = 2;
@@ -257,7 +251,7 @@ impl FrameSink {
             surface_pvd: Index::default(),
             solid_pvd: Index::default(),
             readout_csv: Index::default(),
-            poses: vec![Vec::new(); solids.len()],
+            poses: Index::default(),
             solids,
             solid_meshes,
             picture_meshes,
@@ -505,8 +499,38 @@ impl FrameSink {
     /// `solids.pvd`.
     fn record_solids(&mut self, index: usize, time_s: f64, states: &[SolidState]) -> Result<()> {
         self.push_pose(index, time_s, states)?;
-        let solids: Vec<serde_json::Value> = (0..self.solids.len())
-            .filter(|&k| self.solid_meshes[k].is_some())
+        let path = self.target("solids/poses.json")?;
+        let frame = std::mem::take(&mut self.poses.pending);
+        // The head only for the file's creation, at the first frame written.
+        let head = match self.poses.file {
+            None => self.poses_head()?,
+            Some(_) => String::new(),
+        };
+        self.poses.push(
+            frame,
+            &path,
+            |path, entries| GrowingFile::create(path, &head, entries, ",\n", POSES_TAIL),
+            String::clone,
+        )?;
+        if self.choice.meshes.contains(&MeshFormat::Vtu) {
+            let path = self.target("solids.pvd")?;
+            let frame = std::mem::take(&mut self.solid_pvd.pending);
+            self.solid_pvd.push(frame, &path, create_pvd, pvd_entry)?;
+        }
+        Ok(())
+    }
+
+    /// The solids that have a mesh file, in the order of `poses.json`.
+    fn meshed_solids(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.solids.len()).filter(|&k| self.solid_meshes[k].is_some())
+    }
+
+    /// `poses.json` up to its first frame: what the file holds and the solids with
+    /// their mesh files. The frames follow, one line each, as they are written, so a
+    /// run of n frames writes O(n) bytes ([`GrowingFile`]).
+    fn poses_head(&self) -> Result<String> {
+        let solids: Vec<serde_json::Value> = self
+            .meshed_solids()
             .map(|k| {
                 let s = &self.solids[k];
                 let files: Vec<String> = self
@@ -521,30 +545,14 @@ impl FrameSink {
                     "role": if s.container { "container" } else { "solid" },
                     "moves": !s.motion.is_static(),
                     "meshes": files,
-                    "frames": self.poses[k].iter().map(|p| serde_json::json!({
-                        "frame": p.frame,
-                        "time_s": p.time_s,
-                        "position_m": p.position_m,
-                        "quaternion_xyzw": p.quaternion_xyzw,
-                    })).collect::<Vec<_>>(),
                 })
             })
             .collect();
-        let doc = serde_json::json!({
-            "about": "each solid's mesh file (metres, z up, at the pose of frame 0) and, per frame, the rigid motion from the file's coordinates: x' = R x + position_m",
-            "solids": solids,
-        });
-        let text = serde_json::to_string_pretty(&doc)?;
-        pour_sph::io::write_atomic(&self.target("solids/poses.json")?, |w| {
-            use std::io::Write;
-            writeln!(w, "{text}")
-        })?;
-        if self.choice.meshes.contains(&MeshFormat::Vtu) {
-            let path = self.target("solids.pvd")?;
-            let frame = std::mem::take(&mut self.solid_pvd.pending);
-            self.solid_pvd.push(frame, &path, create_pvd, pvd_entry)?;
-        }
-        Ok(())
+        let about = serde_json::to_string(POSES_ABOUT)?;
+        let solids = serde_json::to_string_pretty(&solids)?.replace('\n', "\n  ");
+        Ok(format!(
+            "{{\n  \"about\": {about},\n  \"solids\": {solids},\n  \"frames\": [\n"
+        ))
     }
 
     /// Solid `k`'s mesh at `pose` (world), if it has one.
@@ -694,9 +702,11 @@ impl FrameSink {
         crate::plot::write_png(&panels, &path)
     }
 
-    /// Frame `index`'s poses of the solids, relative to frame 0 (the mesh files' pose):
-    /// for a moving solid with VTU, its mesh posed at this frame for ParaView too.
+    /// Frame `index`'s poses of the solids, relative to frame 0 (the mesh files' pose),
+    /// as a line of `poses.json`: for a moving solid with VTU, its mesh posed at this
+    /// frame for ParaView too.
     fn push_pose(&mut self, index: usize, time_s: f64, states: &[SolidState]) -> Result<()> {
+        let mut poses = Vec::new();
         for (k, state) in states.iter().enumerate().take(self.solids.len()) {
             if self.solid_meshes[k].is_none() {
                 continue;
@@ -705,12 +715,11 @@ impl FrameSink {
             // x' = R x + p from the pose at frame 0 to now.
             let r = now.orientation * first.orientation.conjugate();
             let p = now.position_m - r * first.position_m;
-            self.poses[k].push(FramePose {
-                frame: index,
-                time_s,
-                position_m: p.to_array(),
-                quaternion_xyzw: r.to_array(),
-            });
+            poses.push(serde_json::json!({
+                "solid": self.solids[k].name,
+                "position_m": p.to_array(),
+                "quaternion_xyzw": r.to_array(),
+            }));
             if self.choice.meshes.contains(&MeshFormat::Vtu) {
                 let name = self.solids[k].name.clone();
                 let file = if self.solids[k].motion.is_static() {
@@ -729,6 +738,10 @@ impl FrameSink {
                 });
             }
         }
+        let line = serde_json::json!({ "frame": index, "time_s": time_s, "poses": poses });
+        self.poses
+            .pending
+            .push(format!("    {}", serde_json::to_string(&line)?));
         Ok(())
     }
 

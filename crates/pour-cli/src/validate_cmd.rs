@@ -51,6 +51,19 @@ pub struct ValidateArgs {
     /// steps).
     #[arg(long)]
     pub no_wcsph: bool,
+    /// Particle spacings of the tilt runs (mm, comma-separated): each angle runs at each,
+    /// and two or more give the volume extrapolated to zero spacing. Default 4,3
+    /// (quick: 6).
+    #[arg(long, value_delimiter = ',')]
+    pub spacings_mm: Option<Vec<f32>>,
+    /// Tilt: keep the `water` preset's surface tension (0.0728 N/m). Without it (the
+    /// default) the liquid has no capillarity, which is what the geometric answer
+    /// assumes; with it the water also stands in a meniscus over the lip.
+    #[arg(long)]
+    pub surface_tension: bool,
+    /// Tilt: the longest hold at each angle (s) while waiting for the liquid to rest.
+    #[arg(long)]
+    pub max_hold_s: Option<f64>,
     /// Print nothing.
     #[arg(long)]
     pub quiet: bool,
@@ -155,22 +168,57 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             plot_fill(&reports, &png)?;
         }
         Case::Tilt => {
-            let config = if args.quick {
+            let mut config = if args.quick {
                 tilt::TiltConfig::quick()
             } else {
                 tilt::TiltConfig::full()
             };
-            let report = tilt::run(&config)?;
-            for a in &report.angles {
+            if let Some(mm) = &args.spacings_mm {
+                anyhow::ensure!(
+                    !mm.is_empty() && mm.iter().all(|&s| s.is_finite() && s > 0.0),
+                    "--spacings-mm: expected positive spacings in mm, got {mm:?}"
+                );
+                config.spacings_m = mm.iter().map(|&s| 1e-3 * s).collect();
+            }
+            if args.surface_tension {
+                config.surface_tension_n_m = None;
+            }
+            if let Some(h) = args.max_hold_s {
+                anyhow::ensure!(
+                    h.is_finite() && h > 0.0,
+                    "--max-hold-s: expected a positive time in s, got {h}"
+                );
+                config.max_hold_s = h;
+                config.min_hold_s = config.min_hold_s.min(h);
+            }
+            let report = tilt::run(&config, &|r| {
                 say(format!(
-                    "tilt {}°: holds {:.1} mL, geometry {:.1} mL ({:+.2} %), still draining {:.2} mL/s, {} guard corrections",
-                    a.angle_deg,
-                    a.held_m3 * 1e6,
-                    a.geometric_m3 * 1e6,
-                    100.0 * a.relative_error,
-                    a.final_drain_m3_per_s * 1e6,
-                    a.guard_corrections
-                ));
+                    "tilt {}° at {:.1} mm: holds {:.1} mL, geometry {:.1} mL ({:+.2} %), held {:.1} s, {}, {} guard corrections, {:.0} s",
+                    r.angle_deg,
+                    1e3 * r.spacing_m,
+                    r.held_m3 * 1e6,
+                    r.geometric_m3 * 1e6,
+                    100.0 * r.relative_error,
+                    r.hold_s,
+                    if r.at_rest {
+                        "at rest".to_string()
+                    } else {
+                        format!("still draining {:.3} mL/s", r.final_drain_m3_per_s * 1e6)
+                    },
+                    r.guard_corrections,
+                    r.wall_time_s
+                ))
+            })?;
+            for a in &report.angles {
+                if let (Some(v), Some(e)) = (a.extrapolated_m3, a.extrapolated_relative_error) {
+                    say(format!(
+                        "tilt {}°: extrapolated to zero spacing {:.1} mL, geometry {:.1} mL ({:+.2} %)",
+                        a.angle_deg,
+                        v * 1e6,
+                        a.geometric_m3 * 1e6,
+                        100.0 * e
+                    ));
+                }
             }
             write_json(&json, serde_json::to_string_pretty(&report)?)?;
             plot_tilt(&report, &png)?;
@@ -373,41 +421,88 @@ fn plot_tilt(report: &tilt::TiltReport, png: &Path) -> Result<()> {
     let top = report
         .angles
         .iter()
-        .map(|a| ml(a.geometric_m3).max(ml(a.held_m3)))
+        .flat_map(|a| a.runs.iter().map(|r| r.held_m3).chain([a.geometric_m3]))
+        .map(ml)
         .fold(10.0, f64::max)
         * 1.15;
-    let series = vec![
-        Series {
-            label: "geometry: cavity below the rim's lowest point".into(),
+    let mut volumes = vec![Series {
+        label: "geometry: cavity below the lip's crest".into(),
+        points: report
+            .angles
+            .iter()
+            .map(|a| (a.angle_deg, ml(a.geometric_m3)))
+            .collect(),
+        colour: PALETTE[0],
+        style: Style::Line,
+    }];
+    for (n, &s) in report.config.spacings_m.iter().enumerate() {
+        volumes.push(Series {
+            label: format!("held, {:.1} mm particles", 1e3 * s),
             points: report
                 .angles
                 .iter()
-                .map(|a| (a.angle_deg, ml(a.geometric_m3)))
+                .filter_map(|a| a.runs.get(n).map(|r| (a.angle_deg, ml(r.held_m3))))
                 .collect(),
-            colour: PALETTE[0],
-            style: Style::Line,
-        },
-        Series {
-            label: "held by the cup (water)".into(),
-            points: report
-                .angles
-                .iter()
-                .map(|a| (a.angle_deg, ml(a.held_m3)))
-                .collect(),
-            colour: PALETTE[1],
+            colour: PALETTE[(1 + n) % PALETTE.len()],
             style: Style::Points,
-        },
-    ];
-    write_png(
-        &[Panel {
-            title: "Volume a tilted cup keeps".into(),
-            x_label: "tilt (degrees)".into(),
-            y_label: "mL".into(),
-            x_range: (0.0, 90.0),
-            y_range: (0.0, top),
-            series,
-            legend_left: false,
-        }],
-        png,
-    )
+        });
+    }
+    let extrapolated: Vec<(f64, f64)> = report
+        .angles
+        .iter()
+        .filter_map(|a| a.extrapolated_m3.map(|v| (a.angle_deg, ml(v))))
+        .collect();
+    let mut errors = Vec::new();
+    if !extrapolated.is_empty() {
+        volumes.push(Series {
+            label: "extrapolated to zero spacing".into(),
+            points: extrapolated,
+            colour: PALETTE[(1 + report.config.spacings_m.len()) % PALETTE.len()],
+            style: Style::Line,
+        });
+        for (n, a) in report.angles.iter().enumerate() {
+            let mut points: Vec<(f64, f64)> = a
+                .runs
+                .iter()
+                .map(|r| (1e3 * r.spacing_m as f64, 100.0 * r.relative_error))
+                .collect();
+            points.extend(a.extrapolated_relative_error.map(|e| (0.0, 100.0 * e)));
+            errors.push(Series {
+                label: format!("{}°", a.angle_deg),
+                points,
+                colour: PALETTE[(1 + n) % PALETTE.len()],
+                style: Style::Line,
+            });
+        }
+    }
+    let mut panels = vec![Panel {
+        title: "Volume a tilted cup keeps".into(),
+        x_label: "tilt (degrees)".into(),
+        y_label: "mL".into(),
+        x_range: (0.0, 90.0),
+        y_range: (0.0, top),
+        series: volumes,
+        legend_left: false,
+    }];
+    if !errors.is_empty() {
+        let largest = errors
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1.abs()))
+            .fold(3.0, f64::max);
+        let widest = report
+            .config
+            .spacings_m
+            .iter()
+            .fold(1.0f64, |w, &s| w.max(1e3 * s as f64));
+        panels.push(Panel {
+            title: "Held over the geometry against the spacing".into(),
+            x_label: "particle spacing (mm)".into(),
+            y_label: "held / geometry - 1 (%)".into(),
+            x_range: (0.0, 1.1 * widest),
+            y_range: (-0.2 * largest, 1.15 * largest),
+            series: errors,
+            legend_left: true,
+        });
+    }
+    write_png(&panels, png)
 }

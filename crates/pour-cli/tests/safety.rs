@@ -390,12 +390,13 @@ fn the_index_files_are_whole_documents_at_every_moment_of_a_run() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let mut child = spawn(&[LONG.as_slice(), &["--out", out.to_str().unwrap()]].concat());
-    let (mut last_pvd, mut last_series, mut reads) = (0, 0, 0);
+    let (mut last_pvd, mut last_series, mut last_poses, mut reads) = (0, 0, 0, 0);
     let mut check = |final_read: bool| {
-        let (Ok(pvd), Ok(series), Ok(csv)) = (
+        let (Ok(pvd), Ok(series), Ok(csv), Ok(poses)) = (
             std::fs::read_to_string(out.join("particles.pvd")),
             std::fs::read_to_string(out.join("particles.vtu.series")),
             std::fs::read_to_string(out.join("readouts.csv")),
+            std::fs::read_to_string(out.join("solids/poses.json")),
         ) else {
             assert!(!final_read, "an index file is missing at the end");
             return;
@@ -404,9 +405,19 @@ fn the_index_files_are_whole_documents_at_every_moment_of_a_run() {
         let n = pvd.matches("<DataSet ").count();
         let doc: serde_json::Value = serde_json::from_str(&series).expect("whole JSON");
         let m = doc["files"].as_array().expect("files").len();
-        assert!(n >= last_pvd && m >= last_series, "an index got shorter");
+        let poses: serde_json::Value = serde_json::from_str(&poses).expect("whole JSON");
+        let frames = poses["frames"].as_array().expect("frames");
+        for (k, f) in frames.iter().enumerate() {
+            assert_eq!(f["frame"].as_u64(), Some(k as u64), "{f}");
+            assert_eq!(f["poses"][0]["solid"], poses["solids"][0]["name"], "{f}");
+        }
+        let l = frames.len();
+        assert!(
+            n >= last_pvd && m >= last_series && l >= last_poses,
+            "an index got shorter"
+        );
         assert!(csv.ends_with('\n'), "a CSV row cut short");
-        (last_pvd, last_series) = (n, m);
+        (last_pvd, last_series, last_poses) = (n, m, l);
         reads += 1;
     };
     while child.try_wait().unwrap().is_none() {
@@ -416,7 +427,7 @@ fn the_index_files_are_whole_documents_at_every_moment_of_a_run() {
     check(true);
     assert!(child.wait().unwrap().success());
     // 1.2 s at 25 frames per second: frames 0 to 30.
-    assert_eq!((last_pvd, last_series), (31, 31));
+    assert_eq!((last_pvd, last_series, last_poses), (31, 31, 31));
     let csv = std::fs::read_to_string(out.join("readouts.csv")).unwrap();
     assert_eq!(csv.lines().count(), 32);
     assert!(reads > 2, "the run was not caught in the middle");

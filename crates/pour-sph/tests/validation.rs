@@ -152,7 +152,7 @@ fn fill_height_matches_the_geometry() {
 fn a_tilted_cup_keeps_about_what_its_geometry_holds() {
     use pour_sph::validation::tilt;
     let config = tilt::TiltConfig::quick();
-    let r = tilt::run_one(45.0, &config).unwrap();
+    let r = tilt::run_one(45.0, config.spacings_m[0], &config).unwrap();
     // It spilled, it is at rest, the walls held the rest (the guard acted on 19
     // particle-steps of some 10⁶ at 6 mm; 0 at 4 mm).
     assert!(r.held_m3 < 0.97 * r.initial_m3, "{r:?}");
@@ -161,8 +161,8 @@ fn a_tilted_cup_keeps_about_what_its_geometry_holds() {
     // The geometry: between the cavity below the rim's centre and the full cup.
     assert!(r.geometric_m3 > 0.4 * r.initial_m3 && r.geometric_m3 < r.initial_m3);
     // Held exceeds the geometry (the cavity below the lip's crest): the top layer's
-    // centres settle at the crest and their volume stands half a spacing above it, and
-    // the surface tension keeps a rim of water over the lip (docs/validation.md).
+    // centres settle at the crest and their volume stands half a spacing above it
+    // (docs/validation.md).
     assert!(
         r.relative_error > -0.05 && r.relative_error < 0.35,
         "held {} vs geometry {}",

@@ -22,44 +22,67 @@ use serde::{Deserialize, Serialize};
 pub struct TiltConfig {
     /// Tilt angles (degrees).
     pub angles_deg: Vec<f64>,
-    /// Particle spacing (m).
-    pub spacing_m: Real,
+    /// Particle spacings (m), one run each per angle. With two or more the held volume
+    /// is extrapolated to zero spacing ([`extrapolate_to_zero_spacing`]).
+    pub spacings_m: Vec<Real>,
     /// Time to tilt (s).
     pub tilt_s: f64,
-    /// Time held at the angle (s).
-    pub hold_s: f64,
+    /// Shortest hold at the angle (s), before the rest test starts.
+    pub min_hold_s: f64,
+    /// Longest hold at the angle (s): a run still draining then is reported as such.
+    pub max_hold_s: f64,
+    /// The rest test's window (s): the held volume is read at the end of each.
+    pub rest_window_s: f64,
+    /// At rest: over the last window the held volume fell by less than this fraction of
+    /// itself per second.
+    pub rest_drain_per_s: f64,
+    /// The water's surface tension (N/m); `None` keeps the `water` preset's 0.0728.
+    /// The geometric answer is that of a liquid without capillarity (a large cup); real
+    /// water holds a meniscus over the lip as well (docs/validation.md).
+    pub surface_tension_n_m: Option<f32>,
 }
 
 impl TiltConfig {
-    /// The full case: 30°, 45° and 60°, particles of 4 mm, held 4 s. The spill slows as
-    /// over a weir (outflow ∝ head², so the head falls as 1/t): after 2 s the cup at 45°
-    /// still loses 1.5 % of its water per second, after 4 s 0.2 % (30°) to 1.4 % (60°),
-    /// `final_drain_m3_per_s`.
+    /// The full case: 30°, 45° and 60°, particles of 4 and 3 mm, without surface
+    /// tension, each held until it rests (less than 0.01 % of its volume per second
+    /// over 1 s), at most 30 s: over a lip the outflow goes as the head^{3/2}, so the
+    /// last of the spill is slow.
     pub fn full() -> Self {
         Self {
             angles_deg: vec![30.0, 45.0, 60.0],
-            spacing_m: 0.004,
+            spacings_m: vec![0.004, 0.003],
             tilt_s: 1.0,
-            hold_s: 4.0,
+            min_hold_s: 4.0,
+            max_hold_s: 30.0,
+            rest_window_s: 1.0,
+            rest_drain_per_s: 1e-4,
+            surface_tension_n_m: Some(0.0),
         }
     }
 
-    /// The quick version: 45°, particles of 6 mm, shorter hold.
+    /// The quick version: 45°, particles of 6 mm, a short hold, without surface
+    /// tension.
     pub fn quick() -> Self {
         Self {
             angles_deg: vec![45.0],
-            spacing_m: 0.006,
+            spacings_m: vec![0.006],
             tilt_s: 0.8,
-            hold_s: 1.2,
+            min_hold_s: 1.2,
+            max_hold_s: 1.2,
+            rest_window_s: 0.4,
+            rest_drain_per_s: 1e-4,
+            surface_tension_n_m: Some(0.0),
         }
     }
 }
 
-/// One angle's figures.
+/// One run's figures: one angle at one spacing.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TiltResult {
     /// The angle (degrees).
     pub angle_deg: f64,
+    /// Particle spacing (m).
+    pub spacing_m: Real,
     /// Particles at the start.
     pub particle_count: usize,
     /// Volume at the start (m³).
@@ -70,16 +93,34 @@ pub struct TiltResult {
     pub geometric_m3: f64,
     /// held / geometric − 1.
     pub relative_error: f64,
+    /// How long it was held at the angle (s).
+    pub hold_s: f64,
+    /// Whether the rest test passed before `max_hold_s`.
+    pub at_rest: bool,
     /// Times the geometric guard acted, over the run.
     pub guard_corrections: u64,
     /// Kinetic energy per mass of the held liquid at the end (J/kg): near zero at rest.
     pub final_specific_kinetic_energy_j_per_kg: f64,
-    /// How fast the held volume still falls at the end (m³/s), over the last 0.5 s (or
-    /// the hold, if shorter): the spill has stopped when it is small against
-    /// `held_m3` per second.
+    /// How fast the held volume still falls at the end (m³/s), over the last window.
     pub final_drain_m3_per_s: f64,
     /// Wall-clock time (s).
     pub wall_time_s: f64,
+}
+
+/// One angle: its runs and, from two or more spacings, the volume at zero spacing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TiltAngle {
+    /// The angle (degrees).
+    pub angle_deg: f64,
+    /// The geometric volume below the rim's lowest point (m³).
+    pub geometric_m3: f64,
+    /// One run per spacing, in the config's order.
+    pub runs: Vec<TiltResult>,
+    /// The held volume extrapolated to zero spacing (m³), when there are two spacings
+    /// or more.
+    pub extrapolated_m3: Option<f64>,
+    /// extrapolated / geometric − 1.
+    pub extrapolated_relative_error: Option<f64>,
 }
 
 /// All angles.
@@ -87,12 +128,37 @@ pub struct TiltResult {
 pub struct TiltReport {
     /// The set-up.
     pub config: TiltConfig,
-    /// One result per angle.
-    pub angles: Vec<TiltResult>,
+    /// One entry per angle.
+    pub angles: Vec<TiltAngle>,
 }
 
-/// The scene of one run: the cup, its motion and its water.
-pub fn scene(angle_deg: f64, config: &TiltConfig) -> Result<Scene> {
+/// The held volume at zero spacing, from held volumes `(spacing, volume)` at two
+/// spacings or more: the intercept of the least-squares line volume = V₀ + a·s. At rest
+/// the top particles sit with their centres at the lip's crest and their volume stands
+/// about half a spacing above it, so the excess over the geometry is of first order in
+/// the spacing (Richardson extrapolation of order 1). `None` with fewer than two
+/// distinct spacings.
+pub fn extrapolate_to_zero_spacing(points: &[(f64, f64)]) -> Option<f64> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return None;
+    }
+    let mean_s = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let mean_v = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mean_s).powi(2)).sum();
+    if sxx <= 1e-12 * mean_s * mean_s {
+        return None;
+    }
+    let sxv: f64 = points.iter().map(|p| (p.0 - mean_s) * (p.1 - mean_v)).sum();
+    Some(mean_v - sxv / sxx * mean_s)
+}
+
+/// The scene of one run: the cup, its motion and its water, particles of `spacing_m`.
+pub fn scene(angle_deg: f64, spacing_m: Real, config: &TiltConfig) -> Result<Scene> {
+    let surface_tension = config
+        .surface_tension_n_m
+        .map(|s| format!("surface_tension_n_m = {s}"))
+        .unwrap_or_default();
     let text = format!(
         r#"
 name = "tilt-{angle_deg}"
@@ -102,6 +168,7 @@ fps = 10
 preset = "water"
 [liquid.params]
 particle_spacing_m = {s}
+{surface_tension}
 [[solid]]
 name = "cup"
 shape = "mesh"
@@ -119,12 +186,12 @@ level_m = {level}
 half_width_m = 0.3
 height_m = 0.3
 "#,
-        duration = config.tilt_s + config.hold_s,
-        s = config.spacing_m,
+        duration = config.tilt_s + config.max_hold_s.max(config.min_hold_s),
+        s = spacing_m,
         tilt = config.tilt_s,
         // Full to one spacing below the rim (the lip is 6 mm below the top of the
         // cavity's hull at most): the cup spills at every angle tried.
-        level = 0.094 - 1.5 * config.spacing_m,
+        level = 0.094 - 1.5 * spacing_m,
     );
     Scene::from_toml_in(&text, "<tilt validation>", None, &Overrides::default())
 }
@@ -284,35 +351,47 @@ impl Ord for Key {
     }
 }
 
-/// Runs one angle.
-pub fn run_one(angle_deg: f64, config: &TiltConfig) -> Result<TiltResult> {
-    let scene = scene(angle_deg, config)?;
-    let duration = scene.duration_s;
+/// Runs one angle at one spacing: tilts, holds at least `min_hold_s`, then reads the
+/// held volume every `rest_window_s` until it rests or `max_hold_s` has passed.
+pub fn run_one(angle_deg: f64, spacing_m: Real, config: &TiltConfig) -> Result<TiltResult> {
+    let scene = scene(angle_deg, spacing_m, config)?;
     let started = std::time::Instant::now();
     let mut sim = Simulation::new(scene)?;
     let initial = sim.readout();
-    let window_s = config.hold_s.min(0.5);
-    sim.advance_to(duration - window_s)?;
-    let held_before = sim
-        .readout()
-        .containers
-        .iter()
-        .find(|c| c.name == "cup")
-        .map_or(0.0, |c| c.held_m3);
-    sim.advance_to(duration)?;
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let r = sim.readout();
     let k = sim.solid_index("cup")?;
+    let held_now = |sim: &Simulation| {
+        sim.readout()
+            .containers
+            .iter()
+            .find(|c| c.name == "cup")
+            .map_or(0.0, |c| c.held_m3)
+    };
+    let window_s = config.rest_window_s.max(1e-3);
+    let min_hold_s = config.min_hold_s.min(config.max_hold_s);
+    let mut t = config.tilt_s + (min_hold_s - window_s).max(0.0);
+    sim.advance_to(t)?;
+    let mut held_before = held_now(&sim);
+    let (held, drain, at_rest) = loop {
+        let step = window_s.min(config.tilt_s + config.max_hold_s - t);
+        t += step;
+        sim.advance_to(t)?;
+        let held = held_now(&sim);
+        let drain = if step > 0.0 {
+            (held_before - held) / step
+        } else {
+            0.0
+        };
+        let at_rest = drain < config.rest_drain_per_s * held;
+        if at_rest || t >= config.tilt_s + config.max_hold_s - 1e-9 {
+            break (held, drain, at_rest);
+        }
+        held_before = held;
+    };
+    let wall_time_s = started.elapsed().as_secs_f64();
     let cup = &sim.solids()[k];
-    let turn = sim.solid_states()[k].pose.orientation;
-    let geometric = volume_below_rim(cup, turn);
-    let held = r
-        .containers
-        .iter()
-        .find(|c| c.name == "cup")
-        .map_or(0.0, |c| c.held_m3);
-    let p = sim.particles();
     let state = sim.solid_states()[k];
+    let geometric = volume_below_rim(cup, state.pose.orientation);
+    let p = sim.particles();
     let (mut ke, mut mass) = (0.0, 0.0);
     for i in 0..p.len() {
         if cup.holds(&state, p.position[i]) {
@@ -322,33 +401,55 @@ pub fn run_one(angle_deg: f64, config: &TiltConfig) -> Result<TiltResult> {
     }
     Ok(TiltResult {
         angle_deg,
+        spacing_m,
         particle_count: p.len(),
         initial_m3: initial.total_m3,
         held_m3: held,
         geometric_m3: geometric,
-        relative_error: if geometric > 0.0 {
-            held / geometric - 1.0
-        } else {
-            0.0
-        },
+        relative_error: relative(held, geometric),
+        hold_s: t - config.tilt_s,
+        at_rest,
         guard_corrections: sim.stats().guard_corrections,
         final_specific_kinetic_energy_j_per_kg: ke / mass.max(1e-30),
-        final_drain_m3_per_s: if window_s > 0.0 {
-            (held_before - held) / window_s
-        } else {
-            0.0
-        },
+        final_drain_m3_per_s: drain,
         wall_time_s,
     })
 }
 
-/// Runs every angle of `config`.
-pub fn run(config: &TiltConfig) -> Result<TiltReport> {
-    let angles = config
-        .angles_deg
-        .iter()
-        .map(|&a| run_one(a, config))
-        .collect::<Result<Vec<_>>>()?;
+/// `value / reference − 1`, 0 for an empty reference.
+fn relative(value: f64, reference: f64) -> f64 {
+    if reference > 0.0 {
+        value / reference - 1.0
+    } else {
+        0.0
+    }
+}
+
+/// Runs every angle of `config` at every spacing; `progress` hears of each run as it
+/// ends.
+pub fn run(config: &TiltConfig, progress: &dyn Fn(&TiltResult)) -> Result<TiltReport> {
+    let mut angles = Vec::with_capacity(config.angles_deg.len());
+    for &angle_deg in &config.angles_deg {
+        let mut runs = Vec::with_capacity(config.spacings_m.len());
+        for &s in &config.spacings_m {
+            let r = run_one(angle_deg, s, config)?;
+            progress(&r);
+            runs.push(r);
+        }
+        let geometric_m3 = runs.first().map_or(0.0, |r| r.geometric_m3);
+        let points: Vec<(f64, f64)> = runs
+            .iter()
+            .map(|r| (r.spacing_m as f64, r.held_m3))
+            .collect();
+        let extrapolated_m3 = extrapolate_to_zero_spacing(&points);
+        angles.push(TiltAngle {
+            angle_deg,
+            geometric_m3,
+            extrapolated_relative_error: extrapolated_m3.map(|v| relative(v, geometric_m3)),
+            extrapolated_m3,
+            runs,
+        });
+    }
     Ok(TiltReport {
         config: config.clone(),
         angles,
@@ -367,7 +468,7 @@ mod tests {
     /// 271.3 mL).
     #[test]
     fn the_cup_spills_at_the_crest_of_its_lip() {
-        let scene = scene(45.0, &TiltConfig::quick()).unwrap();
+        let scene = scene(45.0, 0.006, &TiltConfig::quick()).unwrap();
         let solids = scene.build_solids().unwrap();
         let cup = solids.iter().find(|s| s.name == "cup").unwrap();
         for angle_deg in [30.0f32, 45.0, 60.0] {
@@ -387,5 +488,20 @@ mod tests {
                 "{angle_deg}°: {v} vs {at_crest}"
             );
         }
+    }
+
+    /// A line is extrapolated exactly; a single spacing gives nothing.
+    #[test]
+    fn the_extrapolation_to_zero_spacing_is_the_line_s_intercept() {
+        let line = |s: f64| 271.3e-6 + 4.0e-3 * s;
+        let v = extrapolate_to_zero_spacing(&[(0.004, line(0.004)), (0.003, line(0.003))]);
+        assert!((v.unwrap() - 271.3e-6).abs() < 1e-12);
+        let three = [0.004, 0.003, 0.002].map(|s| (s, line(s)));
+        assert!((extrapolate_to_zero_spacing(&three).unwrap() - 271.3e-6).abs() < 1e-12);
+        assert_eq!(extrapolate_to_zero_spacing(&[(0.004, 1.0)]), None);
+        assert_eq!(
+            extrapolate_to_zero_spacing(&[(0.004, 1.0), (0.004, 2.0)]),
+            None
+        );
     }
 }
