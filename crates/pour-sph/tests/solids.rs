@@ -250,6 +250,55 @@ fn the_paper_preset_holds_liquid_in_a_cup_at_its_real_size() {
 }
 
 #[test]
+fn the_paper_preset_holds_liquid_in_a_glass_thinner_than_its_linings() {
+    // `wine-pour`'s glass: 3 mm of wall against fixed particles of 2.2 mm radius at
+    // 4 mm particles. It was refused under `paper` (walls had to be two radii thick),
+    // a rule the penalty walls no longer need: they take only the fixed particles on
+    // the liquid's side of the wall.
+    let preset = Overrides {
+        preset: Some(pour_sph::preset::Preset::Paper),
+        ..Overrides::default()
+    };
+    Scene::built_in("wine-pour", &preset).expect("wine-pour builds under paper");
+    let text = r#"
+name = "glass"
+duration_s = 0.5
+fps = 10
+[liquid]
+preset = "paper"
+[liquid.params]
+particle_spacing_m = 0.004
+[[solid]]
+name = "glass"
+shape = "glass"
+radius_m = 0.04
+height_m = 0.1
+wall_thickness_m = 0.003
+[[source]]
+kind = "fill"
+solid = "glass"
+volume_ml = 150.0
+[domain]
+half_width_m = 0.15
+height_m = 0.2
+"#;
+    let scene = Scene::from_toml_in(text, "<test>", None, &Overrides::default()).unwrap();
+    assert!(2.0 * scene.linings()[0].radius_m > 0.003);
+    let mut sim = Simulation::new(scene).unwrap();
+    sim.advance_to(0.5).unwrap();
+    let r = sim.readout();
+    assert_eq!(r.containers[0].held_particles, r.total_particles, "{r:?}");
+    let (solid, state) = (&sim.solids()[0], sim.solid_states()[0]);
+    let in_wall = sim
+        .particles()
+        .position
+        .iter()
+        .filter(|&&x| solid.shape.material_sdf(state.pose.to_local(x)) < 0.0)
+        .count();
+    assert_eq!(in_wall, 0);
+}
+
+#[test]
 fn the_guard_never_puts_a_particle_through_a_thin_wall() {
     // The cup's wall is 4 mm thick (inner radius 41 mm, outer 45 mm). A step that takes
     // a particle from the cavity past the wall's middle must not leave it outside.

@@ -673,18 +673,22 @@ pub(super) fn resolve_vessel(
         default_lining,
         p,
     )?;
-    let radius = lining.radius_m;
     let t = v.wall_thickness_m.unwrap_or(0.03);
-    if let LiquidModel::Paper(_) = p {
-        c.range(&format!("{prefix}.wall_thickness_m"), t, (2.0 * radius) as f64, 10.0, &format!(
-            "m (at least two fixed-particle radii, {:.4} m, so the inner and outer linings do not overlap)", 2.0 * radius))?;
-    } else {
-        // Density maps need no lining; a wall thinner than a quarter spacing could be
-        // stepped through.
-        let min_t = 0.25 * p.rest_spacing_m() as f64;
-        c.range(&format!("{prefix}.wall_thickness_m"), t, min_t, 10.0, &format!(
-            "m (at least a quarter of the particle spacing, {}, so that no step goes through it)", rounded(min_t)))?;
-    }
+    // Neither boundary needs a wall as thick as its reach: density maps have no
+    // lining, and the penalty walls take only the fixed particles on the liquid's side
+    // of the wall (`PenaltyBoundary::acceleration`). A wall thinner than a quarter
+    // spacing could be stepped through.
+    let min_t = 0.25 * p.rest_spacing_m() as f64;
+    c.range(
+        &format!("{prefix}.wall_thickness_m"),
+        t,
+        min_t,
+        10.0,
+        &format!(
+            "m (at least a quarter of the particle spacing, {}, so that no step goes through it)",
+            rounded(min_t)
+        ),
+    )?;
     let position_m = c.vec(
         &format!("{prefix}.position_m"),
         v.position_m.unwrap_or([0.0; 3]),
