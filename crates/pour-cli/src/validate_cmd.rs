@@ -52,10 +52,13 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub no_wcsph: bool,
     /// Particle spacings of the tilt runs (mm, comma-separated): each angle runs at each,
-    /// and two or more give the volume extrapolated to zero spacing. Default 4,3
+    /// and three or more give the volume extrapolated to zero spacing. Default 4,3
     /// (quick: 6).
     #[arg(long, value_delimiter = ',')]
     pub spacings_mm: Option<Vec<f32>>,
+    /// Tilt angles (degrees, comma-separated; default 30,45,60, quick: 45).
+    #[arg(long, value_delimiter = ',')]
+    pub angles_deg: Option<Vec<f64>>,
     /// Tilt: keep the `water` preset's surface tension (0.0728 N/m). Without it (the
     /// default) the liquid has no capillarity, which is what the geometric answer
     /// assumes; with it the water also stands in a meniscus over the lip.
@@ -180,6 +183,13 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                 );
                 config.spacings_m = mm.iter().map(|&s| 1e-3 * s).collect();
             }
+            if let Some(a) = &args.angles_deg {
+                anyhow::ensure!(
+                    !a.is_empty() && a.iter().all(|&t| t.is_finite() && t > 0.0 && t < 90.0),
+                    "--angles-deg: expected angles between 0 and 90 degrees, got {a:?}"
+                );
+                config.angles_deg = a.clone();
+            }
             if args.surface_tension {
                 config.surface_tension_n_m = None;
             }
@@ -210,11 +220,12 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                 ))
             })?;
             for a in &report.angles {
-                if let (Some(v), Some(e)) = (a.extrapolated_m3, a.extrapolated_relative_error) {
+                if let (Some(x), Some(e)) = (a.extrapolated, a.extrapolated_relative_error) {
                     say(format!(
-                        "tilt {}°: extrapolated to zero spacing {:.1} mL, geometry {:.1} mL ({:+.2} %)",
+                        "tilt {}°: extrapolated to zero spacing {:.1} mL (observed order {:.2}), geometry {:.1} mL ({:+.2} %)",
                         a.angle_deg,
-                        v * 1e6,
+                        x.volume_m3 * 1e6,
+                        x.order,
                         a.geometric_m3 * 1e6,
                         100.0 * e
                     ));
@@ -450,9 +461,8 @@ fn plot_tilt(report: &tilt::TiltReport, png: &Path) -> Result<()> {
     let extrapolated: Vec<(f64, f64)> = report
         .angles
         .iter()
-        .filter_map(|a| a.extrapolated_m3.map(|v| (a.angle_deg, ml(v))))
+        .filter_map(|a| a.extrapolated.map(|x| (a.angle_deg, ml(x.volume_m3))))
         .collect();
-    let mut errors = Vec::new();
     if !extrapolated.is_empty() {
         volumes.push(Series {
             label: "extrapolated to zero spacing".into(),
@@ -460,6 +470,9 @@ fn plot_tilt(report: &tilt::TiltReport, png: &Path) -> Result<()> {
             colour: PALETTE[(1 + report.config.spacings_m.len()) % PALETTE.len()],
             style: Style::Line,
         });
+    }
+    let mut errors = Vec::new();
+    if report.config.spacings_m.len() > 1 {
         for (n, a) in report.angles.iter().enumerate() {
             let mut points: Vec<(f64, f64)> = a
                 .runs

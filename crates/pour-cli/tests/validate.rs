@@ -56,33 +56,42 @@ fn validate_tilt_runs_each_spacing_and_extrapolates() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
     let args = ["validate", "tilt", "--quick", "--quiet", "--out", out];
-    let o = pour(&[&args[..], &["--spacings-mm", "8,6", "--max-hold-s", "0.4"]].concat());
+    let o = pour(
+        &[
+            &args[..],
+            &["--spacings-mm", "8,7,6", "--max-hold-s", "0.4"],
+        ]
+        .concat(),
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("tilt.json")).unwrap()).unwrap();
     let angle = &json["angles"][0];
     let runs = angle["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 2);
-    assert_eq!(runs[1]["spacing_m"].as_f64().unwrap() as f32, 0.006);
+    assert_eq!(runs.len(), 3);
+    assert_eq!(runs[2]["spacing_m"].as_f64().unwrap() as f32, 0.006);
     assert!(
         runs.iter()
             .all(|r| r["hold_s"].as_f64().unwrap() <= 0.4 + 1e-9)
     );
-    // The intercept of the line through the two (spacing, held) points.
-    let (s0, v0) = (
-        runs[0]["spacing_m"].as_f64().unwrap(),
-        runs[0]["held_m3"].as_f64().unwrap(),
-    );
-    let (s1, v1) = (
-        runs[1]["spacing_m"].as_f64().unwrap(),
-        runs[1]["held_m3"].as_f64().unwrap(),
-    );
-    let expected = v1 - (v0 - v1) / (s0 - s1) * s1;
-    let got = angle["extrapolated_m3"].as_f64().unwrap();
-    assert!(
-        (got - expected).abs() < 1e-3 * expected.abs(),
-        "{got} vs {expected}"
-    );
+    // V₀ + C sᵖ through the three (spacing, held) points, when they converge.
+    let point = |r: &serde_json::Value| {
+        (
+            r["spacing_m"].as_f64().unwrap(),
+            r["held_m3"].as_f64().unwrap(),
+        )
+    };
+    let e = &angle["extrapolated"];
+    if let (Some(v0), Some(p)) = (e["volume_m3"].as_f64(), e["order"].as_f64()) {
+        let c = (point(&runs[1]).1 - point(&runs[2]).1)
+            / (point(&runs[1]).0.powf(p) - point(&runs[2]).0.powf(p));
+        for r in runs {
+            let (s, v) = point(r);
+            assert!((v0 + c * s.powf(p) - v).abs() < 1e-3 * v, "{e} at {s}");
+        }
+    } else {
+        assert!(e.is_null(), "{e}");
+    }
     assert!(dir.path().join("tilt.png").exists());
     // A spacing that is not one is refused, naming the option.
     let o = pour(&[&args[..], &["--spacings-mm", "6,-1"]].concat());

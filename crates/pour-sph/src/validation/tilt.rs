@@ -22,8 +22,8 @@ use serde::{Deserialize, Serialize};
 pub struct TiltConfig {
     /// Tilt angles (degrees).
     pub angles_deg: Vec<f64>,
-    /// Particle spacings (m), one run each per angle. With two or more the held volume
-    /// is extrapolated to zero spacing ([`extrapolate_to_zero_spacing`]).
+    /// Particle spacings (m), one run each per angle. With three or more the held
+    /// volume is extrapolated to zero spacing ([`extrapolate_to_zero_spacing`]).
     pub spacings_m: Vec<Real>,
     /// Time to tilt (s).
     pub tilt_s: f64,
@@ -116,9 +116,9 @@ pub struct TiltAngle {
     pub geometric_m3: f64,
     /// One run per spacing, in the config's order.
     pub runs: Vec<TiltResult>,
-    /// The held volume extrapolated to zero spacing (m³), when there are two spacings
-    /// or more.
-    pub extrapolated_m3: Option<f64>,
+    /// The held volume extrapolated to zero spacing, when there are three spacings or
+    /// more and the volumes converge.
+    pub extrapolated: Option<Extrapolation>,
     /// extrapolated / geometric − 1.
     pub extrapolated_relative_error: Option<f64>,
 }
@@ -132,25 +132,50 @@ pub struct TiltReport {
     pub angles: Vec<TiltAngle>,
 }
 
-/// The held volume at zero spacing, from held volumes `(spacing, volume)` at two
-/// spacings or more: the intercept of the least-squares line volume = V₀ + a·s. At rest
-/// the top particles sit with their centres at the lip's crest and their volume stands
-/// about half a spacing above it, so the excess over the geometry is of first order in
-/// the spacing (Richardson extrapolation of order 1). `None` with fewer than two
-/// distinct spacings.
-pub fn extrapolate_to_zero_spacing(points: &[(f64, f64)]) -> Option<f64> {
-    let n = points.len() as f64;
-    if points.len() < 2 {
+/// The held volume extrapolated to zero spacing and the observed order of convergence.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Extrapolation {
+    /// V₀ (m³): the held volume at zero spacing.
+    pub volume_m3: f64,
+    /// p: the held volume goes as V₀ + C sᵖ.
+    pub order: f64,
+}
+
+/// Richardson extrapolation with the observed order (Roache 1998, "Verification and
+/// Validation in Computational Science and Engineering", §5): from the held volumes
+/// `(spacing, volume)` at the three finest spacings, V(s) = V₀ + C sᵖ through all three,
+/// p solved from (V₁ − V₂)/(V₂ − V₃) = (s₁ᵖ − s₂ᵖ)/(s₂ᵖ − s₃ᵖ). The order is not
+/// assumed: the standing layer over the crest suggests 1, the runs show about 2. `None`
+/// with fewer than three distinct spacings, or when the volumes do not converge
+/// monotonically (an order outside 0.25–8).
+pub fn extrapolate_to_zero_spacing(points: &[(f64, f64)]) -> Option<Extrapolation> {
+    let mut finest: Vec<(f64, f64)> = points.to_vec();
+    finest.sort_by(|a, b| b.0.total_cmp(&a.0));
+    finest.dedup_by(|a, b| a.0 == b.0);
+    let [(s1, v1), (s2, v2), (s3, v3)] = *finest.get(finest.len().checked_sub(3)?..)? else {
+        return None;
+    };
+    let ratio = (v1 - v2) / (v2 - v3);
+    let spread = |p: f64| (s1.powf(p) - s2.powf(p)) / (s2.powf(p) - s3.powf(p));
+    let (mut lo, mut hi) = (0.25, 8.0);
+    if !ratio.is_finite() || ratio < spread(lo) || ratio > spread(hi) {
         return None;
     }
-    let mean_s = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let mean_v = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mean_s).powi(2)).sum();
-    if sxx <= 1e-12 * mean_s * mean_s {
-        return None;
+    // The spread grows with p: bisection.
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if spread(mid) < ratio {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
     }
-    let sxv: f64 = points.iter().map(|p| (p.0 - mean_s) * (p.1 - mean_v)).sum();
-    Some(mean_v - sxv / sxx * mean_s)
+    let order = 0.5 * (lo + hi);
+    let c = (v2 - v3) / (s2.powf(order) - s3.powf(order));
+    Some(Extrapolation {
+        volume_m3: v3 - c * s3.powf(order),
+        order,
+    })
 }
 
 /// The scene of one run: the cup, its motion and its water, particles of `spacing_m`.
@@ -441,12 +466,12 @@ pub fn run(config: &TiltConfig, progress: &dyn Fn(&TiltResult)) -> Result<TiltRe
             .iter()
             .map(|r| (r.spacing_m as f64, r.held_m3))
             .collect();
-        let extrapolated_m3 = extrapolate_to_zero_spacing(&points);
+        let extrapolated = extrapolate_to_zero_spacing(&points);
         angles.push(TiltAngle {
             angle_deg,
             geometric_m3,
-            extrapolated_relative_error: extrapolated_m3.map(|v| relative(v, geometric_m3)),
-            extrapolated_m3,
+            extrapolated_relative_error: extrapolated.map(|e| relative(e.volume_m3, geometric_m3)),
+            extrapolated,
             runs,
         });
     }
@@ -490,18 +515,22 @@ mod tests {
         }
     }
 
-    /// A line is extrapolated exactly; a single spacing gives nothing.
+    /// V₀ + C sᵖ is recovered from three spacings for p = 1 and 2; fewer spacings, or
+    /// volumes that do not converge monotonically, give nothing.
     #[test]
-    fn the_extrapolation_to_zero_spacing_is_the_line_s_intercept() {
-        let line = |s: f64| 271.3e-6 + 4.0e-3 * s;
-        let v = extrapolate_to_zero_spacing(&[(0.004, line(0.004)), (0.003, line(0.003))]);
-        assert!((v.unwrap() - 271.3e-6).abs() < 1e-12);
-        let three = [0.004, 0.003, 0.002].map(|s| (s, line(s)));
-        assert!((extrapolate_to_zero_spacing(&three).unwrap() - 271.3e-6).abs() < 1e-12);
-        assert_eq!(extrapolate_to_zero_spacing(&[(0.004, 1.0)]), None);
-        assert_eq!(
-            extrapolate_to_zero_spacing(&[(0.004, 1.0), (0.004, 2.0)]),
-            None
-        );
+    fn the_extrapolation_finds_the_limit_and_the_order() {
+        for order in [1.0, 2.0] {
+            let v = |s: f64| 271.3e-6 + 3.0e-3 * s.powf(order);
+            let points = [0.004, 0.003, 0.0025, 0.002].map(|s| (s, v(s)));
+            let e = extrapolate_to_zero_spacing(&points).unwrap();
+            assert!((e.volume_m3 - 271.3e-6).abs() < 1e-12, "{e:?}");
+            assert!((e.order - order).abs() < 1e-6, "{e:?}");
+        }
+        let two = [(0.004, 2.0e-4), (0.003, 1.9e-4)];
+        assert_eq!(extrapolate_to_zero_spacing(&two), None);
+        let repeated = [(0.004, 2.0e-4), (0.003, 1.9e-4), (0.003, 1.8e-4)];
+        assert_eq!(extrapolate_to_zero_spacing(&repeated), None);
+        let zigzag = [(0.004, 2.0e-4), (0.003, 1.9e-4), (0.002, 1.95e-4)];
+        assert_eq!(extrapolate_to_zero_spacing(&zigzag), None);
     }
 }
