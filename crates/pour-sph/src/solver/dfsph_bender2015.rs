@@ -60,7 +60,11 @@ use crate::solver::{
     Akinci2013SurfaceTension, CarriedState, Morris1997Viscosity, SolveReport, Solver,
     StabilityLimit, StepContext, StepOutcome, land_on,
 };
+use glam::Vec3A;
 use rayon::prelude::*;
+
+mod pairs;
+use pairs::{BLOCK, Pair, PairBlock, PairsOf, pairs_of, push_pair};
 
 /// Particles per rayon task.
 const CHUNK: usize = 256;
@@ -76,83 +80,6 @@ const MIN_NEIGHBOURS_FOR_DIVERGENCE: u32 = 20;
 /// Particles in a full neighbourhood at rest (4π/3 (h/s)³ for h = 2s): what a wall's
 /// whole density share stands for in neighbour counts.
 const FULL_NEIGHBOURHOOD: Real = 33.5;
-
-/// A fluid neighbour j of a particle i and V ∇W(x_i − x_j) (1/m).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Pair {
-    j: u32,
-    grad: Vec3,
-}
-
-/// The stored fluid pairs of [`BLOCK`] consecutive particles: the block's particle k
-/// has `pairs[offsets[k]..offsets[k + 1]]`. Filled by the density pass, one block per
-/// task, so one neighbour search per step finds them (each block writes only its own).
-#[derive(Clone, Debug, Default)]
-struct PairBlock {
-    offsets: Vec<u32>,
-    pairs: Vec<Pair>,
-}
-
-/// Particles per [`PairBlock`] (a power of two).
-const BLOCK: usize = 256;
-
-/// The stored fluid pairs of each particle as a neighbour iteration: `f(j, x_i − x_j,
-/// |x_i − x_j|², V ∇W_ij)` for each j ≠ i, with r computed as a search with cached
-/// lists computes it and the stored gradient.
-struct PairsOf<'a> {
-    blocks: &'a [PairBlock],
-    positions: &'a [Vec3],
-}
-
-impl PairsOf<'_> {
-    /// The pairs of particle `i`.
-    #[inline]
-    fn of(&self, i: usize) -> &[Pair] {
-        pairs_of(self.blocks, i)
-    }
-
-    #[inline]
-    fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3, Real, Vec3)) {
-        let x_i = self.positions[i];
-        for p in self.of(i) {
-            let j = p.j as usize;
-            let r = x_i - self.positions[j];
-            f(j, r, r.length_squared(), p.grad);
-        }
-    }
-}
-
-/// Appends `pair`, growing the buffer by an eighth when it is full (kept out of line,
-/// so that the density pass's neighbour loop stays small enough to inline).
-#[inline]
-fn push_pair(pairs: &mut Vec<Pair>, pair: Pair) {
-    if pairs.len() == pairs.capacity() {
-        grow(pairs);
-    }
-    pairs.push(pair);
-}
-
-#[cold]
-#[inline(never)]
-fn grow(pairs: &mut Vec<Pair>) {
-    // A first fill starts at 24 pairs per particle (a liquid at rest has 26-32 at
-    // h = 2s), so that it does not reallocate dozens of times and leave the heap
-    // fragmented (+11 MiB peak at 100k particles with the eighths alone).
-    let more = if pairs.capacity() == 0 {
-        24 * BLOCK
-    } else {
-        pairs.len() / 8 + 64
-    };
-    pairs.reserve_exact(more);
-}
-
-/// The pairs of particle `i` in `blocks`.
-#[inline]
-fn pairs_of(blocks: &[PairBlock], i: usize) -> &[Pair] {
-    let b = &blocks[i / BLOCK];
-    let k = i % BLOCK;
-    &b.pairs[b.offsets[k] as usize..b.offsets[k + 1] as usize]
-}
 
 /// The inputs of the non-pressure accelerations (viscosity, XSPH, surface tension,
 /// gravity), one gather per particle.
@@ -258,6 +185,10 @@ pub struct Dfsph {
     /// The divergence-free solve's κ̃ = κΔt of this step, summed over iterations (m²/s).
     kappa_divergence: Vec<Real>,
     partial_sums: Vec<f64>,
+    /// The velocities during a solve, as 16-byte SSE vectors (the pair passes gather
+    /// one aligned load per neighbour): loaded from the particles when a solve starts
+    /// and stored back when it ends ([`Self::load_velocities`]).
+    velocity_a: Vec<Vec3A>,
     /// The last step taken (s): the divergence-free solve's tolerance is per step, and
     /// runs before this step's length is known.
     last_dt_s: Option<f64>,
@@ -293,6 +224,7 @@ impl Dfsph {
             kappa_divergence: Vec::new(),
             last_dt_s: None,
             partial_sums: Vec::new(),
+            velocity_a: Vec::new(),
         }
     }
 
@@ -337,7 +269,28 @@ impl Dfsph {
             self.kappa_step.resize(n, 0.0);
             self.kappa_density.resize(n, 0.0);
             self.kappa_divergence.resize(n, 0.0);
+            self.velocity_a.resize(n, Vec3A::ZERO);
         }
+    }
+
+    /// Copies the particles' velocities into [`Self::velocity_a`] for a solve's passes.
+    fn load_velocities(&mut self, particles: &Particles) {
+        self.velocity_a
+            .par_iter_mut()
+            .zip(particles.velocity.par_iter())
+            .with_min_len(2048)
+            .for_each(|(a, v)| *a = Vec3A::from(*v));
+    }
+
+    /// Copies [`Self::velocity_a`] back into the particles' velocities (bit for bit:
+    /// the passes' arithmetic on x, y, z is the same as on a `Vec3`).
+    fn store_velocities(&self, particles: &mut Particles) {
+        particles
+            .velocity
+            .par_iter_mut()
+            .zip(self.velocity_a.par_iter())
+            .with_min_len(2048)
+            .for_each(|(v, a)| *v = Vec3::from(*a));
     }
 
     /// Densities ρ_i (into `particles.density`) and the factors α_i for the current
@@ -356,6 +309,10 @@ impl Dfsph {
         boundary: &impl FluidBoundary,
     ) {
         let n = particles.len();
+        assert!(
+            n <= Pair::MAX_INDEX as usize + 1,
+            "DFSPH stores neighbour indices in 23 bits: at most 2^23 particles, not {n}"
+        );
         self.resize(n);
         self.contact_share = boundary.rest_contact_share();
         let n_blocks = n.div_ceil(BLOCK);
@@ -407,13 +364,7 @@ impl Dfsph {
                                 let g = k.gradient(r, len) * v;
                                 grad += g;
                                 grad_sq += g.length_squared();
-                                push_pair(
-                                    pairs,
-                                    Pair {
-                                        j: j as u32,
-                                        grad: g,
-                                    },
-                                );
+                                push_pair(pairs, Pair::new(j as u32, g));
                             }
                         });
                         offsets.push(pairs.len() as u32);
@@ -450,8 +401,9 @@ impl Dfsph {
 
     /// The mean of the sources computed by `source` (each particle's own value), with
     /// κ̃_i = source_i · α_i written for the next velocity pass.
+    /// Reads the velocities of [`Self::velocity_a`].
     fn source_pass(&mut self, particles: &Particles, dt: Real, density: bool) -> f64 {
-        let velocity = &particles.velocity;
+        let velocity = &self.velocity_a;
         let (alpha, rho_hat, count) = (&self.alpha, &self.density_hat, &self.neighbour_count);
         let (blocks, b_grad, b_flux, b_share) = (
             &self.blocks,
@@ -471,10 +423,10 @@ impl Dfsph {
             .with_min_len(CHUNK)
             .for_each(|(i, (kappa, kappa_w))| {
                 let v_i = velocity[i];
-                let wall_rate = v_i.dot(b_grad[i]) - b_flux[i];
+                let wall_rate = v_i.dot(Vec3A::from(b_grad[i])) - b_flux[i];
                 let mut rate = wall_rate;
                 for p in pairs_of(blocks, i) {
-                    rate += (v_i - velocity[p.j as usize]).dot(p.grad);
+                    rate += (v_i - velocity[p.j()]).dot(p.grad());
                 }
                 let source = if density {
                     (rho_hat[i] + dt * rate - 1.0).max(0.0)
@@ -545,8 +497,9 @@ impl Dfsph {
 
     /// v_i −= (1/Δt)[Σ_j V (κ̃_i + κ̃_j) ∇W_ij + Σ_b V_b κ̃_i ∇W_ib] for the density
     /// solve (κ̃ = κΔt²), or without the 1/Δt for the divergence solve (κ̃ = κΔt).
-    /// Adds κ̃ to the running sum of the solve (`density` or divergence).
-    fn velocity_pass(&mut self, particles: &mut Particles, scale: Real, density: bool) {
+    /// Adds κ̃ to the running sum of the solve (`density` or divergence). Updates the
+    /// velocities of [`Self::velocity_a`].
+    fn velocity_pass(&mut self, scale: Real, density: bool) {
         let (kappa, kappa_w) = (&self.kappa_step, &self.kappa_wall);
         let (blocks, b_grad) = (&self.blocks, &self.boundary_gradient);
         let sums = if density {
@@ -554,17 +507,16 @@ impl Dfsph {
         } else {
             &mut self.kappa_divergence
         };
-        particles
-            .velocity
+        self.velocity_a
             .par_iter_mut()
             .zip(sums.par_iter_mut())
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, (v_i, kappa_sum))| {
                 let k_i = kappa[i];
-                let mut dv = b_grad[i] * (k_i + kappa_w[i]);
+                let mut dv = Vec3A::from(b_grad[i]) * (k_i + kappa_w[i]);
                 for p in pairs_of(blocks, i) {
-                    dv += p.grad * (k_i + kappa[p.j as usize]);
+                    dv += p.grad() * (k_i + kappa[p.j()]);
                 }
                 *v_i -= dv * scale;
                 *kappa_sum += k_i;
@@ -574,7 +526,7 @@ impl Dfsph {
     /// Applies half of the last step's summed κ of the constant-density solve
     /// (`density`, over this step's `dt`) or of the divergence-free solve (`dt` unused)
     /// to the particles whose error has the same sign now, and restarts that sum.
-    fn warm_start(&mut self, particles: &mut Particles, dt: Real, density: bool) {
+    fn warm_start(&mut self, particles: &Particles, dt: Real, density: bool) {
         let _ = self.source_pass(particles, dt, density);
         // κ (m²/s²) × Δt² for the density solve; κ̃ = κΔt is kept as is for divergence.
         let (previous, scale, velocity_scale) = if density {
@@ -597,7 +549,7 @@ impl Dfsph {
         // The warm start carries the liquid's pressure only; the walls' push is
         // recomputed by the first iteration.
         self.kappa_wall.iter_mut().for_each(|k| *k = 0.0);
-        self.velocity_pass(particles, velocity_scale, density);
+        self.velocity_pass(velocity_scale, density);
     }
 
     /// The divergence-free solve (2017 §4.2, Algorithm 2) on the current velocities,
@@ -611,15 +563,17 @@ impl Dfsph {
         let p = self.params;
         let tolerance_per_s = p.max_divergence_error as f64 / dt_s.max(1e-9);
         let max = (p.max_iterations / 2).max(1);
+        self.load_velocities(particles);
         // Warm start (2017 §4.2): half of last step's κ̃, where the liquid diverges now.
         self.warm_start(particles, 0.0, false);
         let mut error = self.source_pass(particles, 0.0, false);
         let mut iterations = 0;
         while (error > tolerance_per_s || iterations < p.min_iterations) && iterations < max {
-            self.velocity_pass(particles, 1.0, false);
+            self.velocity_pass(1.0, false);
             iterations += 1;
             error = self.source_pass(particles, 0.0, false);
         }
+        self.store_velocities(particles);
         (iterations, error)
     }
 
@@ -710,6 +664,7 @@ impl Dfsph {
 
         let p = self.params;
         let (inv_dt, dt2) = (1.0 / dt, dt * dt);
+        self.load_velocities(particles);
         // Warm start: half of last step's κ, where the liquid is compressed now.
         self.warm_start(particles, dt, true);
 
@@ -718,10 +673,11 @@ impl Dfsph {
         while (error > p.max_density_error as f64 || iterations < p.min_iterations)
             && iterations < p.max_iterations
         {
-            self.velocity_pass(particles, inv_dt, true);
+            self.velocity_pass(inv_dt, true);
             iterations += 1;
             error = self.source_pass(particles, dt, true);
         }
+        self.store_velocities(particles);
         let rho0 = p.rest_density_kg_m3;
         // The pressure: both solves' κ as accelerations over this step.
         particles
@@ -800,6 +756,7 @@ impl Dfsph {
     ) -> (f64, u64) {
         self.resize(particles.len());
         self.wall_relaxation = 0.0;
+        self.load_velocities(particles);
         let error = self.source_pass(particles, dt, true);
         self.wall_relaxation = 1.0;
         self.apply_non_pressure(particles, dt, false);
@@ -817,7 +774,9 @@ impl Dfsph {
                 *pressure = p;
                 *kappa = p / (rho0 * rho_hat.max(1.0e-3).powi(2)) * dt2;
             });
-        self.velocity_pass(particles, 1.0 / dt, true);
+        self.load_velocities(particles);
+        self.velocity_pass(1.0 / dt, true);
+        self.store_velocities(particles);
         let corrections = self.move_and_guard(particles, dt, guard);
         (error, corrections)
     }
