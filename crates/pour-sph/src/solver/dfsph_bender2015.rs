@@ -64,7 +64,7 @@ use glam::Vec3A;
 use rayon::prelude::*;
 
 mod pairs;
-use pairs::{BLOCK, Pair, PairBlock, PairsOf, pairs_of, push_pair};
+use pairs::{BLOCK, Pair, PairBlock, PairsOf, push_pair};
 
 /// Particles per rayon task.
 const CHUNK: usize = 256;
@@ -416,57 +416,66 @@ impl Dfsph {
         // An iterated solve keeps the walls' constraint everywhere; an explicit step
         // (no relaxation) only where the liquid is thin (see below).
         let everywhere = relax > 0.0;
+        assert!(
+            blocks.len() >= self.kappa_step.len().div_ceil(BLOCK),
+            "pairs not stored"
+        );
+        // One task item per pair block, its particles in a plain loop (the per-particle
+        // closure of a particle iterator was not inlined: 125 instructions per particle).
         self.kappa_step
-            .par_iter_mut()
-            .zip(self.kappa_wall.par_iter_mut())
+            .par_chunks_mut(BLOCK)
+            .zip(self.kappa_wall.par_chunks_mut(BLOCK))
+            .zip(blocks.par_iter())
             .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (kappa, kappa_w))| {
-                let v_i = velocity[i];
-                let wall_rate = v_i.dot(Vec3A::from(b_grad[i])) - b_flux[i];
-                let mut rate = wall_rate;
-                for p in pairs_of(blocks, i) {
-                    rate += (v_i - velocity[p.j()]).dot(p.grad());
+            .for_each(|(b, ((kappa, kappa_w), block))| {
+                for (slot, (kappa, kappa_w)) in kappa.iter_mut().zip(kappa_w).enumerate() {
+                    let i = b * BLOCK + slot;
+                    let pairs = block.of(slot);
+                    let v_i = velocity[i];
+                    let wall_rate = v_i.dot(Vec3A::from(b_grad[i])) - b_flux[i];
+                    let mut rate = wall_rate;
+                    for p in pairs {
+                        rate += (v_i - velocity[p.j()]).dot(p.grad());
+                    }
+                    let source = if density {
+                        (rho_hat[i] + dt * rate - 1.0).max(0.0)
+                    } else if count[i] < MIN_NEIGHBOURS_FOR_DIVERGENCE {
+                        0.0
+                    } else {
+                        rate.max(0.0)
+                    };
+                    // κ̃ = source·α; a particle with α = 0 has no neighbours to push, and
+                    // the error below is recovered as κ̃/α over the others.
+                    *kappa = source * alpha[i];
+                    // The walls' own constraint: their share may not exceed that of a
+                    // particle at rest against them, so that a particle with too few
+                    // neighbours to be compressed (a lone drop) is kept off them too. It
+                    // moves the particle alone (not its neighbours), by what the liquid's
+                    // constraint does not already ask.
+                    // With the explicit Tait step only where the liquid is too thin to be
+                    // compressed against the wall (a drop, a film): a Jacobi push over its
+                    // short step would throw a lattice's corner particles (where the walls'
+                    // share is rightly above a flat wall's) out at tens of m/s.
+                    let thin = everywhere || pairs.len() < MIN_NEIGHBOURS_FOR_DIVERGENCE as usize;
+                    let excess = if thin {
+                        b_share[i] - contact
+                    } else {
+                        Real::NEG_INFINITY
+                    };
+                    let wall_source = if density {
+                        excess * relax + dt * wall_rate
+                    } else if excess >= 0.0 {
+                        wall_rate
+                    } else {
+                        0.0
+                    };
+                    let g2 = b_grad[i].length_squared();
+                    *kappa_w = if wall_source > source && g2 > 1.0e-6 {
+                        (wall_source - source) / g2
+                    } else {
+                        0.0
+                    };
                 }
-                let source = if density {
-                    (rho_hat[i] + dt * rate - 1.0).max(0.0)
-                } else if count[i] < MIN_NEIGHBOURS_FOR_DIVERGENCE {
-                    0.0
-                } else {
-                    rate.max(0.0)
-                };
-                // κ̃ = source·α; a particle with α = 0 has no neighbours to push, and
-                // the error below is recovered as κ̃/α over the others.
-                *kappa = source * alpha[i];
-                // The walls' own constraint: their share may not exceed that of a
-                // particle at rest against them, so that a particle with too few
-                // neighbours to be compressed (a lone drop) is kept off them too. It
-                // moves the particle alone (not its neighbours), by what the liquid's
-                // constraint does not already ask.
-                // With the explicit Tait step only where the liquid is too thin to be
-                // compressed against the wall (a drop, a film): a Jacobi push over its
-                // short step would throw a lattice's corner particles (where the walls'
-                // share is rightly above a flat wall's) out at tens of m/s.
-                let thin = everywhere
-                    || pairs_of(blocks, i).len() < MIN_NEIGHBOURS_FOR_DIVERGENCE as usize;
-                let excess = if thin {
-                    b_share[i] - contact
-                } else {
-                    Real::NEG_INFINITY
-                };
-                let wall_source = if density {
-                    excess * relax + dt * wall_rate
-                } else if excess >= 0.0 {
-                    wall_rate
-                } else {
-                    0.0
-                };
-                let g2 = b_grad[i].length_squared();
-                *kappa_w = if wall_source > source && g2 > 1.0e-6 {
-                    (wall_source - source) / g2
-                } else {
-                    0.0
-                };
             });
         let n = particles.len();
         if n == 0 {
@@ -507,19 +516,27 @@ impl Dfsph {
         } else {
             &mut self.kappa_divergence
         };
+        assert!(
+            blocks.len() >= kappa.len().div_ceil(BLOCK),
+            "pairs not stored"
+        );
+        // One task item per pair block, as in the source pass.
         self.velocity_a
-            .par_iter_mut()
-            .zip(sums.par_iter_mut())
+            .par_chunks_mut(BLOCK)
+            .zip(sums.par_chunks_mut(BLOCK))
+            .zip(blocks.par_iter())
             .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (v_i, kappa_sum))| {
-                let k_i = kappa[i];
-                let mut dv = Vec3A::from(b_grad[i]) * (k_i + kappa_w[i]);
-                for p in pairs_of(blocks, i) {
-                    dv += p.grad() * (k_i + kappa[p.j()]);
+            .for_each(|(b, ((v, kappa_sum), block))| {
+                for (slot, (v_i, kappa_sum)) in v.iter_mut().zip(kappa_sum).enumerate() {
+                    let i = b * BLOCK + slot;
+                    let k_i = kappa[i];
+                    let mut dv = Vec3A::from(b_grad[i]) * (k_i + kappa_w[i]);
+                    for p in block.of(slot) {
+                        dv += p.grad() * (k_i + kappa[p.j()]);
+                    }
+                    *v_i -= dv * scale;
+                    *kappa_sum += k_i;
                 }
-                *v_i -= dv * scale;
-                *kappa_sum += k_i;
             });
     }
 

@@ -63,6 +63,14 @@ pub(super) struct PairBlock {
     pub(super) pairs: Vec<Pair>,
 }
 
+impl PairBlock {
+    /// The pairs of the block's particle `slot`.
+    #[inline]
+    pub(super) fn of(&self, slot: usize) -> &[Pair] {
+        &self.pairs[self.offsets[slot] as usize..self.offsets[slot + 1] as usize]
+    }
+}
+
 /// The stored fluid pairs of each particle as a neighbour iteration: `f(j, x_i − x_j,
 /// |x_i − x_j|², V ∇W_ij)` for each j ≠ i, with r computed as a search with cached
 /// lists computes it and the stored gradient.
@@ -116,9 +124,7 @@ fn grow(pairs: &mut Vec<Pair>) {
 /// The pairs of particle `i` in `blocks`.
 #[inline]
 pub(super) fn pairs_of(blocks: &[PairBlock], i: usize) -> &[Pair] {
-    let b = &blocks[i / BLOCK];
-    let k = i % BLOCK;
-    &b.pairs[b.offsets[k] as usize..b.offsets[k + 1] as usize]
+    blocks[i / BLOCK].of(i % BLOCK)
 }
 
 #[cfg(test)]
