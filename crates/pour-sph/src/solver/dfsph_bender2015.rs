@@ -433,10 +433,14 @@ impl Dfsph {
                     let pairs = block.of(slot);
                     let v_i = velocity[i];
                     let wall_rate = v_i.dot(Vec3A::from(b_grad[i])) - b_flux[i];
-                    let mut rate = wall_rate;
+                    // Σ_j (v_i − v_j)·V∇W_ij summed per axis, the axes added at the end: one SSE
+                    // multiply and add per pair instead of a dot product's shuffles (rounds
+                    // differently from a sum of dot products).
+                    let mut rate_by_axis = Vec3A::ZERO;
                     for p in pairs {
-                        rate += (v_i - velocity[p.j()]).dot(p.grad());
+                        rate_by_axis += (v_i - velocity[p.j()]) * p.grad();
                     }
+                    let rate = wall_rate + rate_by_axis.element_sum();
                     let source = if density {
                         (rho_hat[i] + dt * rate - 1.0).max(0.0)
                     } else if count[i] < MIN_NEIGHBOURS_FOR_DIVERGENCE {
