@@ -299,7 +299,8 @@ impl Default for DfsphParams {
 pub enum LiquidModel {
     /// The `paper` preset's weakly compressible SPH (Müller 2003, penalty walls).
     Paper(PaperParams),
-    /// DFSPH (Bender & Koschier 2015/2017) with Akinci 2012 boundaries.
+    /// DFSPH (Bender & Koschier 2015/2017), or Tait WCSPH with its passes, with the
+    /// solids' density maps (Koschier & Bender 2017) as walls.
     Dfsph(DfsphParams),
 }
 

@@ -339,10 +339,21 @@ pub(super) fn resolve_with(
     if total == 0 {
         return Err(c.err(count_field, "zero particles: expected at least 1"));
     }
-    if total > MAX_PARTICLES {
+    // DFSPH's stored pairs hold a neighbour's index in 23 bits.
+    let max_particles = match &params {
+        LiquidModel::Paper(_) => MAX_PARTICLES,
+        LiquidModel::Dfsph(_) => MAX_PARTICLES.min(crate::solver::dfsph_bender2015::MAX_PARTICLES),
+    };
+    if total > max_particles {
         return Err(c.err(
             count_field,
-            format!("{total} particles: expected at most {MAX_PARTICLES}"),
+            format!(
+                "{total} particles: expected at most {max_particles} for the {} solver",
+                match &params {
+                    LiquidModel::Paper(_) => "paper",
+                    LiquidModel::Dfsph(_) => "DFSPH and Tait",
+                }
+            ),
         ));
     }
 

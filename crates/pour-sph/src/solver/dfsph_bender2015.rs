@@ -69,6 +69,10 @@ use pairs::{BLOCK, Pair, PairBlock, PairsOf, push_pair};
 /// Particles per rayon task.
 const CHUNK: usize = 256;
 
+/// The most particles a DFSPH (or Tait) simulation holds: a stored pair keeps its
+/// neighbour's index in 23 bits. Scenes are checked against it.
+pub const MAX_PARTICLES: usize = pairs::Pair::MAX_INDEX as usize + 1;
+
 /// Particles per partial sum of the error means.
 const SUM_CHUNK: usize = 4096;
 
@@ -310,7 +314,7 @@ impl Dfsph {
     ) {
         let n = particles.len();
         assert!(
-            n <= Pair::MAX_INDEX as usize + 1,
+            n <= MAX_PARTICLES,
             "DFSPH stores neighbour indices in 23 bits: at most 2^23 particles, not {n}"
         );
         self.resize(n);
