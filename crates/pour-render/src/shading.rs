@@ -11,7 +11,7 @@
 
 use crate::accel::{MeshAccel, MeshHit, SphereAccel, SphereHit};
 use crate::contact::{self, Contact};
-use crate::solid_accel::{Material, SolidAccel, SolidHit};
+use crate::solid_accel::{LineCrossings, Material, SolidAccel, SolidHit};
 use glam::Vec3;
 
 /// How a liquid looks: its absorption, its body colour and its refractive index.
@@ -350,6 +350,10 @@ impl Scene<'_> {
         // bounded by them. `ahead` is how far the origin has moved since.
         let mut line: Option<(Option<MeshHit>, Option<SphereHit>)> = None;
         let mut ahead = 0.0f32;
+        // The solids' hits along the same line, up to the liquid or the particles (or
+        // the floor), found with it: the glass passes along it read them instead of
+        // querying again from each exit.
+        let mut solid_line = LineCrossings::EMPTY;
         for event_index in 0..MAX_EVENTS {
             let floor_t = if d.z < -1e-6 {
                 (self.env.floor_z - o.z) / d.z
@@ -361,6 +365,8 @@ impl Scene<'_> {
             } else {
                 f32::INFINITY
             };
+            // The exit may lie just past the floor where a solid stands on it.
+            let floor_reach = floor_t + 1e-4 * (1.0 + floor_t);
             let ahead_of = |t: f32| t - ahead > EPS_M;
             let kept = line.filter(|(m, s)| {
                 m.is_none_or(|h| ahead_of(h.t)) && s.is_none_or(|h| ahead_of(h.t))
@@ -386,15 +392,20 @@ impl Scene<'_> {
                         .as_ref()
                         .and_then(|s| s.intersect(o, d, EPS_M, m.map_or(floor_t, |h| h.t)));
                     (line, ahead) = (Some((m, s)), 0.0);
+                    if let Some(solids) = self.solids {
+                        let other_t = s.map(|h| h.t).or(m.map(|h| h.t));
+                        solid_line =
+                            solids.line_crossings(o, d, EPS_M, other_t.unwrap_or(floor_reach));
+                    }
                     (m, s)
                 }
             };
             let other_t = sphere_hit.map(|h| h.t).or(mesh_hit.map(|h| h.t));
-            // The exit may lie just past the floor where a solid stands on it.
-            let floor_reach = floor_t + 1e-4 * (1.0 + floor_t);
             let pair = self.solids.as_ref().and_then(|s| {
-                let (h, exit) = s
-                    .intersect_pair(o, d, EPS_M, other_t.unwrap_or(floor_reach), EPS_M)
+                let bound = other_t.unwrap_or(floor_reach);
+                let (h, exit) = solid_line
+                    .pair(s, d, ahead, EPS_M, bound, EPS_M)
+                    .unwrap_or_else(|| s.intersect_pair(o, d, EPS_M, bound, EPS_M))
                     .filter(|(h, _)| h.t < floor_t)?;
                 // Glass entered before the liquid or a particle but left after it (where
                 // one pokes into a wall): its exit lies beyond that search.

@@ -51,6 +51,84 @@ const SAME_CROSSING_M: f32 = 1e-5;
 /// A hit found during a traversal: ray parameter, triangle, barycentrics.
 type Candidate = (f32, u32, f32, f32);
 
+/// A hit and the next one behind it: a pass's entry and exit.
+type GlassPair = (SolidHit, Option<SolidHit>);
+
+/// Most hits [`SolidAccel::line_crossings`] keeps: the two walls of a glass crossed
+/// twice, with room for a shared edge's second hit at each.
+pub(crate) const LINE_CROSSINGS: usize = 8;
+
+/// The solid hits along one straight line from its origin, nearest first: the
+/// entries and exits of the glass passes a ray makes before it turns.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LineCrossings {
+    hits: [Candidate; LINE_CROSSINGS],
+    n: usize,
+    /// Whether the list is full: hits at or beyond the last kept may be missing.
+    full: bool,
+}
+
+impl LineCrossings {
+    /// No hits, known to be complete.
+    pub(crate) const EMPTY: LineCrossings = LineCrossings {
+        hits: [(0.0, 0, 0.0, 0.0); LINE_CROSSINGS],
+        n: 0,
+        full: false,
+    };
+
+    fn insert(&mut self, c: Candidate) {
+        let n = self.n;
+        if n == LINE_CROSSINGS && c.0 >= self.hits[n - 1].0 {
+            return;
+        }
+        let mut i = n.min(LINE_CROSSINGS - 1);
+        while i > 0 && self.hits[i - 1].0 > c.0 {
+            if i < LINE_CROSSINGS {
+                self.hits[i] = self.hits[i - 1];
+            }
+            i -= 1;
+        }
+        self.hits[i] = c;
+        self.n = (n + 1).min(LINE_CROSSINGS);
+        self.full |= n + 1 >= LINE_CROSSINGS;
+    }
+
+    /// What [`SolidAccel::intersect_pair`] answers for the same line from `ahead`
+    /// metres past its origin (parameters counted from there), read from the list;
+    /// `None` where the list cannot tell (it is full and the answer may lie past it).
+    pub(crate) fn pair(
+        &self,
+        accel: &SolidAccel,
+        d: Vec3,
+        ahead: f32,
+        t_min: f32,
+        t_max: f32,
+        gap: f32,
+    ) -> Option<Option<GlassPair>> {
+        let hits = &self.hits[..self.n];
+        let Some(i) = hits.iter().position(|c| c.0 - ahead > t_min) else {
+            return (!self.full).then_some(None);
+        };
+        let first = hits[i];
+        if first.0 - ahead >= t_max {
+            return Some(None);
+        }
+        let second = match hits[i + 1..].iter().find(|c| c.0 >= first.0 + gap) {
+            Some(s) => (s.0 - ahead < t_max).then_some(*s),
+            None if self.full => return None,
+            None => None,
+        };
+        let at = |c: Candidate| {
+            let h = accel.hit(c, d);
+            SolidHit {
+                t: c.0 - ahead,
+                ..h
+            }
+        };
+        Some(Some((at(first), second.map(at))))
+    }
+}
+
 /// One solid's triangles in its tree's leaf order.
 struct Part {
     bvh: Bvh,
@@ -184,7 +262,7 @@ impl SolidAccel {
         t_min: f32,
         t_max: f32,
         gap: f32,
-    ) -> Option<(SolidHit, Option<SolidHit>)> {
+    ) -> Option<GlassPair> {
         let tris = &self.tris;
         let mut first: Option<Candidate> = None;
         let mut second: Option<Candidate> = None;
@@ -208,6 +286,26 @@ impl SolidAccel {
             second.map_or(t_max, |s| s.0)
         });
         first.map(|f| (self.hit(f, d), second.map(|s| self.hit(s, d))))
+    }
+
+    /// The nearest [`LINE_CROSSINGS`] hits after `t_min` and before `t_max`, sorted,
+    /// in one traversal: every glass pass along a straight line read from one query
+    /// instead of one query from each pass's exit.
+    pub(crate) fn line_crossings(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> LineCrossings {
+        let tris = &self.tris;
+        let mut line = LineCrossings::EMPTY;
+        self.bvh.traverse(o, d, t_max, |p, bound| {
+            if let Some((t, u, v)) = tris[p as usize].hit_closed(o, d, t_min, bound) {
+                line.insert((t, p, u, v));
+            }
+            // Once full, only hits before the last kept can change the list.
+            if line.full {
+                line.hits[LINE_CROSSINGS - 1].0
+            } else {
+                t_max
+            }
+        });
+        line
     }
 
     /// The hit of a candidate: its smooth normal, side and material.
@@ -365,6 +463,29 @@ mod tests {
             let n = accel.crossings(o, d, 0.0, 3.5, &mut out).unwrap();
             assert_eq!(n, 2, "{:?}", &out[..n]);
             assert!(out[0].1 && !out[1].1);
+        }
+        // One traversal of the line answers each pass as a query from there would.
+        let line = accel.line_crossings(o, Vec3::X, 0.0, 6.0);
+        for ahead in [0.0, 1.0, 2.0, 2.6, 3.0, 4.0] {
+            let from = o + Vec3::X * ahead;
+            let read = line.pair(&accel, Vec3::X, ahead, 1e-4, 6.0 - ahead, 1e-4);
+            let queried = accel.intersect_pair(from, Vec3::X, 1e-4, 6.0 - ahead, 1e-4);
+            let key = |p: Option<GlassPair>| {
+                p.map(|(h, e)| (h.t, h.entering, e.map(|e| (e.t, e.entering))))
+            };
+            let (read, queried) = (key(read.expect("few hits")), key(queried));
+            let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
+            match (read, queried) {
+                (None, None) => {}
+                (Some((t, en, e)), Some((u, eu, f))) => {
+                    assert!(close(t, u) && en == eu, "{ahead}: {read:?} {queried:?}");
+                    assert_eq!(e.is_some(), f.is_some());
+                    if let (Some((a, x)), Some((b, y))) = (e, f) {
+                        assert!(close(a, b) && x == y);
+                    }
+                }
+                _ => panic!("{ahead}: {read:?} {queried:?}"),
+            }
         }
         assert!((accel.distance(Vec3::new(1.5, 0.0, 0.0), 9.0, 0.0) - 1.0).abs() < 1e-5);
         assert!((accel.distance(Vec3::new(0.0, 0.0, 0.0), 9.0, 0.0) - 0.5).abs() < 1e-5);
