@@ -408,11 +408,12 @@ impl Scene<'_> {
                     .unwrap_or_else(|| s.intersect_pair(o, d, EPS_M, bound, EPS_M))
                     .filter(|(h, _)| h.t < floor_t)?;
                 // Glass entered before the liquid or a particle but left after it (where
-                // one pokes into a wall): its exit lies beyond that search.
+                // one pokes into a wall): its exit lies beyond that search. Only the
+                // nearest hit is wanted, which a query that stops there finds cheaply.
                 let exit = match exit {
-                    None if h.entering && h.material == Material::Glass && other_t.is_some() => s
-                        .intersect_pair(o, d, h.t + EPS_M, floor_reach, EPS_M)
-                        .map(|(e, _)| e),
+                    None if h.entering && h.material == Material::Glass && other_t.is_some() => {
+                        s.intersect(o, d, h.t + EPS_M, floor_reach)
+                    }
                     exit => exit,
                 };
                 Some((h, exit))

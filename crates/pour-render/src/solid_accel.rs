@@ -236,7 +236,6 @@ impl SolidAccel {
     }
 
     /// The nearest hit after `t_min` and before `t_max`.
-    #[cfg(test)]
     pub(crate) fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<SolidHit> {
         let tris = &self.tris;
         let mut best = None;
