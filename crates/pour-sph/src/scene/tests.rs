@@ -273,3 +273,30 @@ fn the_paper_preset_takes_a_particle_spacing() {
         "liquid.params.particle_spacing_m",
     );
 }
+
+#[test]
+fn dfsph_scenes_are_held_to_the_pairs_index_width() {
+    // DFSPH's stored pairs keep a neighbour's index in 23 bits: a larger scene is
+    // refused at the count, not stopped by an assert in the first step.
+    let many = |preset: Preset, n: usize| {
+        Scene::built_in(
+            "glass",
+            &Overrides {
+                particles: Some(n),
+                preset: Some(preset),
+                ..Overrides::default()
+            },
+        )
+    };
+    let limit = crate::solver::dfsph_bender2015::MAX_PARTICLES;
+    let err = many(Preset::Water, limit + 1).unwrap_err().to_string();
+    assert!(
+        err.contains("--particles") && err.contains("DFSPH"),
+        "{err}"
+    );
+    assert_eq!(many(Preset::Water, limit).unwrap().particle_count(), limit);
+    assert_eq!(
+        many(Preset::Paper, limit + 1).unwrap().particle_count(),
+        limit + 1
+    );
+}
