@@ -64,6 +64,11 @@ pub struct ValidateArgs {
     /// assumes; with it the water also stands in a meniscus over the lip.
     #[arg(long)]
     pub surface_tension: bool,
+    /// Tilt: the time to tilt the cup to its angle (s; default 1, quick 0.8). A slow
+    /// tilt spills as the geometry says; a quick one also throws a wave over the lip
+    /// when it stops.
+    #[arg(long)]
+    pub tilt_s: Option<f64>,
     /// Tilt: the longest hold at each angle (s) while waiting for the liquid to rest.
     #[arg(long)]
     pub max_hold_s: Option<f64>,
@@ -192,6 +197,13 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             }
             if args.surface_tension {
                 config.surface_tension_n_m = None;
+            }
+            if let Some(t) = args.tilt_s {
+                anyhow::ensure!(
+                    t.is_finite() && t > 0.0,
+                    "--tilt-s: expected a positive time in s, got {t}"
+                );
+                config.tilt_s = t;
             }
             if let Some(h) = args.max_hold_s {
                 anyhow::ensure!(
