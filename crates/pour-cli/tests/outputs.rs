@@ -153,6 +153,61 @@ fn no_surface_and_no_render_leave_them_out() {
 }
 
 #[test]
+fn a_scene_file_runs_with_its_own_mesh_beside_it() {
+    // The mesh is found beside the scene file (an absolute path once resolved); the
+    // run checks the scene again with that path, which looked for it among the
+    // built-in meshes and failed every run of a scene file with its own mesh.
+    let dir = tempfile::tempdir().unwrap();
+    let cup = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/meshes/cup.obj"
+    ))
+    .unwrap();
+    std::fs::create_dir(dir.path().join("parts")).unwrap();
+    std::fs::write(dir.path().join("parts/my_cup.obj"), cup).unwrap();
+    let scene = dir.path().join("mine.toml");
+    std::fs::write(
+        &scene,
+        r#"
+name = "mine"
+duration_s = 0.1
+fps = 10
+[liquid]
+preset = "water"
+[liquid.params]
+particle_spacing_m = 0.008
+[[solid]]
+name = "cup"
+shape = "mesh"
+file = "parts/my_cup.obj"
+[[source]]
+kind = "fill"
+solid = "cup"
+volume_ml = 100
+[domain]
+half_width_m = 0.15
+height_m = 0.2
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("o");
+    pour(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-surface",
+        "--no-render",
+        "--quiet",
+    ]);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let cup = &summary["readouts"]["containers"][0];
+    assert_eq!(cup["name"], "cup");
+    assert!(cup["held_ml"].as_f64().unwrap() > 90.0, "{summary}");
+}
+
+#[test]
 fn a_new_run_clears_the_outputs_of_the_last_one() {
     let dir = tempfile::tempdir().unwrap();
     let scene = scene_file(dir.path());

@@ -495,6 +495,8 @@ pub(super) fn resolve_solids(
                     file.clone()
                 } else {
                     match dir {
+                        // A path resolved before (a scene checked again): itself.
+                        None if Path::new(&file).is_absolute() => file.clone(),
                         None => format!("<built-in>/{file}"),
                         Some(d) => {
                             let p = PathBuf::from(&file);
