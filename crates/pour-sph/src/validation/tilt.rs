@@ -1,7 +1,8 @@
 //! A cup of water tilted and held: does it keep what its geometry says?
 //!
 //! The built-in cylindrical cup (`meshes/cup.obj`) is filled with water at rest to just
-//! below its rim, tilted about the centre of its outside bottom to an angle θ over
+//! below its rim, raised 5 cm over the floor, tilted about the centre of its outside
+//! bottom to an angle θ over
 //! `tilt_s`, and held there for `hold_s` while the water that spills runs off. At the
 //! end the volume it holds (N m/ρ0 of the particles it holds, [`crate::readout`]) is
 //! compared with the geometric answer: the cavity's volume below the level at which it
@@ -198,9 +199,10 @@ particle_spacing_m = {s}
 name = "cup"
 shape = "mesh"
 file = "meshes/cup.obj"
+position_m = [0.0, 0.0, {lift}]
 [solid.motion]
 kind = "tilt"
-pivot_m = [0.0, 0.0, 0.0]
+pivot_m = [0.0, 0.0, {lift}]
 axis = [0.0, 1.0, 0.0]
 angles_deg = [[0.0, 0.0], [{tilt}, {angle_deg}]]
 [[source]]
@@ -217,6 +219,10 @@ height_m = 0.3
         // Full to one spacing below the rim (the lip is 6 mm below the top of the
         // cavity's hull at most): the cup spills at every angle tried.
         level = 0.094 - 1.5 * spacing_m,
+        // Turned about the centre of its outside bottom, the cup's base dips up to
+        // R sin θ (39 mm at 60°): on the table it would go into the floor and close a
+        // wedge on the spilled water there.
+        lift = 0.05,
     );
     Scene::from_toml_in(&text, "<tilt validation>", None, &Overrides::default())
 }
