@@ -65,8 +65,8 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub surface_tension: bool,
     /// Tilt: the time to tilt the cup to its angle (s; default 1, quick 0.8). A slow
-    /// tilt spills as the geometry says; a quick one also throws a wave over the lip
-    /// when it stops.
+    /// tilt comes closer to the static geometry; a quick one stops with the liquid
+    /// moving, and a wave over the lip may carry out more.
     #[arg(long)]
     pub tilt_s: Option<f64>,
     /// Tilt: the longest hold at each angle (s) while waiting for the liquid to rest.
