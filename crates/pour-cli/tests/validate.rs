@@ -74,23 +74,33 @@ fn validate_tilt_runs_each_spacing_and_extrapolates() {
         runs.iter()
             .all(|r| r["hold_s"].as_f64().unwrap() <= 0.4 + 1e-9)
     );
-    // V₀ + C sᵖ through the three (spacing, held) points, when they converge.
+    // V₀ + C sᵖ through the three (spacing, held) points, when they converge: the
+    // command reports what the library's extrapolation gives for its runs.
     let point = |r: &serde_json::Value| {
         (
             r["spacing_m"].as_f64().unwrap(),
             r["held_m3"].as_f64().unwrap(),
         )
     };
+    let points: Vec<(f64, f64)> = runs.iter().map(point).collect();
+    let expected = pour_sph::validation::tilt::extrapolate_to_zero_spacing(&points);
     let e = &angle["extrapolated"];
-    if let (Some(v0), Some(p)) = (e["volume_m3"].as_f64(), e["order"].as_f64()) {
-        let c = (point(&runs[1]).1 - point(&runs[2]).1)
-            / (point(&runs[1]).0.powf(p) - point(&runs[2]).0.powf(p));
-        for r in runs {
-            let (s, v) = point(r);
-            assert!((v0 + c * s.powf(p) - v).abs() < 1e-3 * v, "{e} at {s}");
+    match expected {
+        Some(x) => {
+            let (v0, p) = (
+                e["volume_m3"].as_f64().unwrap(),
+                e["order"].as_f64().unwrap(),
+            );
+            assert!(
+                (v0 - x.volume_m3).abs() < 1e-9 && (p - x.order).abs() < 1e-6,
+                "{e}"
+            );
+            let c = (points[1].1 - points[2].1) / (points[1].0.powf(p) - points[2].0.powf(p));
+            for &(s, v) in &points {
+                assert!((v0 + c * s.powf(p) - v).abs() < 1e-3 * v, "{e} at {s}");
+            }
         }
-    } else {
-        assert!(e.is_null(), "{e}");
+        None => assert!(e.is_null(), "{e}"),
     }
     assert!(dir.path().join("tilt.png").exists());
     // A spacing that is not one is refused, naming the option.

@@ -340,20 +340,17 @@ pub(super) fn resolve_with(
         return Err(c.err(count_field, "zero particles: expected at least 1"));
     }
     // DFSPH's stored pairs hold a neighbour's index in 23 bits.
-    let max_particles = match &params {
-        LiquidModel::Paper(_) => MAX_PARTICLES,
-        LiquidModel::Dfsph(_) => MAX_PARTICLES.min(crate::solver::dfsph_bender2015::MAX_PARTICLES),
+    let (max_particles, solver) = match &params {
+        LiquidModel::Paper(_) => (MAX_PARTICLES, "paper"),
+        LiquidModel::Dfsph(_) => (
+            MAX_PARTICLES.min(crate::solver::dfsph_bender2015::MAX_PARTICLES),
+            "DFSPH and Tait",
+        ),
     };
     if total > max_particles {
         return Err(c.err(
             count_field,
-            format!(
-                "{total} particles: expected at most {max_particles} for the {} solver",
-                match &params {
-                    LiquidModel::Paper(_) => "paper",
-                    LiquidModel::Dfsph(_) => "DFSPH and Tait",
-                }
-            ),
+            format!("{total} particles: expected at most {max_particles} for the {solver} solver"),
         ));
     }
 
