@@ -249,12 +249,18 @@ pub struct GridMap {
 }
 
 impl GridMap {
+    /// How far beyond the material's box (`bounds` of [`Self::new`]) the grid reaches
+    /// (m), for support radius `h`: one support and two cells.
+    pub fn reach_m(h: Real) -> Real {
+        1.5 * h
+    }
+
     /// The map of `shape` (bounded) for `kernel`, its surface moved `offset` (m) in.
     pub fn new(shape: &Shape, bounds: Aabb, kernel: &CubicSpline, offset: Real) -> Self {
         let h = kernel.h;
         let cell = 0.25 * h;
         let reach = 4i32;
-        let b = bounds.padded(h + 2.0 * cell);
+        let b = bounds.padded(Self::reach_m(h));
         let size = b.size();
         let dims = [0, 1, 2].map(|a| (size[a] / cell).ceil() as usize + 1);
         let [nx, ny, nz] = dims;
@@ -438,6 +444,10 @@ impl DensityMap {
 #[derive(Clone, Debug)]
 pub struct DensityMaps {
     maps: Vec<DensityMap>,
+    /// How far from the box of its solid's material ([`crate::solid::MaterialBound`]) each
+    /// map can be non-zero (m): a plane's profile ends at h, a grid at its own box
+    /// ([`GridMap::reach_m`]).
+    reach_m: Vec<Real>,
     states: Vec<SolidState>,
     contact_share: Real,
     /// Gravity (world, m/s²).
@@ -455,15 +465,25 @@ impl DensityMaps {
         gravity: Vec3,
     ) -> Self {
         let offset = wall_offset(kernel, spacing);
-        let maps = solids
+        let maps: Vec<DensityMap> = solids
             .iter()
             .map(|s| match s.shape.local_bounds() {
                 None => DensityMap::Plane(PlaneProfile::new(kernel, offset)),
                 Some(bounds) => DensityMap::Grid(GridMap::new(&s.shape, bounds, kernel, offset)),
             })
             .collect();
+        let reach_m = maps
+            .iter()
+            .map(|m| match m {
+                DensityMap::Plane(_) => kernel.h,
+                // The grid's box, turned with its solid, lies within √3 times its
+                // padding of the material's box.
+                DensityMap::Grid(_) => 3.0f32.sqrt() * GridMap::reach_m(kernel.h),
+            })
+            .collect();
         Self {
             maps,
+            reach_m,
             states: states.to_vec(),
             contact_share: PlaneProfile::new(kernel, offset).at(0.5 * spacing).0,
             gravity,
@@ -496,7 +516,10 @@ impl FluidBoundary for DensityMaps {
     #[inline]
     fn sample(&self, x: Vec3) -> BoundarySample {
         let mut out = BoundarySample::default();
-        for (map, state) in self.maps.iter().zip(&self.states) {
+        for ((map, state), &reach) in self.maps.iter().zip(&self.states).zip(&self.reach_m) {
+            if state.bound.beyond(x, reach) {
+                continue;
+            }
             let pose = &state.pose;
             let s = map.at(pose.to_local(x));
             if s.density_hat <= 0.0 && s.gradient == Vec3::ZERO {

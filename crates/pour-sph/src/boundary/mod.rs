@@ -14,6 +14,9 @@ pub use penalty::{Domain, FixedParticles, Guard, PenaltyBoundary, confine};
 
 pub mod koschier2017;
 
+#[cfg(test)]
+mod bound_tests;
+
 use crate::math::{Real, Vec3};
 
 /// What a liquid particle's density and pressure see of the walls at its position: the

@@ -127,8 +127,29 @@ impl PenaltyBoundary {
     pub fn acceleration(&self, solids: &[Solid], states: &[SolidState], x: Vec3, v: Vec3) -> Vec3 {
         let mut a = Vec3::ZERO;
         for ((lining, solid), state) in self.linings.iter().zip(solids).zip(states) {
+            // Out of reach of the material: no response (a plane's acts only within
+            // the particle's radius, a lining's within the contact radius).
+            let reach = match lining {
+                Lining::Plane => self.particle_radius,
+                &Lining::Fixed { contact_radius, .. } => contact_radius,
+            };
+            if state.bound.beyond(x, reach) {
+                continue;
+            }
             let pose = &state.pose;
             let local = pose.to_local(x);
+            // Every fixed particle is in or on the wall, so none is in reach of a
+            // particle farther than the contact radius from it: most particles skip the
+            // search, and the relative velocity.
+            let in_reach = match lining {
+                Lining::Plane => local.z < self.particle_radius,
+                &Lining::Fixed { contact_radius, .. } => {
+                    solid.shape.material_sdf(local) < contact_radius
+                }
+            };
+            if !in_reach {
+                continue;
+            }
             let v_rel = if state.velocity.is_zero() {
                 pose.unrotate(v)
             } else {
@@ -152,6 +173,8 @@ impl PenaltyBoundary {
         a
     }
 
+    /// The response of a lining to a particle at local `x` moving at `v` (local,
+    /// relative to the wall), for `x` within the contact radius of the material.
     fn lined_response(
         &self,
         shape: &Shape,
@@ -160,11 +183,6 @@ impl PenaltyBoundary {
         v: Vec3,
     ) -> Vec3 {
         let r2 = contact_radius * contact_radius;
-        // Every fixed particle is in or on the wall, so none is in reach of a particle
-        // farther than the contact radius from it: most particles skip the search.
-        if shape.material_sdf(x) >= contact_radius {
-            return Vec3::ZERO;
-        }
         let mut nearest = (r2, usize::MAX, Vec3::ZERO);
         grid.for_each_candidate(x, |b, x_b| {
             let q2 = (x - x_b).length_squared();
@@ -233,6 +251,9 @@ pub fn confine(
 ) -> bool {
     let mut acted = false;
     for (solid, state) in solids.iter().zip(states) {
+        if state.bound.beyond(*x, 0.0) {
+            continue;
+        }
         let pose = &state.pose;
         let mut local = pose.to_local(*x);
         if !solid.shape.may_touch_material(local) {

@@ -15,6 +15,10 @@ use rayon::prelude::*;
 /// large for a dense grid (a sign of a diverged state, or of a missing domain).
 pub const MAX_CELLS: usize = 1 << 27;
 
+/// Rows in y of a query whose gaps [`UniformGrid::for_each_row_within`] computes once
+/// (a support radius over cells of h/2 spans 5 or 6).
+const MAX_ROW_SPAN: usize = 8;
+
 /// A uniform grid over a set of points.
 #[derive(Clone, Debug, Default)]
 pub struct UniformGrid {
@@ -269,10 +273,26 @@ impl UniformGrid {
             let d = (c as Real - t).max(t - (c + 1) as Real).max(0.0);
             d * d
         };
+        // The y gaps once per query, not once per (z, y) row: they do not depend on z.
+        // A query spans at most `MAX_ROW_SPAN` rows in y unless the radius is many cells
+        // wide; then the gaps are computed per row as they come.
+        let mut gaps_y = [0.0; MAX_ROW_SPAN];
+        let span_y = (y1 - y0 + 1) as usize;
+        let cached = span_y <= MAX_ROW_SPAN;
+        if cached {
+            for (k, g) in gaps_y[..span_y].iter_mut().enumerate() {
+                *g = gap2(local.y, y0 + k as i32);
+            }
+        }
         for z in z0..=z1 {
             let dz2 = gap2(local.z, z);
             for y in y0..=y1 {
-                if dz2 + gap2(local.y, y) >= reach2 {
+                let dy2 = if cached {
+                    gaps_y[(y - y0) as usize]
+                } else {
+                    gap2(local.y, y)
+                };
+                if dz2 + dy2 >= reach2 {
                     continue;
                 }
                 let row = ((y + ny * z) * nx) as usize;

@@ -156,6 +156,18 @@ impl NeighborSearch {
         }
     }
 
+    /// The cached neighbours of particle `i` (itself included, in search order) if the
+    /// search keeps lists and they are of `positions`, the last [`Self::update`]'s. A
+    /// pass that loops over them itself, rather than through
+    /// [`Self::for_each_neighbor_of`], gets its pair body inlined into the loop.
+    #[inline]
+    pub fn cached_neighbors(&self, i: usize, positions: &[Vec3]) -> Option<&[u32]> {
+        match &self.cache {
+            Some(list) if list.len() == positions.len() => Some(list.neighbors(i)),
+            _ => None,
+        }
+    }
+
     /// [`Self::for_each_neighbor`] for particle `i` of the last [`Self::update`]'s
     /// `positions`, from its cached list if the search keeps lists.
     #[inline]

@@ -192,8 +192,13 @@ impl Simulation {
         sim.time_s = header.time_s;
         sim.stats = header.stats;
         if header.solid_states.len() == sim.solids.len() {
-            for (state, &(pose, velocity)) in sim.states.iter_mut().zip(&header.solid_states) {
-                *state = SolidState { pose, velocity };
+            for ((state, solid), &(pose, velocity)) in sim
+                .states
+                .iter_mut()
+                .zip(&sim.solids)
+                .zip(&header.solid_states)
+            {
+                *state = SolidState::new(&solid.shape, pose, velocity);
             }
         } else {
             for (solid, state) in sim.solids.iter().zip(sim.states.iter_mut()) {

@@ -11,7 +11,7 @@ pub use mesh::SolidMesh;
 pub use motion::{AngleKey, Keyframe, Motion, Pose, RigidVelocity};
 pub use shape::{CavityProfile, MeshSolid, Shape};
 
-use crate::math::{Real, Vec3};
+use crate::math::{Aabb, Real, Vec3};
 
 /// A solid of the world.
 #[derive(Clone, Debug)]
@@ -35,6 +35,84 @@ pub struct SolidState {
     pub pose: Pose,
     /// Its rigid velocity.
     pub velocity: RigidVelocity,
+    /// Where its material is at this pose, for a quick test before the shape's distance
+    /// (most particles are far from most solids: the domain's walls, say).
+    pub bound: MaterialBound,
+}
+
+impl SolidState {
+    /// The state of a solid of `shape` at `pose` moving at `velocity`.
+    pub fn new(shape: &Shape, pose: Pose, velocity: RigidVelocity) -> Self {
+        Self {
+            pose,
+            velocity,
+            bound: MaterialBound::of(shape, &pose),
+        }
+    }
+}
+
+/// A region of the world (at one pose) that holds all of a solid's material.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum MaterialBound {
+    /// Anywhere (no quick test).
+    #[default]
+    Everywhere,
+    /// The half-space n·x < offset (a plane's material).
+    HalfSpace {
+        /// The outward unit normal (world).
+        normal: Vec3,
+        /// n·x on the surface (m).
+        offset: Real,
+    },
+    /// A box (world).
+    Box(Aabb),
+}
+
+impl MaterialBound {
+    /// Rounding slack (m): a point is taken as surely out of reach only if it is this much
+    /// beyond, so that the quick test never skips what the exact test in the solid's own
+    /// frame (rounded differently) would find.
+    pub const SLACK_M: Real = 1.0e-5;
+
+    /// The bound of `shape`'s material at `pose`.
+    pub fn of(shape: &Shape, pose: &Pose) -> Self {
+        match shape.local_bounds() {
+            None => {
+                let normal = pose.rotate(Vec3::Z);
+                MaterialBound::HalfSpace {
+                    normal,
+                    offset: normal.dot(pose.position_m),
+                }
+            }
+            Some(local) => {
+                let corner = |k: usize| {
+                    Vec3::new(
+                        if k & 1 == 0 { local.min.x } else { local.max.x },
+                        if k & 2 == 0 { local.min.y } else { local.max.y },
+                        if k & 4 == 0 { local.min.z } else { local.max.z },
+                    )
+                };
+                let world = (0..8).fold(Aabb::EMPTY, |b, k| b.grow(pose.to_world(corner(k))));
+                MaterialBound::Box(world.padded(Self::SLACK_M))
+            }
+        }
+    }
+
+    /// Whether every point of the material is farther than `reach` (m) from world point
+    /// `x` (with [`Self::SLACK_M`] to spare); `false` when it may not be.
+    #[inline]
+    pub fn beyond(&self, x: Vec3, reach: Real) -> bool {
+        match *self {
+            MaterialBound::Everywhere => false,
+            MaterialBound::HalfSpace { normal, offset } => {
+                normal.dot(x) - offset > reach + Self::SLACK_M
+            }
+            MaterialBound::Box(b) => {
+                let gap = (b.min - x).max(x - b.max).max(Vec3::ZERO);
+                gap.length_squared() > (reach + Self::SLACK_M) * (reach + Self::SLACK_M)
+            }
+        }
+    }
 }
 
 impl Solid {
@@ -52,7 +130,7 @@ impl Solid {
     /// Pose and velocity at time `t` (s).
     pub fn state_at(&self, t: f64) -> SolidState {
         let (pose, velocity) = self.motion.state_at(&self.placement, t);
-        SolidState { pose, velocity }
+        SolidState::new(&self.shape, pose, velocity)
     }
 
     /// Whether this container holds liquid at world point `x` when at `state`.

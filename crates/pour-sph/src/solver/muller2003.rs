@@ -30,6 +30,9 @@ pub struct Muller2003 {
     /// Its parameters.
     pub params: PaperParams,
     kernels: Muller2003Kernels,
+    /// m/ρ of every particle, from the density pass: the force pass reads it instead of
+    /// dividing per pair.
+    volume: Vec<Real>,
 }
 
 impl Muller2003 {
@@ -38,6 +41,7 @@ impl Muller2003 {
         Self {
             params,
             kernels: Muller2003Kernels::new(params.support_radius_m),
+            volume: Vec::new(),
         }
     }
 
@@ -46,8 +50,9 @@ impl Muller2003 {
         &self.kernels
     }
 
-    /// Densities and pressures of all particles (paper eqs. 5 and 6).
-    pub fn compute_density_pressure(&self, particles: &mut Particles, search: &NeighborSearch) {
+    /// Densities and pressures of all particles (paper eqs. 5 and 6), and their volumes
+    /// m/ρ for [`Self::compute_accelerations`].
+    pub fn compute_density_pressure(&mut self, particles: &mut Particles, search: &NeighborSearch) {
         let k = &self.kernels;
         let (m, stiffness, rho0) = (
             particles.mass_kg,
@@ -55,23 +60,37 @@ impl Muller2003 {
             self.params.rest_density_kg_m3,
         );
         let positions = &particles.position;
+        // Grows only when the particle count does (an emitter's): no allocation per step.
+        self.volume.resize(positions.len(), 0.0);
         particles
             .density
             .par_iter_mut()
             .zip(particles.pressure.par_iter_mut())
+            .zip(self.volume.par_iter_mut())
             .enumerate()
             .with_min_len(CHUNK)
-            .for_each(|(i, (rho, p))| {
+            .for_each(|(i, ((rho, p), volume))| {
                 let mut sum = 0.0;
-                search.for_each_neighbor_of(i, positions, |_, _, q2| sum += k.poly6(q2));
+                match search.cached_neighbors(i, positions) {
+                    Some(list) => {
+                        let x_i = positions[i];
+                        for &j in list {
+                            sum += k.poly6((x_i - positions[j as usize]).length_squared());
+                        }
+                    }
+                    None => {
+                        search.for_each_neighbor_of(i, positions, |_, _, q2| sum += k.poly6(q2))
+                    }
+                }
                 *rho = m * sum;
                 *p = stiffness * (*rho - rho0);
+                *volume = m / *rho;
             });
     }
 
     /// Accelerations of all particles from pressure, viscosity, surface tension, gravity
     /// and the walls (`boundary` lining `solids`, at `states`). Needs current densities
-    /// and pressures.
+    /// and pressures ([`Self::compute_density_pressure`] for the same particles).
     pub fn compute_accelerations(
         &self,
         particles: &mut Particles,
@@ -82,7 +101,11 @@ impl Muller2003 {
     ) {
         let k = &self.kernels;
         let prm = &self.params;
-        let m = particles.mass_kg;
+        debug_assert_eq!(
+            self.volume.len(),
+            particles.len(),
+            "densities of other particles"
+        );
         let gravity = Vec3::new(0.0, 0.0, -prm.gravity_m_s2);
         let Particles {
             position,
@@ -106,7 +129,7 @@ impl Muller2003 {
             velocity,
             density,
             pressure,
-            mass: m,
+            volume: &self.volume,
             gravity,
         };
         // The pressure form chosen once per pass, not per pair.
@@ -142,7 +165,7 @@ struct ForcePass<'a> {
     velocity: &'a [Vec3],
     density: &'a [Real],
     pressure: &'a [Real],
-    mass: Real,
+    volume: &'a [Real],
     gravity: Vec3,
 }
 
@@ -150,7 +173,7 @@ impl ForcePass<'_> {
     /// Accelerations and colour-field normals; `SYMMETRIC` is
     /// [`PressureForm::MullerSymmetric`], else [`PressureForm::PaperDifference`].
     fn run<const SYMMETRIC: bool>(&self, acceleration: &mut [Vec3], normal: &mut [Vec3]) {
-        let (k, prm, m, gravity) = (self.kernels, self.params, self.mass, self.gravity);
+        let (prm, gravity) = (self.params, self.gravity);
         let (position, velocity, density, pressure) =
             (self.position, self.velocity, self.density, self.pressure);
         acceleration
@@ -159,29 +182,39 @@ impl ForcePass<'_> {
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, (acc, n_out))| {
-                let (x_i, v_i, rho_i, p_i) = (position[i], velocity[i], density[i], pressure[i]);
-                let mut f_pressure = Vec3::ZERO;
-                let mut f_viscosity = Vec3::ZERO;
-                let mut n = Vec3::ZERO;
-                let mut laplacian = 0.0;
-                self.search.for_each_neighbor_of(i, position, |j, r, q2| {
-                    let rho_j = density[j];
-                    let volume_j = m / rho_j;
-                    laplacian += volume_j * k.poly6_laplacian(q2);
-                    if j == i {
-                        return;
+                let (x_i, v_i) = (position[i], velocity[i]);
+                let own = Own {
+                    i,
+                    v: v_i,
+                    density: density[i],
+                    pressure: pressure[i],
+                    half_volume: 0.5 * self.volume[i],
+                };
+                let mut sums = PairSums::default();
+                match self.search.cached_neighbors(i, position) {
+                    Some(list) => {
+                        for &j in list {
+                            let r = x_i - position[j as usize];
+                            self.pair::<SYMMETRIC>(
+                                &own,
+                                &mut sums,
+                                j as usize,
+                                r,
+                                r.length_squared(),
+                            );
+                        }
                     }
-                    let q = q2.sqrt();
-                    let grad = k.spiky_gradient(r, q);
-                    let pair = if SYMMETRIC {
-                        (p_i + pressure[j]) / (2.0 * rho_j)
-                    } else {
-                        (p_i - pressure[j]) / (2.0 * rho_i)
-                    };
-                    f_pressure -= grad * (m * pair);
-                    f_viscosity += (velocity[j] - v_i) * (volume_j * k.viscosity_laplacian(q));
-                    n += k.poly6_gradient(r, q2) * volume_j;
-                });
+                    None => self.search.for_each_neighbor_of(i, position, |j, r, q2| {
+                        self.pair::<SYMMETRIC>(&own, &mut sums, j, r, q2)
+                    }),
+                }
+                let rho_i = own.density;
+                let PairSums {
+                    f_pressure,
+                    f_viscosity,
+                    n,
+                    laplacian,
+                } = sums;
                 let mut force = f_pressure + f_viscosity * prm.viscosity_pa_s;
                 let n_len = n.length();
                 if n_len > prm.surface_threshold_per_m {
@@ -194,6 +227,60 @@ impl ForcePass<'_> {
                         .boundary
                         .acceleration(self.solids, self.states, x_i, v_i);
             });
+    }
+}
+
+/// A particle's own values, for [`ForcePass::pair`].
+struct Own {
+    i: usize,
+    v: Vec3,
+    density: Real,
+    pressure: Real,
+    /// m/(2ρ_i).
+    half_volume: Real,
+}
+
+/// The sums of [`ForcePass::pair`] over a particle's neighbours.
+#[derive(Default)]
+struct PairSums {
+    f_pressure: Vec3,
+    f_viscosity: Vec3,
+    /// The colour field's gradient.
+    n: Vec3,
+    /// The colour field's Laplacian.
+    laplacian: Real,
+}
+
+impl ForcePass<'_> {
+    /// Neighbour `j` at `r` = x_i − x_j, `q2` = |r|², of particle `own`: its terms of
+    /// the module's sums. Always inlined: as a closure called from two loops it was a
+    /// call per pair.
+    #[inline(always)]
+    fn pair<const SYMMETRIC: bool>(
+        &self,
+        own: &Own,
+        sums: &mut PairSums,
+        j: usize,
+        r: Vec3,
+        q2: Real,
+    ) {
+        let k = self.kernels;
+        let volume_j = self.volume[j];
+        sums.laplacian += volume_j * k.poly6_laplacian(q2);
+        if j == own.i {
+            return;
+        }
+        let q = q2.sqrt();
+        let grad = k.spiky_gradient(r, q);
+        // m (P_i + P_j)/(2ρ_j) or m (P_i − P_j)/(2ρ_i).
+        let pair = if SYMMETRIC {
+            0.5 * volume_j * (own.pressure + self.pressure[j])
+        } else {
+            own.half_volume * (own.pressure - self.pressure[j])
+        };
+        sums.f_pressure -= grad * pair;
+        sums.f_viscosity += (self.velocity[j] - own.v) * (volume_j * k.viscosity_laplacian(q));
+        sums.n += k.poly6_gradient(r, q2) * volume_j;
     }
 }
 
