@@ -215,12 +215,14 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             }
             let report = tilt::run(&config, &|r| {
                 say(format!(
-                    "tilt {}° at {:.1} mm: holds {:.1} mL, geometry {:.1} mL ({:+.2} %), held {:.1} s, {}, {} guard corrections, {:.0} s",
+                    "tilt {}° at {:.1} mm: holds {:.1} mL, geometry {:.1} mL ({:+.2} %; above the spill level {:.1} mL, of it {:.1} mL more than a spacing above), held {:.1} s, {}, {} guard corrections, {:.0} s",
                     r.angle_deg,
                     1e3 * r.spacing_m,
                     r.held_m3 * 1e6,
                     r.geometric_m3 * 1e6,
                     100.0 * r.relative_error,
+                    r.above_level_m3 * 1e6,
+                    r.above_level_by_a_spacing_m3 * 1e6,
                     r.hold_s,
                     if r.at_rest {
                         "at rest".to_string()

@@ -104,6 +104,13 @@ pub struct TiltResult {
     pub final_specific_kinetic_energy_j_per_kg: f64,
     /// How fast the held volume still falls at the end (m³/s), over the last window.
     pub final_drain_m3_per_s: f64,
+    /// Of the held volume at the end, that of particles whose centres lie above the
+    /// spill level (m³): the layer standing over the crest and liquid left on the
+    /// walls above the surface, which the geometric answer has none of.
+    pub above_level_m3: f64,
+    /// Of that, more than one spacing above the level (m³): liquid on the walls, not
+    /// the pool's surface layer.
+    pub above_level_by_a_spacing_m3: f64,
     /// Wall-clock time (s).
     pub wall_time_s: f64,
 }
@@ -422,12 +429,24 @@ pub fn run_one(angle_deg: f64, spacing_m: Real, config: &TiltConfig) -> Result<T
     let cup = &sim.solids()[k];
     let state = sim.solid_states()[k];
     let geometric = volume_below_rim(cup, state.pose.orientation);
+    // Heights along the world's z about the cup's origin, as the spill level's.
+    let level = spill_height(cup, state.pose.orientation).unwrap_or(Real::INFINITY);
     let p = sim.particles();
+    // N m/ρ0, as the read-outs count it.
+    let volume_each = initial.total_m3 / initial.total_particles.max(1) as f64;
     let (mut ke, mut mass) = (0.0, 0.0);
+    let (mut above, mut above_by_a_spacing) = (0.0, 0.0);
     for i in 0..p.len() {
         if cup.holds(&state, p.position[i]) {
             ke += 0.5 * p.mass_kg as f64 * p.velocity[i].length_squared() as f64;
             mass += p.mass_kg as f64;
+            let height = p.position[i].z - state.pose.position_m.z;
+            if height > level {
+                above += volume_each;
+            }
+            if height > level + spacing_m {
+                above_by_a_spacing += volume_each;
+            }
         }
     }
     Ok(TiltResult {
@@ -443,6 +462,8 @@ pub fn run_one(angle_deg: f64, spacing_m: Real, config: &TiltConfig) -> Result<T
         guard_corrections: sim.stats().guard_corrections,
         final_specific_kinetic_energy_j_per_kg: ke / mass.max(1e-30),
         final_drain_m3_per_s: drain,
+        above_level_m3: above,
+        above_level_by_a_spacing_m3: above_by_a_spacing,
         wall_time_s,
     })
 }
