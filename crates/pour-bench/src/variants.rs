@@ -36,9 +36,10 @@ pub struct VariantArgs {
 fn pass_branchy(grid: &UniformGrid, positions: &[Vec3], h: f32) -> (u64, f64) {
     let h2 = h * h;
     fold(positions, |x_i, c, s| {
+        let x_a = glam::Vec3A::from(x_i);
         grid.for_each_row_within(x_i, h, |index, position| {
             for (&_j, &x_j) in index.iter().zip(position) {
-                let q2 = (x_i - x_j).length_squared();
+                let q2 = (x_a - x_j).length_squared();
                 if q2 < h2 {
                     *c += 1;
                     *s += q2;
@@ -52,16 +53,17 @@ fn pass_branchy(grid: &UniformGrid, positions: &[Vec3], h: f32) -> (u64, f64) {
 fn pass_gathered(grid: &UniformGrid, positions: &[Vec3], h: f32) -> (u64, f64) {
     let h2 = h * h;
     fold(positions, |x_i, c, s| {
+        let x_a = glam::Vec3A::from(x_i);
         grid.for_each_row_within(x_i, h, |index, position| {
             for (index, position) in index.chunks(32).zip(position.chunks(32)) {
                 let mut hits = [0u8; 32];
                 let mut n = 0;
                 for (k, &x_j) in position.iter().enumerate() {
                     hits[n] = k as u8;
-                    n += ((x_i - x_j).length_squared() < h2) as usize;
+                    n += ((x_a - x_j).length_squared() < h2) as usize;
                 }
                 for &k in &hits[..n] {
-                    let q2 = (x_i - position[k as usize]).length_squared();
+                    let q2 = (x_a - position[k as usize]).length_squared();
                     std::hint::black_box(index[k as usize]);
                     *c += 1;
                     *s += q2;

@@ -9,6 +9,7 @@
 
 use super::sort::{SortScratch, Sorted, counting_sort};
 use crate::math::{Aabb, Real, Vec3};
+use glam::Vec3A;
 use rayon::prelude::*;
 
 /// Cells beyond this many are refused: the particles have spread over a region far too
@@ -32,8 +33,9 @@ pub struct UniformGrid {
     cell_start: Vec<u32>,
     /// The caller's index of each sorted slot.
     sorted_index: Vec<u32>,
-    /// The point of each sorted slot.
-    sorted_position: Vec<Vec3>,
+    /// The point of each sorted slot, in a 16-byte SSE vector: a candidate's distance
+    /// test is one load, one subtraction and one product.
+    sorted_position: Vec<Vec3A>,
     /// Scratch of the sort, kept to avoid allocating on rebuild.
     scratch: SortScratch,
 }
@@ -119,7 +121,7 @@ impl UniformGrid {
         let bounds = parallel_bounds(points);
         self.cell_of.resize(points.len(), 0);
         self.sorted_index.resize(points.len(), 0);
-        self.sorted_position.resize(points.len(), Vec3::ZERO);
+        self.sorted_position.resize(points.len(), Vec3A::ZERO);
         if points.is_empty() {
             self.dims = [0; 3];
             self.cell_start.clear();
@@ -196,7 +198,7 @@ impl UniformGrid {
                     &self.sorted_position[start..end],
                 );
                 for (&j, &x_j) in index.iter().zip(position) {
-                    f(j as usize, x_j);
+                    f(j as usize, x_j.into());
                 }
             }
         }
@@ -223,7 +225,7 @@ impl UniformGrid {
             &self.sorted_position[start..end],
         );
         for (&j, &x_j) in index.iter().zip(position) {
-            f(j as usize, x_j);
+            f(j as usize, x_j.into());
         }
     }
 
@@ -232,12 +234,13 @@ impl UniformGrid {
     #[inline]
     pub fn for_each_within(&self, p: Vec3, radius: Real, mut f: impl FnMut(usize, Vec3, Real)) {
         let r2 = radius * radius;
+        let p_a = Vec3A::from(p);
         self.for_each_row_within(p, radius, |index, position| {
             for (&j, &x_j) in index.iter().zip(position) {
-                let d = x_j - p;
+                let d = x_j - p_a;
                 let q2 = d.length_squared();
                 if q2 < r2 {
-                    f(j as usize, d, q2);
+                    f(j as usize, d.into(), q2);
                 }
             }
         });
@@ -250,7 +253,7 @@ impl UniformGrid {
     /// the points of a contiguous run of sorted slots. Every point within `radius` is in
     /// one of them; callers test the distance.
     #[inline]
-    pub fn for_each_row_within(&self, p: Vec3, radius: Real, mut f: impl FnMut(&[u32], &[Vec3])) {
+    pub fn for_each_row_within(&self, p: Vec3, radius: Real, mut f: impl FnMut(&[u32], &[Vec3A])) {
         if self.dims[0] == 0 {
             return;
         }

@@ -22,6 +22,7 @@ pub use grid::{MAX_CELLS, UniformGrid, parallel_bounds};
 pub use list::{LIST_BLOCK, NeighborList};
 
 use crate::math::{Real, Vec3};
+use glam::Vec3A;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -201,13 +202,16 @@ impl NeighborSearch {
         let h2 = self.support_radius * self.support_radius;
         match self.method {
             NeighborMethod::Exact => {
+                // SSE: the same lane-wise differences and the same sum order
+                // ((x² + y²) + z²) as with `Vec3`, so the same bits.
+                let x_a = Vec3A::from(x_i);
                 self.grid
                     .for_each_row_within(x_i, self.support_radius, |index, position| {
                         for (&j, &x_j) in index.iter().zip(position) {
-                            let r = x_i - x_j;
+                            let r = x_a - x_j;
                             let q2 = r.length_squared();
                             if q2 < h2 {
-                                f(j as usize, r, q2);
+                                f(j as usize, r.into(), q2);
                             }
                         }
                     })

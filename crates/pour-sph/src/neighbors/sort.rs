@@ -6,6 +6,7 @@
 //! therefore the one of the sequential stable sort, whatever the number of threads.
 
 use crate::math::Vec3;
+use glam::Vec3A;
 use rayon::prelude::*;
 
 /// Points per task below which one task does it all.
@@ -26,8 +27,8 @@ pub(super) struct Sorted<'a> {
     pub cell_start: &'a mut Vec<u32>,
     /// The point index of each slot.
     pub index: &'a mut [u32],
-    /// The point of each slot.
-    pub position: &'a mut [Vec3],
+    /// The point of each slot, in a 16-byte SSE vector.
+    pub position: &'a mut [Vec3A],
 }
 
 /// Sorts the points (`cell_of[i]` is the cell of `points[i]`, all `< n_cells`) by cell,
@@ -107,7 +108,14 @@ struct Parts<'a> {
 impl Parts<'_> {
     /// Places the points of cell ranges `k0..k1` into `index` and `position`, which are
     /// their slots; `cursor` holds the next slot of each of their cells.
-    fn place(&self, k0: usize, k1: usize, cursor: &mut [u32], index: &mut [u32], pos: &mut [Vec3]) {
+    fn place(
+        &self,
+        k0: usize,
+        k1: usize,
+        cursor: &mut [u32],
+        index: &mut [u32],
+        pos: &mut [Vec3A],
+    ) {
         let first_cell = k0 * self.range;
         if k1 - k0 > 1 {
             let mid = (k0 + k1) / 2;
@@ -127,7 +135,7 @@ impl Parts<'_> {
             if let Some(slot) = cursor.get_mut((c as usize).wrapping_sub(first_cell)) {
                 let s = (*slot - base) as usize;
                 index[s] = i as u32;
-                pos[s] = p;
+                pos[s] = Vec3A::from(p);
                 *slot += 1;
             }
         }
