@@ -64,12 +64,13 @@ pub struct ValidateArgs {
     /// assumes; with it the water also stands in a meniscus over the lip.
     #[arg(long)]
     pub surface_tension: bool,
-    /// Tilt: the time to tilt the cup to its angle (s; default 1, quick 0.8). A slow
+    /// Tilt: the time to tilt the cup to its angle (s; default 4, quick 0.8). A slow
     /// tilt comes closer to the static geometry; a quick one stops with the liquid
     /// moving, and a wave over the lip may carry out more.
     #[arg(long)]
     pub tilt_s: Option<f64>,
-    /// Tilt: the longest hold at each angle (s) while waiting for the liquid to rest.
+    /// Tilt: the longest hold at each angle (s; default 45, quick 1.2) while waiting for
+    /// the liquid to rest.
     #[arg(long)]
     pub max_hold_s: Option<f64>,
     /// Print nothing.

@@ -45,16 +45,17 @@ pub struct TiltConfig {
 
 impl TiltConfig {
     /// The full case: 30°, 45° and 60°, particles of 4 and 3 mm, without surface
-    /// tension, each held until it rests (less than 0.01 % of its volume per second
-    /// over 1 s), at most 30 s: over a lip the outflow goes as the head^{3/2}, so the
-    /// last of the spill is slow.
+    /// tension, tilted in 4 s (a quicker tilt stops with the liquid moving, and a wave
+    /// over the lip carries out what the static geometry keeps), each held until it
+    /// rests (less than 0.01 % of its volume per second over 1 s), at most 45 s: over a
+    /// lip the outflow goes as the head^{3/2}, so the last of the spill is slow.
     pub fn full() -> Self {
         Self {
             angles_deg: vec![30.0, 45.0, 60.0],
             spacings_m: vec![0.004, 0.003],
-            tilt_s: 1.0,
+            tilt_s: 4.0,
             min_hold_s: 4.0,
-            max_hold_s: 30.0,
+            max_hold_s: 45.0,
             rest_window_s: 1.0,
             rest_drain_per_s: 1e-4,
             surface_tension_n_m: Some(0.0),
