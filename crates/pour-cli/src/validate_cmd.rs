@@ -69,6 +69,12 @@ pub struct ValidateArgs {
     /// moving, and a wave over the lip may carry out more.
     #[arg(long)]
     pub tilt_s: Option<f64>,
+    /// Tilt: start with the cup full (to 1.5 spacings below its rim) at every angle,
+    /// instead of with 25 % more than its geometry keeps at the angle. A full cup tilted
+    /// far pours out most of itself, and the stream's momentum then carries the pool
+    /// below the crest.
+    #[arg(long)]
+    pub full_cup: bool,
     /// Tilt: the longest hold at each angle (s; default 45, quick 1.2) while waiting for
     /// the liquid to rest.
     #[arg(long)]
@@ -198,6 +204,9 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             }
             if args.surface_tension {
                 config.surface_tension_n_m = None;
+            }
+            if args.full_cup {
+                config.fill_excess = None;
             }
             if let Some(t) = args.tilt_s {
                 anyhow::ensure!(

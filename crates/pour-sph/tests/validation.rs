@@ -158,8 +158,13 @@ fn a_tilted_cup_keeps_about_what_its_geometry_holds() {
     assert!(r.held_m3 < 0.97 * r.initial_m3, "{r:?}");
     assert!(r.final_specific_kinetic_energy_j_per_kg < 1e-2, "{r:?}");
     assert!(r.guard_corrections < r.particle_count as u64 / 10, "{r:?}");
-    // The geometry: between the cavity below the rim's centre and the full cup.
-    assert!(r.geometric_m3 > 0.4 * r.initial_m3 && r.geometric_m3 < r.initial_m3);
+    // The cup starts with a quarter more than its geometry keeps at the angle (a full
+    // cup would hold 1.46 times it at 45°), to within the fill's lattice.
+    let start = r.initial_m3 / r.geometric_m3;
+    assert!(
+        (start - 1.25).abs() < 0.05,
+        "started with {start} times the geometry"
+    );
     // Held exceeds the geometry (the cavity below the lip's crest): the top layer's
     // centres settle at the crest and their volume stands half a spacing above it
     // (docs/validation.md).

@@ -37,6 +37,13 @@ pub struct TiltConfig {
     /// At rest: over the last window the held volume fell by less than this fraction of
     /// itself per second.
     pub rest_drain_per_s: f64,
+    /// How much more than the geometry keeps at the angle the cup starts with, as a
+    /// fraction of that (at most full to 1.5 spacings below the rim): a cup filled to
+    /// the brim and tilted to 60° pours out two thirds of itself, and the stream's
+    /// momentum then carries the pool below the crest (−16.7 % at 2.25 mm,
+    /// docs/validation.md), which is dynamics, not where the walls hold the liquid.
+    /// `None`: full, whatever the angle.
+    pub fill_excess: Option<f64>,
     /// The water's surface tension (N/m); `None` keeps the `water` preset's 0.0728.
     /// The geometric answer is that of a liquid without capillarity (a large cup); real
     /// water holds a meniscus over the lip as well (docs/validation.md).
@@ -58,6 +65,7 @@ impl TiltConfig {
             max_hold_s: 45.0,
             rest_window_s: 1.0,
             rest_drain_per_s: 1e-4,
+            fill_excess: Some(0.25),
             surface_tension_n_m: Some(0.0),
         }
     }
@@ -73,6 +81,7 @@ impl TiltConfig {
             max_hold_s: 1.2,
             rest_window_s: 0.4,
             rest_drain_per_s: 1e-4,
+            fill_excess: Some(0.25),
             surface_tension_n_m: Some(0.0),
         }
     }
@@ -189,6 +198,38 @@ pub fn extrapolate_to_zero_spacing(points: &[(f64, f64)]) -> Option<Extrapolatio
 
 /// The scene of one run: the cup, its motion and its water, particles of `spacing_m`.
 pub fn scene(angle_deg: f64, spacing_m: Real, config: &TiltConfig) -> Result<Scene> {
+    // Full to 1.5 spacings below the rim (the lip is 6 mm below the top of the cavity's
+    // hull at most): the cup spills at every angle tried.
+    let full_level = 0.094 - 1.5 * spacing_m;
+    let full = scene_filled(
+        angle_deg,
+        spacing_m,
+        config,
+        &format!("level_m = {full_level}"),
+    )?;
+    let Some(excess) = config.fill_excess else {
+        return Ok(full);
+    };
+    let solids = full.build_solids()?;
+    let Some(cup) = solids.iter().find(|s| s.name == "cup") else {
+        return Ok(full);
+    };
+    let turn = Quat::from_axis_angle(Vec3::Y, (angle_deg as Real).to_radians());
+    let volume = (1.0 + excess) * volume_below_rim(cup, turn);
+    if volume >= cup.volume_below(full_level) {
+        return Ok(full);
+    }
+    scene_filled(
+        angle_deg,
+        spacing_m,
+        config,
+        &format!("volume_m3 = {volume}"),
+    )
+}
+
+/// The scene of [`scene`] with its fill source's amount (`level_m = …` or `volume_m3 =
+/// …`).
+fn scene_filled(angle_deg: f64, spacing_m: Real, config: &TiltConfig, fill: &str) -> Result<Scene> {
     let surface_tension = config
         .surface_tension_n_m
         .map(|s| format!("surface_tension_n_m = {s}"))
@@ -216,7 +257,7 @@ angles_deg = [[0.0, 0.0], [{tilt}, {angle_deg}]]
 [[source]]
 kind = "fill"
 solid = "cup"
-level_m = {level}
+{fill}
 [domain]
 half_width_m = 0.3
 height_m = 0.3
@@ -224,9 +265,6 @@ height_m = 0.3
         duration = config.tilt_s + config.max_hold_s.max(config.min_hold_s),
         s = spacing_m,
         tilt = config.tilt_s,
-        // Full to one spacing below the rim (the lip is 6 mm below the top of the
-        // cavity's hull at most): the cup spills at every angle tried.
-        level = 0.094 - 1.5 * spacing_m,
         // Turned about the centre of its outside bottom, the cup's base dips up to
         // R sin θ (39 mm at 60°): on the table it would go into the floor and close a
         // wedge on the spilled water there.
