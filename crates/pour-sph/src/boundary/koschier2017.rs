@@ -249,16 +249,19 @@ pub struct GridMap {
 }
 
 impl GridMap {
+    /// The grid's cell edge over the support radius.
+    const CELL_PER_H: Real = 0.25;
+
     /// How far beyond the material's box (`bounds` of [`Self::new`]) the grid reaches
     /// (m), for support radius `h`: one support and two cells.
     pub fn reach_m(h: Real) -> Real {
-        1.5 * h
+        h + 2.0 * Self::CELL_PER_H * h
     }
 
     /// The map of `shape` (bounded) for `kernel`, its surface moved `offset` (m) in.
     pub fn new(shape: &Shape, bounds: Aabb, kernel: &CubicSpline, offset: Real) -> Self {
         let h = kernel.h;
-        let cell = 0.25 * h;
+        let cell = Self::CELL_PER_H * h;
         let reach = 4i32;
         let b = bounds.padded(Self::reach_m(h));
         let size = b.size();
@@ -301,7 +304,7 @@ impl GridMap {
         let norm = (1.0 / full) as Real;
         // The moment normalised as the density: the identity deep in the material.
         let norm_moment = (1.0 / full_moment) as Real;
-        let band = h + 2.0 * cell;
+        let band = Self::reach_m(h);
         let nodes: Vec<[Real; NODE]> = (0..nx * ny * nz)
             .into_par_iter()
             .map(|n| {
