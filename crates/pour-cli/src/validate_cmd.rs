@@ -65,8 +65,8 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub surface_tension: bool,
     /// Tilt: the time to tilt the cup to its angle (s; default 4, quick 0.8). A slow
-    /// tilt comes closer to the static geometry; a quick one stops with the liquid
-    /// moving, and a wave over the lip may carry out more.
+    /// tilt comes closer to the static geometry; after a quick one the momentum of the
+    /// pour over the lip carries the pool on below the crest.
     #[arg(long)]
     pub tilt_s: Option<f64>,
     /// Tilt: start with the cup full (to 1.5 spacings below its rim) at every angle,

@@ -1,9 +1,10 @@
 //! A cup of water tilted and held: does it keep what its geometry says?
 //!
-//! The built-in cylindrical cup (`meshes/cup.obj`) is filled with water at rest to just
-//! below its rim, raised 5 cm over the floor, tilted about the centre of its outside
-//! bottom to an angle θ over
-//! `tilt_s`, and held there for `hold_s` while the water that spills runs off. At the
+//! The built-in cylindrical cup (`meshes/cup.obj`) is filled with water at rest, a
+//! quarter more than its geometry keeps at θ (at most to just below its rim,
+//! [`TiltConfig::fill_excess`]), raised 5 cm over the floor, tilted about the centre of
+//! its outside bottom to an angle θ over `tilt_s`, and held there until it rests while
+//! the water that spills runs off. At the
 //! end the volume it holds (N m/ρ0 of the particles it holds, [`crate::readout`]) is
 //! compared with the geometric answer: the cavity's volume below the level at which it
 //! spills, the crest of the lip at the rim's lowest point ([`spill_height`], from the
@@ -52,8 +53,9 @@ pub struct TiltConfig {
 
 impl TiltConfig {
     /// The full case: 30°, 45° and 60°, particles of 4 and 3 mm, without surface
-    /// tension, tilted in 4 s (a quicker tilt stops with the liquid moving, and a wave
-    /// over the lip carries out what the static geometry keeps), each held until it
+    /// tension, starting with a quarter more than the geometry keeps, tilted in 4 s (the
+    /// quicker the pour over the lip, the further its momentum carries the pool below
+    /// the crest once the tilt stops), each held until it
     /// rests (less than 0.01 % of its volume per second over 1 s), at most 45 s: over a
     /// lip the outflow goes as the head^{3/2}, so the last of the spill is slow.
     pub fn full() -> Self {
