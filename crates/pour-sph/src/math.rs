@@ -72,6 +72,17 @@ impl Aabb {
     pub fn center(&self) -> Vec3 {
         0.5 * (self.min + self.max)
     }
+
+    /// The eight corners (bit 0 of the index picks x's end, bit 1 y's, bit 2 z's).
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|k| {
+            Vec3::new(
+                if k & 1 == 0 { self.min.x } else { self.max.x },
+                if k & 2 == 0 { self.min.y } else { self.max.y },
+                if k & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
 }
 
 /// Sums `f(i)` for `i in 0..n` in `f64`, in fixed-size chunks summed in order, so that

@@ -165,6 +165,13 @@ fn a_tilted_cup_keeps_about_what_its_geometry_holds() {
         (start - 1.25).abs() < 0.05,
         "started with {start} times the geometry"
     );
+    // Still draining at 1.2 s: some of what it holds stands above the spill level, a
+    // part of the held volume; what stands more than a spacing above is a part of that.
+    assert!(
+        r.above_level_m3 > 0.0 && r.above_level_m3 < r.held_m3,
+        "{r:?}"
+    );
+    assert!(r.above_level_by_a_spacing_m3 <= r.above_level_m3, "{r:?}");
     // Held exceeds the geometry (the cavity below the lip's crest): the top layer's
     // centres settle at the crest and their volume stands half a spacing above it
     // (docs/validation.md).

@@ -611,14 +611,7 @@ pub fn domain_solids(domain: &Domain) -> Vec<SolidSpec> {
 pub fn swept_bounds(solid: &Solid, duration_s: f64) -> Option<Aabb> {
     let local = solid.shape.local_bounds()?;
     let mut out = Aabb::EMPTY;
-    let corners = (0..8).map(|k| {
-        Vec3::new(
-            if k & 1 == 0 { local.min.x } else { local.max.x },
-            if k & 2 == 0 { local.min.y } else { local.max.y },
-            if k & 4 == 0 { local.min.z } else { local.max.z },
-        )
-    });
-    let corners: Vec<Vec3> = corners.collect();
+    let corners = local.corners();
     let samples = if solid.motion.is_static() { 0 } else { 128 };
     for s in 0..=samples {
         let t = duration_s * s as f64 / samples.max(1) as f64;

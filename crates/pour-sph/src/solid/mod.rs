@@ -84,17 +84,13 @@ impl MaterialBound {
                     offset: normal.dot(pose.position_m),
                 }
             }
-            Some(local) => {
-                let corner = |k: usize| {
-                    Vec3::new(
-                        if k & 1 == 0 { local.min.x } else { local.max.x },
-                        if k & 2 == 0 { local.min.y } else { local.max.y },
-                        if k & 4 == 0 { local.min.z } else { local.max.z },
-                    )
-                };
-                let world = (0..8).fold(Aabb::EMPTY, |b, k| b.grow(pose.to_world(corner(k))));
-                MaterialBound::Box(world.padded(Self::SLACK_M))
-            }
+            // The slack is in `beyond`, not in the box.
+            Some(local) => MaterialBound::Box(
+                local
+                    .corners()
+                    .into_iter()
+                    .fold(Aabb::EMPTY, |b, c| b.grow(pose.to_world(c))),
+            ),
         }
     }
 
