@@ -138,7 +138,8 @@ impl SalvaDam {
         self.steps
     }
 
-    /// Pour's CFL step λ s / |v|max within [min, max] (s), from salva's velocities.
+    /// Pour's CFL step ([`pour_sph::preset::DfsphParams::cfl_step_s`]) from salva's
+    /// velocities.
     fn cfl_time_step_s(&self) -> anyhow::Result<f64> {
         let p = &self.params;
         let max_speed = self
@@ -147,10 +148,7 @@ impl SalvaDam {
             .par_iter()
             .map(|v| v.norm())
             .reduce(|| 0.0, f32::max);
-        Ok(
-            (p.courant_number * p.particle_spacing_m / max_speed.max(1.0e-9))
-                .clamp(p.min_time_step_s, p.max_time_step_s) as f64,
-        )
+        Ok(p.cfl_step_s(max_speed) as f64)
     }
 
     /// Advances to `t_end_s` (s), one salva step per CFL step.

@@ -179,6 +179,13 @@ pub struct DfsphParams {
     pub max_iterations: u32,
     /// Courant number λ of Δt ≤ λ · s / |v|max (Bender & Koschier 2017 §4.4: 0.4).
     pub courant_number: Real,
+    /// Slowest speed (m/s) the CFL condition assumes ([`Self::cfl_step_s`]), so that the
+    /// step shrinks with the particles even where the liquid is at rest. Default
+    /// √0.1 ≈ 0.316 m/s, SPlisHSPlasH's (`TimeStep::computeCFLTimeStep` starts its
+    /// largest squared speed at 0.1); 0 for none. Without it a cup of water at rest
+    /// took 5 ms steps at every spacing, and at 2 mm its first settling (the fill's
+    /// layer next to the walls sits a little apart from them) blew up at 12 m/s.
+    pub min_cfl_speed_m_s: Real,
     /// Largest time step (s). Default 5 ms.
     pub max_time_step_s: Real,
     /// Smallest time step (s): the CFL step is not taken below it. Default 10 µs.
@@ -212,6 +219,7 @@ impl DfsphParams {
             min_iterations: 2,
             max_iterations: 100,
             courant_number: 0.4,
+            min_cfl_speed_m_s: 0.316_227_77,
             max_time_step_s: 0.005,
             min_time_step_s: 1.0e-5,
             pressure_solver: PressureSolver::Dfsph,
@@ -275,6 +283,16 @@ impl DfsphParams {
         let s = self.particle_spacing_m as f64;
         0.5 * (self.rest_density_kg_m3 as f64 * s * s * s / (2.0 * std::f64::consts::PI * sigma))
             .sqrt()
+    }
+
+    /// The CFL step (s) of Bender & Koschier 2017 §4.4 with SPlisHSPlasH's floor speed,
+    /// Δt = λ s / max(|v|max, v_min) ([`Self::min_cfl_speed_m_s`]), then within the
+    /// limits of [`Self::adaptive_step_s`]. (SPlisHSPlasH also adds the step's
+    /// acceleration to the speed, |v + aΔt|; left out so that runs whose steps the floor
+    /// does not bind, 4 mm particles and coarser, keep their steps exactly.)
+    pub fn cfl_step_s(&self, max_speed_m_s: Real) -> Real {
+        let speed = max_speed_m_s.max(self.min_cfl_speed_m_s).max(1.0e-9);
+        self.adaptive_step_s(self.courant_number * self.particle_spacing_m / speed)
     }
 
     /// The adaptive step (s) for a step `courant_s` (s) that the liquid's speed allows:
@@ -415,5 +433,34 @@ impl Preset {
             Preset::Wine => LiquidModel::Dfsph(DfsphParams::wine()),
             Preset::WaterWcsph => LiquidModel::Dfsph(DfsphParams::water_wcsph()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// At rest the CFL step follows the particles' size, λ s / v_min, SPlisHSPlasH's
+    /// 0.4 s / √0.1 (2.53 ms at 2 mm), and keeps the 5 ms cap where that is longer;
+    /// above v_min the speed sets it; v_min = 0 gives the old λ s / |v|max.
+    #[test]
+    fn the_cfl_step_shrinks_with_the_particles_at_rest() {
+        let at = |spacing: Real| DfsphParams {
+            particle_spacing_m: spacing,
+            surface_tension_n_m: 0.0,
+            ..DfsphParams::water()
+        };
+        let rest = |p: &DfsphParams| p.cfl_step_s(0.0);
+        assert!((rest(&at(0.002)) - 0.4 * 0.002 / 0.1f32.sqrt()).abs() < 1e-7);
+        assert!((rest(&at(0.001)) * 2.0 - rest(&at(0.002))).abs() < 1e-7);
+        assert_eq!(rest(&at(0.004)), 0.005);
+        let p = at(0.002);
+        assert!((p.cfl_step_s(1.0) - 0.4 * 0.002).abs() < 1e-7);
+        let none = DfsphParams {
+            min_cfl_speed_m_s: 0.0,
+            ..p
+        };
+        assert_eq!(none.cfl_step_s(0.0), 0.005);
+        assert!((none.cfl_step_s(0.5) - 0.4 * 0.002 / 0.5).abs() < 1e-7);
     }
 }

@@ -232,3 +232,27 @@ fn small_particles_with_surface_tension_stay_at_rest() {
     assert!(max_rho < 1020.0, "bulk density up to {max_rho} kg/m³");
     assert!(mean_speed < 0.03, "mean speed {mean_speed} m/s at rest");
 }
+
+#[test]
+fn a_fill_starts_half_a_spacing_above_the_floor() {
+    // The mesh cup's tabulated bottom is known only to within its slices: a first layer
+    // put at that bottom + s/2 fell just short of half a spacing from the floor and was
+    // dropped whole, so the water started a spacing up and fell onto the floor.
+    for spacing in [0.002, 0.00225, 0.003, 0.004, 0.006] {
+        let sim = Simulation::new(common::filled_cup("water", spacing, 150.0, 0.1)).unwrap();
+        let cup = &sim.solids()[0];
+        let pose = cup.state_at(0.0).pose;
+        let lowest = sim
+            .particles()
+            .position
+            .iter()
+            .map(|&x| pose.to_local(x))
+            .min_by(|a, b| a.z.total_cmp(&b.z))
+            .unwrap();
+        let gap = cup.shape.material_sdf(lowest) as f64 / spacing;
+        assert!(
+            (0.499..0.52).contains(&gap),
+            "at {spacing} m the lowest particle is {gap} spacings from the floor"
+        );
+    }
+}

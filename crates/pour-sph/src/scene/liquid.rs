@@ -159,6 +159,13 @@ fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {
         "(at least min_iterations and 1)",
     )?;
     c.positive(&f("courant_number"), p.courant_number, 1.0, "")?;
+    c.range(
+        &f("min_cfl_speed_m_s"),
+        p.min_cfl_speed_m_s,
+        0.0,
+        100.0,
+        "m/s (0 for none)",
+    )?;
     c.positive(&f("sound_speed_m_s"), p.sound_speed_m_s, 1.0e4, "m/s")?;
     c.range(&f("tait_exponent"), p.tait_exponent, 1.0, 20.0, "")?;
     c.positive(&f("max_time_step_s"), p.max_time_step_s, 0.1, "s")?;

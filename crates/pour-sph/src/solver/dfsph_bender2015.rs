@@ -396,11 +396,9 @@ impl Dfsph {
             );
     }
 
-    /// The CFL time step λ s/|v|max (2017 §4.4) within the parameters' bounds (s).
+    /// The CFL time step (s, [`DfsphParams::cfl_step_s`]).
     pub fn cfl_time_step(&self, particles: &Particles) -> Real {
-        let p = &self.params;
-        let max_speed = particles.max_speed();
-        p.adaptive_step_s(p.courant_number * p.particle_spacing_m / max_speed.max(1.0e-9))
+        self.params.cfl_step_s(particles.max_speed())
     }
 
     /// The mean of the sources computed by `source` (each particle's own value), with
