@@ -183,8 +183,9 @@ pub struct DfsphParams {
     /// step shrinks with the particles even where the liquid is at rest. Default
     /// √0.1 ≈ 0.316 m/s, SPlisHSPlasH's (`TimeStep::computeCFLTimeStep` starts its
     /// largest squared speed at 0.1); 0 for none. Without it a cup of water at rest
-    /// took 5 ms steps at every spacing, and at 2 mm its first settling (the fill's
-    /// layer next to the walls sits a little apart from them) blew up at 12 m/s.
+    /// took 5 ms steps at every spacing, and at 2 mm (no surface tension) its first
+    /// settling blew up within 0.05 s (8.5 m/s); with it the same cup is at 4.5 cm/s
+    /// after 0.5 s.
     pub min_cfl_speed_m_s: Real,
     /// Largest time step (s). Default 5 ms.
     pub max_time_step_s: Real,
