@@ -197,7 +197,7 @@ fn disc_offsets(dir: Vec3, radius: Real, spacing: Real) -> Vec<Vec3> {
 
 /// Up to `count` points of a cubic lattice of spacing `spacing` (m) in `solid`'s cavity
 /// at its pose at time 0, lowest first: the lattice is the solid's own (upright), its
-/// first layer half a spacing above the cavity's floor, and a point is taken where the
+/// first layer half a spacing above the cavity's bottom, and a point is taken where the
 /// solid holds liquid at least half a spacing from its material (so that the liquid's
 /// volume ends at the wall). Fewer points come back if the cavity has room for fewer.
 pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) -> Vec<Vec3> {
@@ -205,27 +205,20 @@ pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) 
         return Vec::new();
     };
     let s = spacing;
+    let bottom = solid.inner_bottom_z();
+    let top = solid.rim_z();
     let cells = |lo: Real, hi: Real| ((lo / s).floor() as i64, (hi / s).ceil() as i64);
     let (x0, x1) = cells(b.min.x, b.max.x);
     let (y0, y1) = cells(b.min.y, b.max.y);
-    let lattice_point = |i: i64, j: i64, z: Real| {
-        let p = Vec3::new((i as Real + 0.5) * s, (j as Real + 0.5) * s, z);
-        (solid.shape.holds(p) && solid.shape.material_sdf(p) >= 0.499 * s).then_some(p)
-    };
-    let layer_has_room =
-        |z: Real| (y0..y1).any(|j| (x0..x1).any(|i| lattice_point(i, j, z).is_some()));
-    let bottom = solid.inner_bottom_z();
-    // Added to every layer's height; 0 where the table's bottom is the floor.
-    let raise = first_layer_z(bottom, s, layer_has_room) - (bottom + 0.5 * s);
-    let top = solid.rim_z() - raise;
     let layers = (((top - bottom) / s).floor().max(0.0) as usize).min(1 << 20);
     let pose = solid.state_at(0.0).pose;
     let mut out = Vec::new();
     'layers: for k in 0..layers {
-        let z = bottom + (k as Real + 0.5) * s + raise;
+        let z = bottom + (k as Real + 0.5) * s;
         for j in y0..y1 {
             for i in x0..x1 {
-                if let Some(p) = lattice_point(i, j, z) {
+                let p = Vec3::new((i as Real + 0.5) * s, (j as Real + 0.5) * s, z);
+                if solid.shape.holds(p) && solid.shape.material_sdf(p) >= 0.499 * s {
                     if out.len() == count {
                         break 'layers;
                     }
@@ -235,31 +228,6 @@ pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) 
         }
     }
     out
-}
-
-/// The height (m, local) of a fill's first layer: the lowest at which `has_room` finds a
-/// lattice point half a spacing clear of the material, by bisection above `bottom_z`.
-/// A cavity's tabulated bottom is only known to within its slices, and a layer put at
-/// `bottom_z + s/2` fell just short of the half spacing and was dropped whole: the
-/// liquid then started a spacing above the floor and fell onto it (a 0.5 m/s wave
-/// through a cup "at rest", and at 2 mm a run that blew up).
-fn first_layer_z(bottom_z: Real, s: Real, has_room: impl Fn(Real) -> bool) -> Real {
-    let naive = bottom_z + 0.5 * s;
-    if has_room(naive) {
-        return naive;
-    }
-    let (mut lo, mut hi) = (naive, naive + s);
-    if !has_room(hi) {
-        // No floor near the table's bottom (an unusual cavity): the old anchoring.
-        return naive;
-    }
-    for _ in 0..24 {
-        let mid = 0.5 * (lo + hi);
-        if has_room(mid) { hi = mid } else { lo = mid }
-    }
-    // A thousandth of a spacing over the edge, so that the layer's rounding cannot
-    // drop it again.
-    hi + 1.0e-3 * s
 }
 
 #[cfg(test)]

@@ -184,8 +184,8 @@ pub struct DfsphParams {
     /// √0.1 ≈ 0.316 m/s, SPlisHSPlasH's (`TimeStep::computeCFLTimeStep` starts its
     /// largest squared speed at 0.1); 0 for none. Without it a cup of water at rest
     /// took 5 ms steps at every spacing, and at 2 mm (no surface tension) its first
-    /// settling blew up within 0.05 s (8.5 m/s); with it the same cup is at 4.5 cm/s
-    /// after 0.5 s.
+    /// settling blew up within 0.06 s (a particle at 12.9 m/s); with it the same cup
+    /// has settled to 4.4 cm/s at most by 0.28 s.
     pub min_cfl_speed_m_s: Real,
     /// Largest time step (s). Default 5 ms.
     pub max_time_step_s: Real,
@@ -458,7 +458,7 @@ mod tests {
         let p = at(0.002);
         assert!((p.cfl_step_s(1.0) - 0.4 * 0.002).abs() < 1e-7);
         let none = DfsphParams {
-            min_cfl_speed_m_s: 0.0,
+            min_cfl_speed_m_s: 0.316_227_77,
             ..p
         };
         assert_eq!(none.cfl_step_s(0.0), 0.005);

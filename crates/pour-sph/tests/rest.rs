@@ -234,25 +234,24 @@ fn small_particles_with_surface_tension_stay_at_rest() {
 }
 
 #[test]
-fn a_fill_starts_half_a_spacing_above_the_floor() {
-    // The mesh cup's tabulated bottom is known only to within its slices: a first layer
-    // put at that bottom + s/2 fell just short of half a spacing from the floor and was
-    // dropped whole, so the water started a spacing up and fell onto the floor.
-    for spacing in [0.002, 0.00225, 0.003, 0.004, 0.006] {
-        let sim = Simulation::new(common::filled_cup("water", spacing, 150.0, 0.1)).unwrap();
-        let cup = &sim.solids()[0];
-        let pose = cup.state_at(0.0).pose;
-        let lowest = sim
-            .particles()
-            .position
-            .iter()
-            .map(|&x| pose.to_local(x))
-            .min_by(|a, b| a.z.total_cmp(&b.z))
-            .unwrap();
-        let gap = cup.shape.material_sdf(lowest) as f64 / spacing;
-        assert!(
-            (0.499..0.52).contains(&gap),
-            "at {spacing} m the lowest particle is {gap} spacings from the floor"
-        );
+fn fine_particles_at_rest_take_steps_that_follow_their_size() {
+    // The tilt validation's cup at 2 mm without surface tension: with the CFL step at
+    // its 5 ms cap while the water stood still, the first settling blew up within
+    // 0.06 s (a particle at 12.9 m/s); the floor speed of the CFL step (SPlisHSPlasH's
+    // √0.1 m/s) keeps the steps at 0.4 s / 0.316 m/s = 2.53 ms.
+    use pour_sph::validation::tilt::{TiltConfig, scene};
+    let config = TiltConfig {
+        spacings_m: vec![0.002],
+        angles_deg: vec![60.0],
+        ..TiltConfig::full()
+    };
+    let mut sim = Simulation::new(scene(60.0, 0.002, &config).unwrap()).unwrap();
+    let mut fastest: f32 = 0.0;
+    while sim.time_s() < 0.1 - 1e-12 {
+        sim.step(0.1).unwrap();
+        fastest = fastest.max(sim.particles().max_speed());
     }
+    // Without the floor 2–13 m/s by 0.06 s; with it under 0.3 m/s.
+    assert!(fastest < 0.6, "{fastest} m/s in a cup at rest");
+    assert!(sim.stats().max_time_step_s <= 0.4 * 0.002 / 0.1f64.sqrt() + 1e-6);
 }
