@@ -458,7 +458,7 @@ mod tests {
         let p = at(0.002);
         assert!((p.cfl_step_s(1.0) - 0.4 * 0.002).abs() < 1e-7);
         let none = DfsphParams {
-            min_cfl_speed_m_s: 0.316_227_77,
+            min_cfl_speed_m_s: 0.0,
             ..p
         };
         assert_eq!(none.cfl_step_s(0.0), 0.005);
