@@ -184,8 +184,8 @@ pub struct DfsphParams {
     /// √0.1 ≈ 0.316 m/s, SPlisHSPlasH's (`TimeStep::computeCFLTimeStep` starts its
     /// largest squared speed at 0.1); 0 for none. Without it a cup of water at rest
     /// took 5 ms steps at every spacing, and at 2 mm (no surface tension) its first
-    /// settling blew up within 0.06 s (a particle at 12.9 m/s); with it the same cup
-    /// has settled to 4.4 cm/s at most by 0.28 s.
+    /// settling blew up within 0.06 s (a particle at 12.9 m/s); with it the same cup's
+    /// fastest particle is at 0.6 m/s at most and 6 cm/s by 0.3 s.
     pub min_cfl_speed_m_s: Real,
     /// Largest time step (s). Default 5 ms.
     pub max_time_step_s: Real,
