@@ -181,11 +181,14 @@ pub struct DfsphParams {
     pub courant_number: Real,
     /// Slowest speed (m/s) the CFL condition assumes ([`Self::cfl_step_s`]), so that the
     /// step shrinks with the particles even where the liquid is at rest. Default
-    /// √0.1 ≈ 0.316 m/s, SPlisHSPlasH's (`TimeStep::computeCFLTimeStep` starts its
-    /// largest squared speed at 0.1); 0 for none. Without it a cup of water at rest
-    /// took 5 ms steps at every spacing, and at 2 mm (no surface tension) its first
-    /// settling blew up within 0.06 s (a particle at 12.9 m/s); with it the same cup's
-    /// fastest particle is at 0.6 m/s at most and 6 cm/s by 0.3 s.
+    /// 2√0.1 ≈ 0.632 m/s, so that the step at rest is SPlisHSPlasH's: its CFL step is
+    /// cflFactor · 0.4 · d / v with cflFactor = 0.5 and v at least √0.1 m/s
+    /// (`Simulation::updateTimeStepSizeCFL`), half of λ = 0.4 over the same floor; 0
+    /// for none. Measured (docs/validation.md): with the floor at √0.1 m/s, a box of
+    /// water filled at rest with 4 mm particles (steps of 5 ms) kept jets of 1.8 m/s and
+    /// particles at 1.64 ρ0; at 2√0.1 m/s (2.53 ms) its first rearrangement peaks at
+    /// 0.59 m/s and fades, the densest particle at 1.03 ρ0. Without a floor a cup at
+    /// rest at 2 mm blew up within 0.06 s.
     pub min_cfl_speed_m_s: Real,
     /// Largest time step (s). Default 5 ms.
     pub max_time_step_s: Real,
@@ -220,7 +223,7 @@ impl DfsphParams {
             min_iterations: 2,
             max_iterations: 100,
             courant_number: 0.4,
-            min_cfl_speed_m_s: 0.316_227_77,
+            min_cfl_speed_m_s: 0.632_455_5,
             max_time_step_s: 0.005,
             min_time_step_s: 1.0e-5,
             pressure_solver: PressureSolver::Dfsph,
@@ -286,11 +289,12 @@ impl DfsphParams {
             .sqrt()
     }
 
-    /// The CFL step (s) of Bender & Koschier 2017 §4.4 with SPlisHSPlasH's floor speed,
-    /// Δt = λ s / max(|v|max, v_min) ([`Self::min_cfl_speed_m_s`]), then within the
-    /// limits of [`Self::adaptive_step_s`]. (SPlisHSPlasH also adds the step's
-    /// acceleration to the speed, |v + aΔt|; left out so that runs whose steps the floor
-    /// does not bind, 4 mm particles and coarser, keep their steps exactly.)
+    /// The CFL step (s) of Bender & Koschier 2017 §4.4 with a floor speed that gives
+    /// SPlisHSPlasH's step at rest, Δt = λ s / max(|v|max, v_min)
+    /// ([`Self::min_cfl_speed_m_s`]), then within the limits of
+    /// [`Self::adaptive_step_s`]. (SPlisHSPlasH also adds the step's acceleration to the
+    /// speed, |v + aΔt|; left out so that runs whose steps the floor does not bind,
+    /// 8 mm particles and coarser, keep their steps exactly.)
     pub fn cfl_step_s(&self, max_speed_m_s: Real) -> Real {
         let speed = max_speed_m_s.max(self.min_cfl_speed_m_s).max(1.0e-9);
         self.adaptive_step_s(self.courant_number * self.particle_spacing_m / speed)
@@ -442,8 +446,8 @@ mod tests {
     use super::*;
 
     /// At rest the CFL step follows the particles' size, λ s / v_min, SPlisHSPlasH's
-    /// 0.4 s / √0.1 (2.53 ms at 2 mm), and keeps the 5 ms cap where that is longer;
-    /// above v_min the speed sets it; v_min = 0 gives the old λ s / |v|max.
+    /// 0.5 · 0.4 s / √0.1 (2.53 ms at 4 mm), and keeps the 5 ms cap where that is
+    /// longer; above v_min the speed sets it; v_min = 0 gives the old λ s / |v|max.
     #[test]
     fn the_cfl_step_shrinks_with_the_particles_at_rest() {
         let at = |spacing: Real| DfsphParams {
@@ -452,9 +456,9 @@ mod tests {
             ..DfsphParams::water()
         };
         let rest = |p: &DfsphParams| p.cfl_step_s(0.0);
-        assert!((rest(&at(0.002)) - 0.4 * 0.002 / 0.1f32.sqrt()).abs() < 1e-7);
-        assert!((rest(&at(0.001)) * 2.0 - rest(&at(0.002))).abs() < 1e-7);
-        assert_eq!(rest(&at(0.004)), 0.005);
+        assert!((rest(&at(0.004)) - 0.5 * 0.4 * 0.004 / 0.1f32.sqrt()).abs() < 1e-7);
+        assert!((rest(&at(0.002)) * 2.0 - rest(&at(0.004))).abs() < 1e-7);
+        assert_eq!(rest(&at(0.008)), 0.005);
         let p = at(0.002);
         assert!((p.cfl_step_s(1.0) - 0.4 * 0.002).abs() < 1e-7);
         let none = DfsphParams {

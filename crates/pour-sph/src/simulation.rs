@@ -26,6 +26,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 mod checkpoint;
+mod settle;
+
+pub use settle::{SETTLE_MAX_S, SETTLE_VELOCITY_KEPT, SETTLED_SPEED_M_S, Settling};
 
 /// Figures gathered while running.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -155,6 +158,7 @@ pub struct Simulation {
     time_s: f64,
     stats: RunStats,
     watchdog: Watchdog,
+    settling: Settling,
 }
 
 /// What a stable run of a scene can do, to stop one that is not (instead of writing
@@ -227,7 +231,7 @@ impl Simulation {
     /// ```
     pub fn new(scene: Scene) -> Result<Self> {
         scene.validate()?;
-        Self::new_checked(scene, &[], None)
+        Self::new_checked(scene, &[], None, true)
     }
 
     /// [`Self::new`] with a solver of one's own instead of the preset's: `make` gets the
@@ -235,20 +239,22 @@ impl Simulation {
     /// spacing) still come from the scene's preset.
     pub fn with_solver(scene: Scene, make: SolverFactory<'_>) -> Result<Self> {
         scene.validate()?;
-        Self::new_checked(scene, &[], Some(make))
+        Self::new_checked(scene, &[], Some(make), true)
     }
 
     /// A simulation of a scene built in code (not checked as a scene file) with liquid
     /// at rest at `positions` besides its sources: the validation tanks.
     pub(crate) fn with_particles(scene: Scene, positions: &[Vec3]) -> Result<Self> {
-        Self::new_checked(scene, positions, None)
+        Self::new_checked(scene, positions, None, true)
     }
 
-    /// [`Self::new`] for a scene known to be checked.
+    /// [`Self::new`] for a scene known to be checked; with `settle`, its fills settle
+    /// before time zero ([`settle`]).
     fn new_checked(
         scene: Scene,
         at_rest: &[Vec3],
         make_solver: Option<SolverFactory<'_>>,
+        settle: bool,
     ) -> Result<Self> {
         let model = scene.liquid.params;
         let rho0 = model.rest_density_kg_m3();
@@ -261,6 +267,8 @@ impl Simulation {
         }
         let spacing = model.rest_spacing_m();
         let mut emitters = Vec::new();
+        // The container of each particle a fill placed, by id.
+        let mut fill_of: Vec<Option<usize>> = Vec::new();
         for source in &scene.sources {
             match source {
                 &Source::Block {
@@ -281,7 +289,10 @@ impl Simulation {
                         solids.iter().zip(&states).find(|(s, _)| &s.name == solid)
                     {
                         // At rest with its container (which may already move).
+                        let k = solids.iter().position(|s| &s.name == solid);
                         for x in fill_positions(target, *count, spacing) {
+                            fill_of.resize(particles.len(), None);
+                            fill_of.push(k);
                             particles.push(x, state.velocity.at(&state.pose, x), rho0);
                         }
                     }
@@ -300,7 +311,8 @@ impl Simulation {
             search = search.with_cached_lists();
         }
         search.update(&particles.position);
-        Ok(Self {
+        fill_of.resize(particles.len(), None);
+        let mut sim = Self {
             solver,
             rest_density: rho0,
             permute_scratch: PermuteScratch::default(),
@@ -320,7 +332,17 @@ impl Simulation {
                 min_time_step_s: f64::INFINITY,
                 ..Default::default()
             },
-        })
+            settling: Settling::default(),
+        };
+        if settle {
+            sim.settling = sim.settle_fills(&fill_of)?;
+        }
+        Ok(sim)
+    }
+
+    /// How the fills settled before time zero ([`settle`]; zeros without fills).
+    pub fn settling(&self) -> Settling {
+        self.settling
     }
 
     /// The solids.

@@ -36,6 +36,9 @@ pub struct RunSummary {
     pub frames: usize,
     /// Figures gathered while running (steps, time steps, guard corrections).
     pub run: RunStats,
+    /// How the fills settled before time zero (zeros without fills).
+    #[serde(default)]
+    pub settling: crate::simulation::Settling,
     /// Simulated time (s).
     pub simulated_time_s: f64,
     /// Wall-clock time of the simulation (s).
@@ -147,6 +150,7 @@ impl RunSummary {
                 }
                 run
             },
+            settling: sim.settling(),
             simulated_time_s: sim.time_s(),
             wall_time_s,
             total_mass_first_kg: scene.particle_count() as f64 * p.mass_kg as f64,

@@ -233,12 +233,65 @@ fn small_particles_with_surface_tension_stay_at_rest() {
     assert!(mean_speed < 0.03, "mean speed {mean_speed} m/s at rest");
 }
 
+/// A glass (a cylinder on a hemisphere) filled at rest with 4 mm particles stays at
+/// rest. With the CFL floor at √0.1 m/s (5 ms steps) it never settled (0.42 m/s after
+/// 0.5 s of settling, then 0.62 m/s and particles at 1.6 ρ0); at 2√0.1 m/s (2.53 ms)
+/// but not settled, its first rearrangement reached 0.49 m/s. Both: 0.065 m/s at
+/// most, the densest particle at 1.005 ρ0.
+#[test]
+fn a_glass_filled_at_rest_stays_at_rest() {
+    let text = r#"
+name = "glass-at-rest"
+duration_s = 0.25
+[liquid]
+preset = "water"
+[liquid.params]
+particle_spacing_m = 0.004
+surface_tension_n_m = 0.0
+[[solid]]
+name = "glass"
+shape = "glass"
+radius_m = 0.041
+height_m = 0.094
+wall_thickness_m = 0.004
+position_m = [0.0, 0.0, 0.05]
+[[source]]
+kind = "fill"
+solid = "glass"
+volume_ml = 339
+[domain]
+half_width_m = 0.2
+height_m = 0.3
+"#;
+    let scene = Scene::from_toml_in(text, "glass.toml", None, &Overrides::default()).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
+    let settling = sim.settling();
+    assert!(settling.steps > 10, "{settling:?}");
+    assert!(settling.last_speed_m_s < 0.05, "{settling:?}");
+    // The clock and the figures start after the settling.
+    assert_eq!(sim.time_s(), 0.0);
+    assert_eq!(sim.stats().steps, 0);
+    let n = sim.particles().len();
+    assert_eq!(n, 5297);
+    let (mut fastest, mut densest): (f32, f32) = (0.0, 0.0);
+    while sim.time_s() < 0.25 - 1e-12 {
+        sim.step(0.25).unwrap();
+        let p = sim.particles();
+        fastest = fastest.max(p.max_speed());
+        densest = densest.max(p.density.iter().copied().fold(0.0, f32::max));
+    }
+    assert_eq!(sim.particles().len(), n);
+    assert!(fastest < 0.15, "{fastest} m/s in a glass at rest");
+    assert!(densest < 1020.0, "densest particle {densest} kg/m³");
+}
+
 #[test]
 fn fine_particles_at_rest_take_steps_that_follow_their_size() {
     // The tilt validation's cup at 2 mm without surface tension: with the CFL step at
     // its 5 ms cap while the water stood still, the first settling blew up within
-    // 0.06 s (a particle at 12.9 m/s); the floor speed of the CFL step (SPlisHSPlasH's
-    // √0.1 m/s) keeps the steps at 0.4 s / 0.316 m/s = 2.53 ms.
+    // 0.06 s (a particle at 12.9 m/s); the floor speed of the CFL step (2√0.1 m/s, so
+    // that the step at rest is SPlisHSPlasH's) keeps the steps at 0.4 s / 0.632 m/s =
+    // 1.26 ms, and the fill settles before time zero.
     use pour_sph::validation::tilt::{TiltConfig, scene};
     let config = TiltConfig {
         spacings_m: vec![0.002],
@@ -251,8 +304,8 @@ fn fine_particles_at_rest_take_steps_that_follow_their_size() {
         sim.step(0.1).unwrap();
         fastest = fastest.max(sim.particles().max_speed());
     }
-    // Without the floor 2–13 m/s by 0.06 s; with it 0.6 m/s at most, the wave of the
-    // fill's first settling onto the floor.
+    // Without the floor 2–13 m/s by 0.06 s; with the floor at √0.1 m/s and no settling
+    // 0.6 m/s at most, the wave of the fill's first rearrangement.
     assert!(fastest < 1.0, "{fastest} m/s in a cup at rest");
-    assert!(sim.stats().max_time_step_s <= 0.4 * 0.002 / 0.1f64.sqrt() + 1e-6);
+    assert!(sim.stats().max_time_step_s <= 0.4 * 0.002 / 0.4f64.sqrt() + 1e-6);
 }

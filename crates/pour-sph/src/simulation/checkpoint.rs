@@ -149,7 +149,9 @@ impl Simulation {
                 "it belongs to another scene than the run's (the scene changed since)".into(),
             ));
         }
-        let mut sim = Simulation::new(scene)?;
+        // Without settling the fills: the checkpoint holds the state.
+        scene.validate()?;
+        let mut sim = Simulation::new_checked(scene, &[], None, false)?;
         if header.emitters.len() != sim.emitters.len() {
             return Err(bad("its emitters do not match the scene's".into()));
         }
