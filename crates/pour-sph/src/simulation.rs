@@ -340,7 +340,7 @@ impl Simulation {
         Ok(sim)
     }
 
-    /// How the fills settled before time zero ([`settle`]; zeros without fills).
+    /// How the fills settled before time zero ([`Settling`]; zeros without fills).
     pub fn settling(&self) -> Settling {
         self.settling
     }
