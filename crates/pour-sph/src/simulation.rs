@@ -285,14 +285,16 @@ impl Simulation {
                     emitters.push(StreamEmitter::new(*spec, spacing));
                 }
                 Source::Fill { solid, count } => {
-                    if let Some((target, state)) =
-                        solids.iter().zip(&states).find(|(s, _)| &s.name == solid)
+                    if let Some((k, (target, state))) = solids
+                        .iter()
+                        .zip(&states)
+                        .enumerate()
+                        .find(|(_, (s, _))| &s.name == solid)
                     {
                         // At rest with its container (which may already move).
-                        let k = solids.iter().position(|s| &s.name == solid);
+                        fill_of.resize(particles.len(), None);
                         for x in fill_positions(target, *count, spacing) {
-                            fill_of.resize(particles.len(), None);
-                            fill_of.push(k);
+                            fill_of.push(Some(k));
                             particles.push(x, state.velocity.at(&state.pose, x), rho0);
                         }
                     }
