@@ -28,7 +28,9 @@ use serde::{Deserialize, Serialize};
 mod checkpoint;
 mod settle;
 
-pub use settle::{SETTLE_MAX_S, SETTLE_VELOCITY_KEPT, SETTLED_SPEED_M_S, Settling};
+pub use settle::{
+    SETTLE_MAX_S, SETTLE_MIN_STEPS, SETTLE_VELOCITY_KEPT, SETTLED_SPEED_M_S, Settling,
+};
 
 /// Figures gathered while running.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]

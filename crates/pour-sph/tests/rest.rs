@@ -4,7 +4,7 @@
 mod common;
 
 use pour_sph::scene::{Overrides, Scene};
-use pour_sph::simulation::Simulation;
+use pour_sph::simulation::{SETTLE_MIN_STEPS, SETTLED_SPEED_M_S, Settling, Simulation};
 use pour_sph::surface::{SurfaceParams, reconstruct_surface};
 
 /// How far the enclosed volume of the resting liquid's mesh may be from Σ m/ρ_i. The
@@ -233,46 +233,42 @@ fn small_particles_with_surface_tension_stay_at_rest() {
     assert!(mean_speed < 0.03, "mean speed {mean_speed} m/s at rest");
 }
 
-/// A glass (a cylinder on a hemisphere) filled at rest with 4 mm particles stays at
-/// rest. With the CFL floor at √0.1 m/s (5 ms steps) it never settled (0.42 m/s after
-/// 0.5 s of settling, then 0.62 m/s and particles at 1.6 ρ0); at 2√0.1 m/s (2.53 ms)
-/// but not settled, its first rearrangement reached 0.49 m/s. Both: 0.065 m/s at
-/// most, the densest particle at 1.005 ρ0.
-#[test]
-fn a_glass_filled_at_rest_stays_at_rest() {
-    let text = r#"
-name = "glass-at-rest"
+/// The fastest speed (m/s) and the highest density (kg/m³) in the first 0.25 s of
+/// `volume_ml` of water (σ = 0) at `spacing_m` filled at rest into the solid
+/// `container` (its TOML lines, placed 5 cm over the floor), and how it settled; the
+/// scene's files are looked up in the crate's `scenes/`.
+fn filled_at_rest(container: &str, spacing_m: f32, volume_ml: f32) -> (Settling, usize, f32, f32) {
+    let text = format!(
+        r#"
+name = "filled-at-rest"
 duration_s = 0.25
 [liquid]
 preset = "water"
 [liquid.params]
-particle_spacing_m = 0.004
+particle_spacing_m = {spacing_m}
 surface_tension_n_m = 0.0
 [[solid]]
-name = "glass"
-shape = "glass"
-radius_m = 0.041
-height_m = 0.094
-wall_thickness_m = 0.004
+name = "container"
+{container}
 position_m = [0.0, 0.0, 0.05]
 [[source]]
 kind = "fill"
-solid = "glass"
-volume_ml = 339
+solid = "container"
+volume_ml = {volume_ml}
 [domain]
 half_width_m = 0.2
 height_m = 0.3
-"#;
-    let scene = Scene::from_toml_in(text, "glass.toml", None, &Overrides::default()).unwrap();
+"#
+    );
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let scene =
+        Scene::from_toml_in(&text, "filled.toml", Some(&scenes), &Overrides::default()).unwrap();
     let mut sim = Simulation::new(scene).unwrap();
     let settling = sim.settling();
-    assert!(settling.steps > 10, "{settling:?}");
-    assert!(settling.last_speed_m_s < 0.05, "{settling:?}");
     // The clock and the figures start after the settling.
     assert_eq!(sim.time_s(), 0.0);
     assert_eq!(sim.stats().steps, 0);
     let n = sim.particles().len();
-    assert_eq!(n, 5297);
     let (mut fastest, mut densest): (f32, f32) = (0.0, 0.0);
     while sim.time_s() < 0.25 - 1e-12 {
         sim.step(0.25).unwrap();
@@ -281,7 +277,39 @@ height_m = 0.3
         densest = densest.max(p.density.iter().copied().fold(0.0, f32::max));
     }
     assert_eq!(sim.particles().len(), n);
+    (settling, n, fastest, densest)
+}
+
+/// A glass (a cylinder on a hemisphere) filled at rest with 4 mm particles stays at
+/// rest. With the CFL floor at √0.1 m/s (5 ms steps) it never settled (0.42 m/s after
+/// 0.5 s of settling, then 0.62 m/s and particles at 1.6 ρ0); at 2√0.1 m/s (2.53 ms)
+/// but not settled, its first rearrangement reached 0.49 m/s. Both: 0.065 m/s at
+/// most, the densest particle at 1.005 ρ0.
+#[test]
+fn a_glass_filled_at_rest_stays_at_rest() {
+    let glass = "shape = \"glass\"\nradius_m = 0.041\nheight_m = 0.094\nwall_thickness_m = 0.004";
+    let (settling, n, fastest, densest) = filled_at_rest(glass, 0.004, 339.0);
+    assert!(settling.steps > 10, "{settling:?}");
+    assert!(settling.last_speed_m_s < 0.05, "{settling:?}");
+    assert_eq!(n, 5297);
     assert!(fastest < 0.15, "{fastest} m/s in a glass at rest");
+    assert!(densest < 1020.0, "densest particle {densest} kg/m³");
+}
+
+/// A mesh cup filled with 60 mL of 3 mm particles: the first settling step leaves the
+/// fastest at 0.0187 m/s (0.8 g Δt is 0.015 m/s), under the settled speed, so the
+/// settling stopped there and the liquid then rearranged by itself (0.38 m/s; 339 mL:
+/// 0.6 m/s within 0.03 s). The speed test starts at the 25th step; settled, 0.095 m/s
+/// at most.
+#[test]
+fn a_mesh_cup_filled_at_rest_settles_past_its_first_step() {
+    let cup = "shape = \"mesh\"\nfile = \"meshes/cup.obj\"";
+    let (settling, n, fastest, densest) = filled_at_rest(cup, 0.003, 60.0);
+    assert!(settling.first_speed_m_s < SETTLED_SPEED_M_S, "{settling:?}");
+    assert!(settling.steps >= SETTLE_MIN_STEPS, "{settling:?}");
+    assert!(settling.last_speed_m_s < SETTLED_SPEED_M_S, "{settling:?}");
+    assert_eq!(n, 2222);
+    assert!(fastest < 0.15, "{fastest} m/s in a cup at rest");
     assert!(densest < 1020.0, "densest particle {densest} kg/m³");
 }
 

@@ -3,9 +3,10 @@
 //!
 //! What is saved: the particles (every array, in memory order, since sums run in that
 //! order), the simulated time and the run's figures (the step count sets the memory
-//! reordering's cadence), each stream emitter's progress, the DFSPH warm starts, and
-//! the solids' poses and velocities (a moving container's walls are where the last step
-//! put them, not where they stood at time zero).
+//! reordering's cadence), each stream emitter's progress, the DFSPH warm starts, the
+//! solids' poses and velocities (a moving container's walls are where the last step
+//! put them, not where they stood at time zero), and how the fills settled before time
+//! zero (a resumed run reports it as the first run did).
 //! Everything else (neighbour grids, densities, factors, pairs) is recomputed from these
 //! at the start of every step. The scene is stored too, and a checkpoint only loads into
 //! the same scene.
@@ -36,6 +37,9 @@ struct Header {
     /// Each solid's pose and velocity (empty in older checkpoints: then at `time_s`).
     #[serde(default)]
     solid_states: Vec<(Pose, RigidVelocity)>,
+    /// How the fills settled before time zero (zeros in older checkpoints).
+    #[serde(default)]
+    settling: super::Settling,
 }
 
 fn put_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
@@ -104,6 +108,7 @@ impl Simulation {
             warm_starts: [warm[0].len(), warm[1].len()],
             last_dt_s,
             solid_states: self.states.iter().map(|s| (s.pose, s.velocity)).collect(),
+            settling: self.settling,
         };
         let mut out = MAGIC.to_vec();
         // Serialising plain data to a Vec cannot fail.
@@ -193,6 +198,7 @@ impl Simulation {
         sim.solver.restore_carried_state(warm, header.last_dt_s);
         sim.time_s = header.time_s;
         sim.stats = header.stats;
+        sim.settling = header.settling;
         if header.solid_states.len() == sim.solids.len() {
             for ((state, solid), &(pose, velocity)) in sim
                 .states
@@ -251,6 +257,13 @@ mod tests {
             assert!(!resumed.particles().is_empty());
             let same = resumed.checkpoint() == straight.checkpoint();
             assert!(same, "{name} {preset:?}: the resumed run differs");
+            // The fills' settling before time zero is reported as the first run did.
+            assert_eq!(resumed.settling(), straight.settling(), "{name}");
+            assert_eq!(
+                straight.settling().steps > 0,
+                name == "cup-to-cup",
+                "{name}"
+            );
             // A damaged or foreign checkpoint is an error, not a panic.
             for cut in [0, 10, bytes.len() / 2, bytes.len() - 1] {
                 assert!(Simulation::from_checkpoint(scene.clone(), &bytes[..cut], "ck").is_err());

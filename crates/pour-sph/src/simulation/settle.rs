@@ -11,8 +11,9 @@
 //! So before time zero the filled liquid takes the simulation's own steps with every
 //! solid held at its pose at time zero, its velocities damped after each step (each
 //! keeps [`SETTLE_VELOCITY_KEPT`] of itself): a damped descent to the hydrostatic
-//! state. It stops when a step leaves no particle faster than [`SETTLED_SPEED_M_S`],
-//! or after [`SETTLE_MAX_S`] of steps. The
+//! state. It stops when a step leaves no particle faster than [`SETTLED_SPEED_M_S`]
+//! (tested from the [`SETTLE_MIN_STEPS`]th step on), or after [`SETTLE_MAX_S`] of
+//! steps. The
 //! clock, the run's figures and the solids' motions then start from zero, and the
 //! liquid moves with its container. Other particles (a block, a validation tank's
 //! liquid) are held where they are meanwhile, and streams emit nothing.
@@ -27,6 +28,13 @@ use serde::{Deserialize, Serialize};
 pub const SETTLE_MAX_S: f64 = 0.5;
 /// Settled: no particle moves faster after a step (m/s).
 pub const SETTLED_SPEED_M_S: Real = 0.02;
+/// Steps before the speed test means anything. Damped by k = [`SETTLE_VELOCITY_KEPT`]
+/// after each step, a particle under a steady unbalanced acceleration a reaches
+/// v = k a Δt (1 − kⁿ)/(1 − k) after n steps: 0.8 a Δt after the first, which is below
+/// [`SETTLED_SPEED_M_S`] even in free fall at 2 ms steps (a mesh cup filled with 3 mm
+/// particles stopped there and then moved at 0.6 m/s), and within 1 % of its limit
+/// 4 a Δt after 20.
+pub const SETTLE_MIN_STEPS: u64 = 25;
 /// The share of its velocity a settling particle keeps after each step. Zeroing it
 /// (a pure descent) did not settle: the solves' warm starts, half of the last step's
 /// pressure, then push particles that no longer move (0.28 m/s after 0.5 s in a box
@@ -101,7 +109,7 @@ impl Simulation {
                     report.first_speed_m_s = fastest;
                 }
                 report.last_speed_m_s = fastest;
-                if fastest < SETTLED_SPEED_M_S {
+                if report.steps >= SETTLE_MIN_STEPS && fastest < SETTLED_SPEED_M_S {
                     break;
                 }
             }
