@@ -133,11 +133,13 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                     name,
                 )?;
                 say(format!(
-                    "{name}: slope {:.1} Pa/m vs ρ0 g {:.1} ({:+.2} %; last step alone {:+.2} %), floor layer {:.1} Pa vs ρ0 g h {:.1} Pa at h = {:.4} m ({:+.2} %), interior density error mean {:.4} % max {:.4} %, settled at {:?} s",
+                    "{name}: slope {:.1} Pa/m vs ρ0 g {:.1} ({:+.2} %; last step alone {:+.2} %; what the SPH gradient of the final arrangement needs {}), floor layer {:.1} Pa vs ρ0 g h {:.1} Pa at h = {:.4} m ({:+.2} %), interior density error mean {:.4} % max {:.4} %, settled at {:?} s",
                     r.pressure_slope_pa_per_m,
                     r.expected_slope_pa_per_m,
                     100.0 * r.pressure_slope_relative_error,
                     100.0 * r.last_step_pressure_slope_relative_error,
+                    r.balance_slope_relative_error
+                        .map_or("–".to_string(), |e| format!("{:+.2} %", 100.0 * e)),
                     r.floor_layer_pressure_pa,
                     r.floor_layer_expected_pa,
                     r.floor_layer_depth_m,

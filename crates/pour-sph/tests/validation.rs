@@ -44,6 +44,12 @@ fn assert_hydrostatic(preset: Preset, width_m: f64) {
         r.pressure_slope_pa_per_m,
         r.expected_slope_pa_per_m
     );
+    // What the solver's own pressure gradient needs on the settled arrangement: a few
+    // per cent off ρ0 g (+1.9 % for DFSPH at 5 mm; −2.0 % on the starting lattice).
+    let balance = r
+        .balance_slope_relative_error
+        .expect("a DFSPH or Tait tank");
+    assert!(balance.is_finite() && balance.abs() < 0.05, "{balance}");
     // Tait at 1 cm with the density-map walls: −2.2 % (the tank's walls press it).
     assert!(r.mean_compression.abs() < 0.03, "{}", r.mean_compression);
     // The free surface stays where the volume puts it (no collapse, no blow-up).

@@ -40,6 +40,9 @@
 use super::tank::{Tank, lattice};
 use crate::Result;
 use crate::math::{Aabb, Real, Vec3};
+use crate::neighbors::{NeighborMethod, NeighborSearch};
+use crate::particles::Particles;
+use crate::preset::DfsphParams;
 use crate::preset::LiquidModel;
 use serde::{Deserialize, Serialize};
 
@@ -87,6 +90,13 @@ pub struct HydrostaticReport {
     pub last_step_pressure_slope_relative_error: f64,
     /// Standard deviation of the single-step k/(ρ0 g) − 1 over the samples averaged.
     pub single_step_slope_relative_error_sd: f64,
+    /// The slope a *linear* pressure p = k (H − z) needs for the solver's pressure force
+    /// to hold up the fit's particles in the final arrangement, as k/(ρ0 g) − 1
+    /// ([`balance_slope_relative_error`]); `None` for `paper`, whose force is another.
+    /// The SPH gradient of a settled arrangement is not the continuum's, so this, not 0,
+    /// is what the fitted slope can be expected to reach at this resolution.
+    #[serde(default)]
+    pub balance_slope_relative_error: Option<f64>,
     /// Particles in the floor layer (mean height below s, away from the side walls).
     pub floor_layer_particles: usize,
     /// H − the floor layer's mean height (m).
@@ -320,6 +330,15 @@ pub fn run(config: &HydrostaticConfig, preset_name: &str) -> Result<HydrostaticR
         pressure_at_surface_pa: intercept,
         last_step_pressure_slope_relative_error: slopes.last().copied().unwrap_or(0.0),
         single_step_slope_relative_error_sd: slope_sd,
+        balance_slope_relative_error: match model {
+            LiquidModel::Dfsph(params) => Some(balance_slope_relative_error(
+                p,
+                &params,
+                |i| in_fit(p.position[i], p.position[i].z as f64),
+                surface,
+            )),
+            LiquidModel::Paper(_) => None,
+        },
         floor_layer_particles: floor.map_or(0, |l| l.particles),
         floor_layer_depth_m: floor.map_or(0.0, |l| l.depth_m),
         floor_layer_pressure_pa: floor.map_or(0.0, |l| l.pressure_pa),
@@ -342,6 +361,56 @@ pub fn run(config: &HydrostaticConfig, preset_name: &str) -> Result<HydrostaticR
     })
 }
 
+/// The slope of a linear pressure p = k (H − z) (H = `surface_m`) that holds up the
+/// `particles` that `include` picks (by slot) against gravity with the symmetric
+/// pressure force of the DFSPH and Tait solvers of `params` (Bender & Koschier 2017
+/// eq. 12, Becker & Teschner 2007 eq. 6), a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij with
+/// their cubic spline and each particle's own density ρ: the mean over them of
+/// k_i/(ρ0 g) − 1, with k_i = g / (a_i,z per unit k). On a cubic lattice at h = 2 s it is
+/// −1.96 % (the operator's first moment is 1.020); on the 5 mm tank settled by DFSPH,
+/// +1.8 % to +2.3 %. Only particles whose whole support is liquid (no wall within h)
+/// make sense here.
+pub fn balance_slope_relative_error(
+    particles: &Particles,
+    params: &DfsphParams,
+    include: impl Fn(usize) -> bool,
+    surface_m: f64,
+) -> f64 {
+    let (positions, density) = (&particles.position, &particles.density);
+    let h = params.support_radius_m();
+    let kernel = crate::kernel::CubicSpline::new(h);
+    let mut search = NeighborSearch::new(NeighborMethod::Exact, h);
+    if positions.is_empty() || !search.update(positions) {
+        return f64::NAN;
+    }
+    let m = particles.mass_kg as f64;
+    let rho_g = params.rest_density_kg_m3 as f64 * params.gravity_m_s2 as f64;
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for i in (0..positions.len()).filter(|&i| include(i)) {
+        let depth_i = surface_m - positions[i].z as f64;
+        let rho_i = density[i] as f64;
+        // a_i,z for k = 1.
+        let mut a_z = 0.0f64;
+        search.for_each_neighbor_of(i, positions, |j, r, q2| {
+            if j != i {
+                let grad_z = kernel.gradient(r, q2.sqrt()).z as f64;
+                let (depth_j, rho_j) = (surface_m - positions[j].z as f64, density[j] as f64);
+                a_z -= m * (depth_i / (rho_i * rho_i) + depth_j / (rho_j * rho_j)) * grad_z;
+            }
+        });
+        if a_z > 0.0 {
+            // k_i a_z = g, so k_i/(ρ0 g) = 1/(ρ0 a_z).
+            sum += params.gravity_m_s2 as f64 / a_z / rho_g - 1.0;
+            count += 1;
+        }
+    }
+    if count == 0 {
+        f64::NAN
+    } else {
+        sum / count as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -359,5 +428,32 @@ mod tests {
             "{k} {a}"
         );
         assert_eq!(LineFit::default().line(), (0.0, 0.0));
+    }
+
+    /// On a cubic lattice at rest density the symmetric pressure force of a linear
+    /// pressure is the lattice's first moment Σ V (z_j − z_i) ∂W_ij/∂z_i = 1.0200 times
+    /// the continuum's (cubic spline, h = 2 s; summed by hand over the 32 neighbours), so
+    /// holding the liquid up takes a slope 1/1.0200 − 1 = −1.96 % off ρ0 g.
+    #[test]
+    fn the_balance_slope_of_a_lattice_is_its_first_moment() {
+        let (s, n) = (0.005f32, 12usize);
+        let params = DfsphParams {
+            particle_spacing_m: s,
+            rest_density_kg_m3: 1000.0,
+            ..DfsphParams::water()
+        };
+        let mut particles = Particles::new(params.particle_mass_kg());
+        for x in lattice(Vec3::ZERO, [n, n, n], s) {
+            particles.push(x, Vec3::ZERO, params.rest_density_kg_m3);
+        }
+        let (h, top) = (2.0 * s, (n - 1) as Real * s);
+        let inside = |x: Vec3| x.min_element() > h + 1e-6 && x.max_element() < top - h - 1e-6;
+        let e = balance_slope_relative_error(
+            &particles,
+            &params,
+            |i| inside(particles.position[i]),
+            (n as Real * s) as f64,
+        );
+        assert!((e - (1.0 / 1.0200 - 1.0)).abs() < 2.0e-4, "{e}");
     }
 }
