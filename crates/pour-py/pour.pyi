@@ -51,6 +51,14 @@ class Readout(TypedDict):
     total_m3: float
     total_particles: int
 
+class Settling(TypedDict):
+    """How the fills settled before time zero."""
+
+    steps: int
+    duration_s: float
+    first_speed_m_s: float
+    last_speed_m_s: float
+
 class ParticleColumns(TypedDict):
     """The columns of the frame files, rows in order of creation."""
 
@@ -168,6 +176,10 @@ class Simulation:
         """Every column of the frame files, rows in order of creation; copies."""
     def readouts(self) -> Readout:
         """The read-outs now (held, airborne, spilled, total), as `readouts.csv` has them."""
+    @property
+    def settling(self) -> Settling:
+        """How the fills settled before time zero (steps, duration_s, first_speed_m_s,
+        last_speed_m_s; all zero without a fill source)."""
     def solids(self) -> List[Dict[str, Any]]:
         """The solids now: name, container, moves, position (m), quaternion (x, y, z, w),
         velocity (m/s), angular_velocity (rad/s)."""

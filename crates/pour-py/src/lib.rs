@@ -628,6 +628,21 @@ impl Simulation {
         Ok(d)
     }
 
+    /// How the scene's fills settled before time zero (their lattice is not at rest by
+    /// itself): a dict with `steps`, `duration_s` (s of settling steps), and
+    /// `first_speed_m_s` / `last_speed_m_s` (the fastest particle after the first and
+    /// the last of them). All zero without a fill source.
+    #[getter]
+    fn settling<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.sim.settling();
+        let d = PyDict::new(py);
+        d.set_item("steps", s.steps)?;
+        d.set_item("duration_s", s.duration_s)?;
+        d.set_item("first_speed_m_s", s.first_speed_m_s)?;
+        d.set_item("last_speed_m_s", s.last_speed_m_s)?;
+        Ok(d)
+    }
+
     /// The solids: a list of dicts with `name`, `container` (whether read-outs count
     /// it), `moves` (whether its motion is not static), `position` (m, its frame's
     /// origin), `quaternion` (x, y, z, w), `velocity` (m/s) and `angular_velocity`

@@ -47,6 +47,11 @@ def test_a_cup_moved_from_python_carries_its_liquid():
     sim = pour.Simulation(pour.Scene.from_toml(CUPS))
     n = sim.particle_count
     assert held(sim, "source")["held_particles"] == n
+    # The fill settled before time zero, and the clock starts after it.
+    settled = sim.settling
+    assert settled["steps"] >= 25 and settled["duration_s"] > 0.0, settled
+    assert settled["last_speed_m_s"] < 0.05, settled
+    assert sim.time == 0.0 and sim.steps == 0
     y0 = sim.positions[:, 1].mean()
     # Carry it 0.1 m along y in 1 s, 2 cm up, then stop.
     sim.set_pose("source", [-0.16, 0.0, 0.0], [0, 0, 0, 1], velocity=[0.0, 0.1, 0.02])
