@@ -138,6 +138,10 @@ impl Image {
         let mut encoder = png::Encoder::new(w, self.width, self.height);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
+        // The fast deflate: a 960×720 frame of the default run in 4.0 ms instead of the
+        // default level's 36.9 ms, for 16 % more bytes (184 against 159 kB). Serial per
+        // frame, it was most of a run's encoding stage.
+        encoder.set_compression(png::Compression::Fast);
         let mut writer = encoder.write_header().map_err(err)?;
         writer.write_image_data(&self.rgb).map_err(err)?;
         writer.finish().map_err(err)
