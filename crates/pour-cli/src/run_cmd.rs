@@ -226,6 +226,22 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         None => Simulation::new(scene.clone())?,
     };
+    let settling = sim.settling();
+    if settling.steps > 0 && resume_after.is_none() {
+        use pour_sph::simulation::{SETTLE_MAX_S, SETTLED_SPEED_M_S};
+        let outcome = if settling.last_speed_m_s < SETTLED_SPEED_M_S {
+            "settled".to_string()
+        } else {
+            format!("did not settle below {SETTLED_SPEED_M_S} m/s in the {SETTLE_MAX_S} s allowed")
+        };
+        log.line(&format!(
+            "pour: the fills {outcome} before time zero: {} steps ({:.2} s), the fastest particle {:.3} m/s after the first, {:.3} m/s after the last",
+            settling.steps,
+            settling.duration_s,
+            settling.first_speed_m_s,
+            settling.last_speed_m_s
+        ));
+    }
     let first = resume_after.map_or(0, |k| k + 1);
     let outcome = simulate(
         &mut sim,

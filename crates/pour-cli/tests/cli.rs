@@ -154,6 +154,54 @@ fn paper_block_search_reports_missed_neighbours() {
     assert!(s["neighbor_search"]["extra_pairs"].as_u64().unwrap() > 0);
 }
 
+/// A fill says how it settled before time zero, on the run's lines and in summary.json;
+/// a scene without one says nothing of it.
+#[test]
+fn a_fill_reports_how_it_settled() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("fill.toml");
+    std::fs::write(
+        &scene,
+        "duration_s = 0.04\n[liquid]\npreset = \"water\"\n[liquid.params]\nparticle_spacing_m = 0.008\n\
+         [[solid]]\nname = \"glass\"\nshape = \"glass\"\nradius_m = 0.041\nheight_m = 0.094\n\
+         wall_thickness_m = 0.004\n[[source]]\nkind = \"fill\"\nsolid = \"glass\"\nvolume_ml = 150\n",
+    )
+    .unwrap();
+    let out = dir.path().join("o");
+    let args = [
+        "--out",
+        out.to_str().unwrap(),
+        "--no-render",
+        "--no-surface",
+    ];
+    let o = pour(&[&["run", scene.to_str().unwrap()][..], &args].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("before time zero: "), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let steps = summary["settling"]["steps"].as_u64().unwrap();
+    assert!(
+        steps >= 25 && err.contains(&format!(": {steps} steps (")),
+        "{err}"
+    );
+    let out = dir.path().join("block");
+    let o = pour(&[
+        "run",
+        "cube",
+        "--particles",
+        "200",
+        "--duration",
+        "0.04",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-render",
+        "--no-surface",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("before time zero"), "{}", stderr(&o));
+}
+
 #[test]
 fn scenes_lists_the_built_ins() {
     let o = pour(&["scenes"]);
