@@ -474,7 +474,7 @@ impl FrameSink {
             // side by side they take the time of the longer.
             let gif = self.gif.as_ref();
             let (png, gif_frame) = rayon::join(
-                || image.write_png(&png_path),
+                || image.write_png_fast(&png_path),
                 || gif.map(|g| g.prepare(&image)),
             );
             png?;

@@ -2,7 +2,6 @@
 
 use crate::error::{Error, Result};
 use crate::font;
-use std::io::Write;
 use std::path::Path;
 
 /// An 8-bit sRGB image, rows top to bottom, 3 bytes per pixel.
@@ -125,40 +124,43 @@ impl Image {
 
     /// The image encoded as PNG bytes.
     pub fn png_bytes(&self) -> Result<Vec<u8>> {
-        let mut bytes = Vec::new();
-        self.encode_png(&mut bytes, Path::new("<memory>"))?;
-        Ok(bytes)
+        self.png_bytes_with(png::Compression::Balanced, Path::new("<memory>"))
     }
 
-    fn encode_png(&self, w: impl Write, path: &Path) -> Result<()> {
+    fn png_bytes_with(&self, compression: png::Compression, path: &Path) -> Result<Vec<u8>> {
         let err = |e: png::EncodingError| Error::Png {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
-        let mut encoder = png::Encoder::new(w, self.width, self.height);
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
-        // The fast deflate: a 960×720 frame of the default run in 4.0 ms instead of the
-        // default level's 36.9 ms, for 16 % more bytes (184 against 159 kB). Serial per
-        // frame, it was most of a run's encoding stage.
-        encoder.set_compression(png::Compression::Fast);
+        encoder.set_compression(compression);
         let mut writer = encoder.write_header().map_err(err)?;
         writer.write_image_data(&self.rgb).map_err(err)?;
-        writer.finish().map_err(err)
+        writer.finish().map_err(err)?;
+        Ok(bytes)
     }
 
     /// Writes the image as a PNG file atomically: into a temporary file beside `path`,
     /// then renamed over it, so that a reader never sees half a picture.
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        let bytes = self.png_bytes().map_err(|e| match e {
-            Error::Png { message, .. } => Error::Png {
-                path: path.to_path_buf(),
-                message,
-            },
-            other => other,
-        })?;
-        write_atomically(path, &bytes)
+        write_atomically(
+            path,
+            &self.png_bytes_with(png::Compression::Balanced, path)?,
+        )
+    }
+
+    /// [`Self::write_png`] with the fast deflate, for the frames of an animation: a
+    /// 960×720 frame of the default run in 4.0 ms instead of 36.9 ms, for 16 % more bytes
+    /// (184 against 159 kB). Serial per frame, the default level was most of a run's
+    /// encoding stage. A picture written once (a contact sheet, a plot) keeps the default:
+    /// with its flat areas the fast deflate makes it 2.4 times larger.
+    pub fn write_png_fast(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        write_atomically(path, &self.png_bytes_with(png::Compression::Fast, path)?)
     }
 }
 
