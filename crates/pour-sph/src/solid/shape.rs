@@ -113,7 +113,9 @@ impl MeshSolid {
             let b = self.mesh.bounds();
             let size = b.size();
             let cell = (size.x.min(size.y).min(size.z) / 60.0).max(1.0e-4);
-            CavityProfile::measure(b, cell, |p| self.holds(p))
+            CavityProfile::measure_by_columns(b, cell, |x, y, zs, out| {
+                self.mesh.held_on_column(x, y, zs, out)
+            })
         })
     }
 }
@@ -133,6 +135,21 @@ impl CavityProfile {
     /// The profile of the cavity in box `b` from samples about `cell` (m) apart: a point
     /// is in the cavity where `holds` says so.
     pub fn measure(b: Aabb, cell: Real, holds: impl Fn(Vec3) -> bool + Sync) -> Self {
+        Self::measure_by_columns(b, cell, |x, y, zs, out| {
+            for (&z, held) in zs.iter().zip(out.iter_mut()) {
+                *held = holds(Vec3::new(x, y, z));
+            }
+        })
+    }
+
+    /// [`Self::measure`] with the samples asked for a vertical line at a time:
+    /// `column(x, y, zs, out)` sets `out[k]` where (x, y, zs[k]) is in the cavity (`zs`
+    /// rising), so that a shape can answer a line faster than its points one by one.
+    pub fn measure_by_columns(
+        b: Aabb,
+        cell: Real,
+        column: impl Fn(Real, Real, &[Real], &mut [bool]) + Sync,
+    ) -> Self {
         let size = b.size();
         let n = |len: Real| ((len / cell).ceil() as usize).clamp(1, 400);
         let (nx, ny, nz) = (n(size.x), n(size.y), n(size.z));
@@ -142,25 +159,32 @@ impl CavityProfile {
             size.z / nz as Real,
         );
         let cell_volume = (d.x * d.y * d.z) as f64;
+        let zs: Vec<Real> = (0..nz).map(|k| b.min.z + (k as Real + 0.5) * d.z).collect();
         use rayon::prelude::*;
-        let per_slice: Vec<f64> = (0..nz)
+        // Counts per slice, one row of lines per task; integer sums, so the order of
+        // the rows does not matter.
+        let counts = (0..ny)
             .into_par_iter()
-            .map(|k| {
-                let z = b.min.z + (k as Real + 0.5) * d.z;
-                let mut count = 0usize;
-                for j in 0..ny {
-                    for i in 0..nx {
-                        let p = Vec3::new(
-                            b.min.x + (i as Real + 0.5) * d.x,
-                            b.min.y + (j as Real + 0.5) * d.y,
-                            z,
-                        );
-                        count += holds(p) as usize;
+            .map(|j| {
+                let mut counts = vec![0usize; nz];
+                let mut held = vec![false; nz];
+                let y = b.min.y + (j as Real + 0.5) * d.y;
+                for i in 0..nx {
+                    column(b.min.x + (i as Real + 0.5) * d.x, y, &zs, &mut held);
+                    for (c, &h) in counts.iter_mut().zip(&held) {
+                        *c += h as usize;
                     }
                 }
-                count as f64 * cell_volume
+                counts
             })
-            .collect();
+            .reduce(
+                || vec![0usize; nz],
+                |mut a, b| {
+                    a.iter_mut().zip(&b).for_each(|(a, b)| *a += b);
+                    a
+                },
+            );
+        let per_slice = counts.into_iter().map(|c| c as f64 * cell_volume);
         let mut volume_below = Vec::with_capacity(nz + 1);
         let mut sum = 0.0;
         volume_below.push(0.0);

@@ -83,6 +83,42 @@ impl Hull {
         }
     }
 
+    /// Where the vertical line through (`x`, `y`) meets the hull, for z within
+    /// `z_range`: each plane n·p ≤ d + tolerance bounds z from one side, except a plane
+    /// so nearly vertical that it changes by less than `band` over the range, which
+    /// either holds along the whole line, holds nowhere, or leaves the line
+    /// [`Column::Unsure`]. `band` (m) is the rounding margin the answer keeps.
+    pub fn column(&self, x: f64, y: f64, z_range: (f64, f64), band: f64) -> Column {
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        let (z_mid, z_half) = (0.5 * (z_range.0 + z_range.1), 0.5 * (z_range.1 - z_range.0));
+        for &(n, d) in &self.planes {
+            let slack = d + self.tolerance - n.x * x - n.y * y;
+            if n.z.abs() * z_half <= band {
+                // Nearly vertical: n.z z − slack over the range lies within band of its
+                // middle value.
+                let c = n.z * z_mid - slack;
+                if c < -2.0 * band {
+                    continue;
+                }
+                if c > 2.0 * band {
+                    return Column::Outside;
+                }
+                return Column::Unsure;
+            }
+            let bound = slack / n.z;
+            if n.z > 0.0 {
+                hi = hi.min(bound);
+            } else {
+                lo = lo.max(bound);
+            }
+        }
+        if lo > hi + band {
+            Column::Outside
+        } else {
+            Column::Between { lo, hi }
+        }
+    }
+
     /// Whether `p` is inside or on the hull (within 10⁻⁶ of the size).
     pub fn contains(&self, p: Vec3) -> bool {
         let p = p.as_dvec3();
@@ -92,6 +128,20 @@ impl Hull {
                 .iter()
                 .all(|&(n, d)| n.dot(p) - d <= self.tolerance)
     }
+}
+
+/// Where a vertical line meets a hull, as [`Hull::column`] finds it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Column {
+    /// No point of the line is in the hull.
+    Outside,
+    /// The points with `lo < z < hi` are in it and those outside `[lo, hi]` are not,
+    /// as [`Hull::contains`] answers; at `lo` and `hi` themselves (within rounding)
+    /// ask it.
+    Between { lo: f64, hi: f64 },
+    /// A plane runs along the line (within rounding): ask [`Hull::contains`] point
+    /// by point.
+    Unsure,
 }
 
 /// The six planes of a box.

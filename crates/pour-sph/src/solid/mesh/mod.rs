@@ -268,6 +268,64 @@ impl SolidMesh {
             && self.hull.contains(p)
     }
 
+    /// [`Self::hull_contains`] `&&` [`Self::signed_distance`]` > 0` (in the hull and
+    /// out of the material, what a mesh container holds) at the points (`x`, `y`,
+    /// `zs[k]`) of one vertical line, `zs` rising, into `out[k]`: the same answers as
+    /// asking point by point, for a fraction of the cost. The hull is clipped against
+    /// the line once (points near its ends are asked exactly), and a point's distance
+    /// to the surface, exact and 1-Lipschitz, answers for the points after it that lie
+    /// closer than that distance (less a rounding margin).
+    pub fn held_on_column(&self, x: Real, y: Real, zs: &[Real], out: &mut [bool]) {
+        assert_eq!(zs.len(), out.len());
+        let size = self.bounds.size().length();
+        // Rounding margins: the hull's planes are in f64 (tiny); the distance is in f32.
+        let band = 1e-9 * size.max(1e-3) as f64;
+        let margin = 1e-5 * size;
+        let (Some(&z_first), Some(&z_last)) = (zs.first(), zs.last()) else {
+            return;
+        };
+        let column = self
+            .hull
+            .column(x as f64, y as f64, (z_first as f64, z_last as f64), band);
+        if column == hull::Column::Outside {
+            out.fill(false);
+            return;
+        }
+        // Up to this height the verdict `known` of the material holds.
+        let mut known: Option<(Real, bool)> = None;
+        for (&z, held) in zs.iter().zip(out.iter_mut()) {
+            let p = Vec3::new(x, y, z);
+            let in_hull = match column {
+                hull::Column::Between { lo, hi } => {
+                    let zd = z as f64;
+                    if zd > lo + band && zd < hi - band {
+                        self.bounds
+                            .padded(1e-6 * self.bounds.size().length())
+                            .contains(p)
+                    } else if zd < lo - band || zd > hi + band {
+                        false
+                    } else {
+                        self.hull_contains(p)
+                    }
+                }
+                _ => self.hull_contains(p),
+            };
+            if !in_hull {
+                *held = false;
+                continue;
+            }
+            *held = match known {
+                Some((until, outside)) if z < until => outside,
+                _ => {
+                    let d = self.signed_distance(p);
+                    let reach = d.abs() - margin;
+                    known = (reach > 0.0).then_some((z + reach, d > 0.0));
+                    d > 0.0
+                }
+            };
+        }
+    }
+
     /// Points on the surface about `spacing` apart with outward normals (for boundary
     /// particles). Candidates: each vertex, the inner points of each edge (once per
     /// edge), and inside each triangle rows parallel to its longest edge, all about

@@ -557,3 +557,43 @@ fn hull_speed() {
         points.len()
     );
 }
+
+/// A line at a time gives what the points one by one give, on every line of the cavity
+/// profiles' grids of the cup, the bottle and a tilted box (planes of every slope), and
+/// on lines through the hulls' vertical faces.
+#[test]
+fn held_on_a_column_is_held_point_by_point() {
+    let (v, t) = box_mesh(Vec3::new(-0.02, -0.03, 0.0), Vec3::new(0.02, 0.03, 0.05));
+    let turn = glam::Quat::from_axis_angle(Vec3::new(1.0, 2.0, 0.5).normalize(), 0.7);
+    let tilted: Vec<Vec3> = v.iter().map(|&p| turn * p).collect();
+    let tilted = SolidMesh::from_triangles(tilted, t, "tilted box", "test").unwrap();
+    for (mesh, hollow) in [
+        (cup().unwrap(), true),
+        (bottle().unwrap(), true),
+        (tilted, false),
+    ] {
+        let b = mesh.bounds();
+        let (nx, ny, nz) = (37, 41, 150);
+        let d = b.size() / Vec3::new(nx as f32, ny as f32, nz as f32);
+        let zs: Vec<f32> = (0..nz)
+            .map(|k| b.min.z - 0.1 * b.size().z + (k as f32 + 0.5) * 1.2 * d.z)
+            .collect();
+        let mut out = vec![false; nz];
+        let (mut held, mut lines) = (0, 0);
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let (x, y) = (b.min.x + i as f32 * d.x, b.min.y + j as f32 * d.y);
+                mesh.held_on_column(x, y, &zs, &mut out);
+                for (&z, &got) in zs.iter().zip(&out) {
+                    let p = Vec3::new(x, y, z);
+                    let want = mesh.hull_contains(p) && mesh.signed_distance(p) > 0.0;
+                    assert_eq!(got, want, "{}: {p}", mesh.name());
+                    held += got as usize;
+                }
+                lines += 1;
+            }
+        }
+        // The cavities fill about half of their boxes; a box has none.
+        assert_eq!(held > lines, hollow, "{}: {held} held", mesh.name());
+    }
+}
