@@ -16,7 +16,8 @@
 //! ρ0 g h²/σ ≈ 200) surface tension is a small effect either way.
 
 use crate::kernel::Akinci2013Cohesion;
-use crate::math::{Real, Vec3};
+use crate::math::Real;
+use glam::Vec3A;
 
 /// The surface-tension model for one liquid and one support radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,21 +48,22 @@ impl Akinci2013SurfaceTension {
     }
 
     /// The acceleration of particle i from neighbour j ≠ i: `r` = x_i − x_j of length
-    /// `len`, `mass_j` (kg), densities (kg/m³), normals of eq. 6.
+    /// `len`, `mass_j` (kg), densities (kg/m³), normals of eq. 6; vectors as SSE vectors
+    /// (their fourth lanes are not read into x, y, z).
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn pair_acceleration(
         &self,
-        r: Vec3,
+        r: Vec3A,
         len: Real,
         mass_j: Real,
         rho_i: Real,
         rho_j: Real,
-        n_i: Vec3,
-        n_j: Vec3,
-    ) -> Vec3 {
+        n_i: Vec3A,
+        n_j: Vec3A,
+    ) -> Vec3A {
         if len <= 1.0e-9 {
-            return Vec3::ZERO;
+            return Vec3A::ZERO;
         }
         let k_ij = 2.0 * self.rest_density / (rho_i + rho_j);
         let cohesion = r * (mass_j / self.rest_density * self.cohesion.value(len) / len);

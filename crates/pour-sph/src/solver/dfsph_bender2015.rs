@@ -90,7 +90,7 @@ const FULL_NEIGHBOURHOOD: Real = 33.5;
 struct NonPressure<'a> {
     kernel: &'a CubicSpline,
     pairs: &'a PairsOf<'a>,
-    velocity: &'a [Vec3],
+    velocity: &'a [Vec3A],
     density: &'a [Real],
     /// m/ρ of each particle.
     volume: &'a [Real],
@@ -118,12 +118,14 @@ impl NonPressure<'_> {
             self.mass,
             self.xsph,
         );
+        // SSE vectors throughout (lane by lane the same arithmetic as on `Vec3`s, so the
+        // same bits; a third of the instructions).
         out.par_iter_mut()
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, acc)| {
-                let (v_i, rho_i) = (velocity[i], density[i]);
-                let mut a = self.gravity;
+                let (v_i, rho_i, n_i) = (velocity[i], density[i], Vec3A::from(normal[i]));
+                let mut a = Vec3A::from(self.gravity);
                 self.pairs.for_each(i, |j, r, q2, grad| {
                     let len = q2.sqrt();
                     let volume_j = volume[j];
@@ -135,11 +137,11 @@ impl NonPressure<'_> {
                         a -= v_ij * (xsph * volume_j * k.value(len));
                     }
                     if ST {
-                        a += st
-                            .pair_acceleration(r, len, m, rho_i, density[j], normal[i], normal[j]);
+                        let n_j = Vec3A::from(normal[j]);
+                        a += st.pair_acceleration(r, len, m, rho_i, density[j], n_i, n_j);
                     }
                 });
-                *acc = a;
+                *acc = Vec3::from(a);
             });
     }
 }
@@ -606,6 +608,9 @@ impl Dfsph {
     /// are the neighbours here (in the search's order, so the sums are the same as a
     /// search's), and the search need not keep lists of its own.
     pub fn compute_non_pressure(&mut self, particles: &mut Particles, dt: Real) {
+        // The velocities as SSE vectors, as the solves read them.
+        self.load_velocities(particles);
+        let velocity = &self.velocity_a;
         let k = &self.kernel;
         let p = &self.params;
         let m = p.particle_mass_kg();
@@ -613,7 +618,6 @@ impl Dfsph {
         let st = self.surface_tension;
         let Particles {
             position,
-            velocity,
             acceleration,
             density,
             normal,
@@ -632,12 +636,12 @@ impl Dfsph {
                 .enumerate()
                 .with_min_len(CHUNK)
                 .for_each(|(i, n_i)| {
-                    let mut n = Vec3::ZERO;
+                    let mut n = Vec3A::ZERO;
                     // (m/ρ_j) ∇W_ij from the stored V ∇W_ij: no root, no kernel.
-                    pairs.for_each(i, |j, _, _, grad| {
-                        n += grad * (volume[j] * inv_v);
-                    });
-                    *n_i = n * h;
+                    for p in pairs.of(i) {
+                        n += p.grad() * (volume[p.j()] * inv_v);
+                    }
+                    *n_i = Vec3::from(n * h);
                 });
         }
         let forces = NonPressure {

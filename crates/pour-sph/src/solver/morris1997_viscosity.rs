@@ -9,7 +9,8 @@
 //! Monaghan 1989 ("On the problem of penetration in particle methods", J. Comput. Phys.
 //! 82): Δv_i = ε Σ_j (m_j/ρ_j)(v_j − v_i) W_ij, a numerical smoothing.
 
-use crate::math::{Real, Vec3};
+use crate::math::Real;
+use glam::Vec3A;
 
 /// The viscosity model for one liquid and one support radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,16 +30,17 @@ impl Morris1997Viscosity {
     }
 
     /// The acceleration of particle i from neighbour j: relative velocity v_i − v_j,
-    /// `r` = x_i − x_j with squared length `q2`, volume m_j/ρ_j (m³) and ∇W_ij.
+    /// `r` = x_i − x_j with squared length `q2`, volume m_j/ρ_j (m³) and ∇W_ij, as SSE
+    /// vectors (their fourth lanes are not read into x, y, z).
     #[inline]
     pub fn pair_acceleration(
         &self,
-        v_ij: Vec3,
-        r: Vec3,
+        v_ij: Vec3A,
+        r: Vec3A,
         q2: Real,
         volume_j: Real,
-        grad: Vec3,
-    ) -> Vec3 {
+        grad: Vec3A,
+    ) -> Vec3A {
         grad * (10.0 * self.kinematic_viscosity_m2_s * volume_j * v_ij.dot(r) / (q2 + self.eps_h2))
     }
 }

@@ -46,12 +46,6 @@ impl Pair {
     pub(super) fn grad(self) -> Vec3A {
         Vec3A::from_vec4(self.0)
     }
-
-    /// V ∇W_ij.
-    #[inline]
-    pub(super) fn grad3(self) -> Vec3 {
-        self.0.truncate()
-    }
 }
 
 /// The stored fluid pairs of [`BLOCK`] consecutive particles: the block's particle k
@@ -86,13 +80,16 @@ impl PairsOf<'_> {
         pairs_of(self.blocks, i)
     }
 
+    /// `f(j, x_i − x_j, |x_i − x_j|², V ∇W_ij)` for each j ≠ i, the vectors as SSE
+    /// vectors (their fourth lanes hold anything): r as a search with cached lists
+    /// computes it, and the stored gradient.
     #[inline]
-    pub(super) fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3, Real, Vec3)) {
-        let x_i = self.positions[i];
+    pub(super) fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec3A, Real, Vec3A)) {
+        let x_i = Vec3A::from(self.positions[i]);
         for p in self.of(i) {
             let j = p.j();
-            let r = x_i - self.positions[j];
-            f(j, r, r.length_squared(), p.grad3());
+            let r = x_i - Vec3A::from(self.positions[j]);
+            f(j, r, r.length_squared(), p.grad());
         }
     }
 }
@@ -139,7 +136,7 @@ mod tests {
             let p = Pair::new(j, grad);
             assert_eq!(p.j(), j as usize);
             assert_eq!(
-                p.grad3().to_array().map(f32::to_bits),
+                Vec3::from(p.grad()).to_array().map(f32::to_bits),
                 grad.to_array().map(f32::to_bits)
             );
             assert_eq!(Vec3::from(p.grad()), grad);
