@@ -38,7 +38,9 @@ pub use settle::{
 pub struct RunStats {
     /// Steps taken.
     pub steps: u64,
-    /// Smallest time step taken (s).
+    /// Smallest time step taken (s); infinite before the first step (`null` in JSON,
+    /// which has no infinity).
+    #[serde(with = "infinity_as_null")]
     pub min_time_step_s: f64,
     /// Largest time step taken (s).
     pub max_time_step_s: f64,
@@ -49,6 +51,24 @@ pub struct RunStats {
     pub max_density_error_seen: f64,
     /// The pressure solver's iteration counts (DFSPH presets; zero for `paper`).
     pub solver: SolverStats,
+}
+
+/// A figure that is infinite until set, as JSON's `null` (JSON has no infinity; written
+/// as a number, serde_json would write `null` and refuse to read it back).
+mod infinity_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if value.is_finite() {
+            s.serialize_f64(*value)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 /// Iteration counts of an iterative pressure solver, over all steps of a run.

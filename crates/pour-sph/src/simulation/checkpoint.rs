@@ -5,8 +5,9 @@
 //! order), the simulated time and the run's figures (the step count sets the memory
 //! reordering's cadence), each stream emitter's progress, the DFSPH warm starts, the
 //! solids' poses and velocities (a moving container's walls are where the last step
-//! put them, not where they stood at time zero), and how the fills settled before time
-//! zero (a resumed run reports it as the first run did).
+//! put them, not where they stood at time zero) and their motions (a controller's, set
+//! from Python, goes on as set), and how the fills settled before time zero (a resumed
+//! run reports it as the first run did).
 //! Everything else (neighbour grids, densities, factors, pairs) is recomputed from these
 //! at the start of every step. The scene is stored too, and a checkpoint only loads into
 //! the same scene.
@@ -18,7 +19,7 @@ use super::Simulation;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::scene::Scene;
-use crate::solid::{Pose, RigidVelocity, SolidState};
+use crate::solid::{Motion, Pose, RigidVelocity, SolidState};
 use serde::{Deserialize, Serialize};
 
 const MAGIC: &[u8] = b"pour checkpoint 1\n";
@@ -40,6 +41,15 @@ struct Header {
     /// How the fills settled before time zero (zeros in older checkpoints).
     #[serde(default)]
     settling: super::Settling,
+    /// Each solid's motion: the scene's, or one set since by a controller
+    /// ([`Simulation::set_solid_motion`], [`Simulation::set_solid_tilt`]); empty in older
+    /// checkpoints (then the scene's).
+    #[serde(default)]
+    motions: Vec<Motion>,
+    /// The watchdog's speed limit (m/s), which controlled motions raise; absent in older
+    /// checkpoints (then the scene's).
+    #[serde(default)]
+    max_speed_m_s: Option<f32>,
 }
 
 fn put_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
@@ -109,6 +119,8 @@ impl Simulation {
             last_dt_s,
             solid_states: self.states.iter().map(|s| (s.pose, s.velocity)).collect(),
             settling: self.settling,
+            motions: self.solids.iter().map(|s| s.motion.clone()).collect(),
+            max_speed_m_s: Some(self.watchdog.max_speed_m_s),
         };
         let mut out = MAGIC.to_vec();
         // Serialising plain data to a Vec cannot fail.
@@ -199,6 +211,14 @@ impl Simulation {
         sim.time_s = header.time_s;
         sim.stats = header.stats;
         sim.settling = header.settling;
+        if let Some(limit) = header.max_speed_m_s {
+            sim.watchdog.max_speed_m_s = limit;
+        }
+        if header.motions.len() == sim.solids.len() {
+            for (solid, motion) in sim.solids.iter_mut().zip(header.motions) {
+                solid.motion = motion;
+            }
+        }
         if header.solid_states.len() == sim.solids.len() {
             for ((state, solid), &(pose, velocity)) in sim
                 .states
@@ -272,5 +292,48 @@ mod tests {
             other.duration_s += 1.0;
             assert!(Simulation::from_checkpoint(other, &bytes, "ck").is_err());
         }
+    }
+
+    /// A checkpoint taken before the first step (no smallest step yet: infinite, which
+    /// JSON cannot write as a number) restores; and a controller's motion, set before
+    /// a checkpoint, goes on after it: the restored run ends with the same bytes.
+    #[test]
+    fn a_checkpoint_at_time_zero_or_under_a_controller_restores_bit_for_bit() {
+        let o = Overrides {
+            particles: Some(400),
+            preset: Some(crate::preset::Preset::Water),
+            ..Default::default()
+        };
+        let scene = Scene::built_in("cup-to-cup", &o).unwrap();
+        let mut straight = Simulation::new(scene.clone()).unwrap();
+        let at_zero = straight.checkpoint();
+        let mut restored = Simulation::from_checkpoint(scene.clone(), &at_zero, "ck").unwrap();
+        assert_eq!(restored.checkpoint(), at_zero);
+        let lift = RigidVelocity {
+            linear_m_s: Vec3::new(0.05, 0.0, 0.2),
+            angular_rad_s: Vec3::new(0.0, 0.3, 0.0),
+        };
+        let k = straight.solid_index("source").unwrap();
+        let mut set_at = Vec3::ZERO;
+        for sim in [&mut straight, &mut restored] {
+            sim.advance_to(0.1).unwrap();
+            let pose = sim.states[k].pose;
+            set_at = pose.position_m;
+            sim.set_solid_motion("source", pose, lift).unwrap();
+            sim.advance_to(0.2).unwrap();
+        }
+        let under_control = restored.checkpoint();
+        assert_eq!(under_control, straight.checkpoint());
+        let mut resumed = Simulation::from_checkpoint(scene, &under_control, "ck").unwrap();
+        straight.advance_to(0.3).unwrap();
+        resumed.advance_to(0.3).unwrap();
+        assert!(
+            resumed.checkpoint() == straight.checkpoint(),
+            "the controlled cup did not go on as set"
+        );
+        // The cup is where the controller sent it, not where the scene's keys put it.
+        let expected = set_at + lift.linear_m_s * 0.2;
+        let got = resumed.states[k].pose.position_m;
+        assert!((got - expected).length() < 1e-5, "{got} vs {expected}");
     }
 }
