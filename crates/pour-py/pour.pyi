@@ -136,6 +136,21 @@ class Simulation:
 
     def __init__(self, scene: Scene) -> None:
         """Sets up `scene` at time zero (densities computed, as frame 0 of `pour run`)."""
+    def checkpoint(self) -> bytes:
+        """The whole state as bytes (particles, time, warm starts, solids' poses and
+        motions); `Simulation.from_checkpoint(scene, data)` goes on from it bit for bit."""
+    @staticmethod
+    def from_checkpoint(scene: Scene, data: bytes) -> "Simulation":
+        """The simulation of `scene` in the state of `data` (no settling); `SceneError`
+        if the data is damaged or of another scene."""
+    def reset(self) -> None:
+        """Back to the state it was made in (time zero, fills settled; or its
+        checkpoint), without settling again."""
+    def copy(self) -> "Simulation":
+        """An independent copy in the state now, walls and all; `copy.copy` and
+        `copy.deepcopy` too."""
+    def __copy__(self) -> "Simulation": ...
+    def __deepcopy__(self, memo: Any) -> "Simulation": ...
     @property
     def scene(self) -> Scene:
         """A copy of the scene this simulation runs."""

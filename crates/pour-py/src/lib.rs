@@ -25,8 +25,9 @@ use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyOSError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 create_exception!(
@@ -339,6 +340,8 @@ const SIGNAL_CHECK_EVERY: Duration = Duration::from_millis(50);
 struct Simulation {
     sim: pour_sph::simulation::Simulation,
     scene: Scene,
+    /// The state it was made in, as checkpoint bytes, for `reset()` (shared by copies).
+    start: Arc<[u8]>,
 }
 
 // The engine's simulation moves into the closure that runs with the GIL released (and
@@ -466,9 +469,69 @@ impl Simulation {
             })
             .map_err(engine_error)?;
         Ok(Self {
+            start: sim.checkpoint().into(),
             sim,
             scene: scene.clone(),
         })
+    }
+
+    /// The whole state of the run as bytes (the format of `pour run`'s checkpoints):
+    /// particles, time, figures, emitters, the solver's warm starts, and each solid's
+    /// pose and motion (one set by `set_pose` or `set_tilt` too).
+    /// `Simulation.from_checkpoint(scene, data)` goes on from it bit for bit.
+    fn checkpoint<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.sim.checkpoint())
+    }
+
+    /// The simulation of `scene` in the state `data` holds (from `checkpoint()` of a
+    /// run of the same scene), without settling its fills again; its `reset()` goes
+    /// back to that state. Raises `SceneError` for data that is damaged or of another
+    /// scene.
+    #[staticmethod]
+    fn from_checkpoint(py: Python<'_>, scene: &Scene, data: &[u8]) -> PyResult<Self> {
+        let resolved = scene.resolved.clone();
+        let sim = py
+            .detach(|| {
+                pour_sph::simulation::Simulation::from_checkpoint(resolved, data, "<checkpoint>")
+            })
+            .map_err(engine_error)?;
+        Ok(Self {
+            sim,
+            scene: scene.clone(),
+            start: data.into(),
+        })
+    }
+
+    /// Back to the state the simulation was made in (time zero with the fills settled,
+    /// or the checkpoint it was made from), the solids' motions as they were then: from
+    /// there on the same bytes as a new `Simulation(scene)`, without settling the fills
+    /// or building the walls again (seconds for a filled cup). That state is kept as
+    /// checkpoint bytes, about 80 bytes per particle.
+    fn reset(&mut self, py: Python<'_>) -> PyResult<()> {
+        let (sim, start) = (&mut self.sim, &self.start);
+        // In place: the walls (density maps, fixed particles) are kept, not built again.
+        py.detach(|| sim.restore_checkpoint(start, "<start>"))
+            .map_err(engine_error)
+    }
+
+    /// An independent copy of the simulation in its state now, walls and all (as much
+    /// memory again): both go on bit for bit alike until one is changed, and `reset()`
+    /// takes either back to the same start. `copy.copy` and `copy.deepcopy` make the
+    /// same.
+    fn copy(&self) -> Self {
+        Self {
+            sim: self.sim.clone(),
+            scene: self.scene.clone(),
+            start: self.start.clone(),
+        }
+    }
+
+    fn __copy__(&self) -> Self {
+        self.copy()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.copy()
     }
 
     /// A copy of the scene this simulation runs.

@@ -160,8 +160,9 @@ pub enum ParticleOrder {
 /// ([`Simulation::with_solver`]).
 pub type SolverFactory<'a> = Box<dyn FnOnce(&[Solid], &[SolidState]) -> Box<dyn Solver> + 'a>;
 
-/// A running simulation of one scene.
-#[derive(Debug)]
+/// A running simulation of one scene. A clone is an independent copy of the run in its
+/// state now: both go on bit for bit alike.
+#[derive(Clone, Debug)]
 pub struct Simulation {
     scene: Scene,
     particles: Particles,

@@ -12,7 +12,7 @@ use pour_sph::solver::{Solver, StabilityLimit, StepContext, StepOutcome, land_on
 
 /// Free fall: a = g, symplectic Euler with a fixed step, no pressure; the guard keeps
 /// the particles out of the solids.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 struct Ballistic {
     dt_s: f64,
     steps: u64,

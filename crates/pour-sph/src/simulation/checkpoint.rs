@@ -148,6 +148,107 @@ impl Simulation {
     /// The simulation of `scene` in the state of `bytes` (from [`Self::checkpoint`] of a
     /// run of the same scene); `file` names the checkpoint in errors.
     pub fn from_checkpoint(scene: Scene, bytes: &[u8], file: &str) -> Result<Simulation> {
+        let saved = Saved::read(&scene, bytes, file)?;
+        // Without settling the fills: the checkpoint holds the state.
+        scene.validate()?;
+        let mut sim = Simulation::new_checked(scene, &[], None, false)?;
+        sim.load(saved, file)?;
+        Ok(sim)
+    }
+
+    /// Puts this simulation in the state of `bytes` (a checkpoint of a run of its own
+    /// scene) in place: what the scene alone sets up (the solids' shapes, density maps and
+    /// fixed particles) is kept, everything else restored, so that it goes on bit for bit
+    /// as [`Self::from_checkpoint`] of the same bytes would, without building the walls
+    /// again. A checkpoint that cannot be read, or is of another scene, leaves the
+    /// simulation as it was.
+    pub fn restore_checkpoint(&mut self, bytes: &[u8], file: &str) -> Result<()> {
+        let saved = Saved::read(&self.scene, bytes, file)?;
+        self.load(saved, file)
+    }
+
+    /// Takes the state of `saved` (read from the checkpoint `file`).
+    fn load(&mut self, saved: Saved, file: &str) -> Result<()> {
+        let bad = |message: &str| Error::Parse {
+            file: file.to_string(),
+            message: message.to_string(),
+        };
+        let Saved {
+            header,
+            vectors,
+            scalars,
+            id,
+            warm,
+        } = saved;
+        if header.emitters.len() != self.emitters.len() {
+            return Err(bad("its emitters do not match the scene's"));
+        }
+        if !vectors[0].iter().all(|x| x.is_finite()) {
+            return Err(bad("its positions are not finite"));
+        }
+        // The solids' motions: the saved ones, or (an older checkpoint) the scene's, as a
+        // controller may have changed them since.
+        let motions: Vec<Motion> = if header.motions.len() == self.solids.len() {
+            header.motions
+        } else {
+            let solids = self.scene.build_solids()?;
+            solids.into_iter().map(|s| s.motion).collect()
+        };
+        let p = &mut self.particles;
+        let [position, velocity, velocity_half, acceleration, normal] = vectors;
+        let [density, pressure] = scalars;
+        p.mass_kg = header.mass_kg;
+        (p.position, p.velocity, p.velocity_half) = (position, velocity, velocity_half);
+        (p.acceleration, p.normal) = (acceleration, normal);
+        (p.density, p.pressure, p.id) = (density, pressure, id);
+        for (e, progress) in self.emitters.iter_mut().zip(&header.emitters) {
+            e.set_progress(*progress);
+        }
+        self.solver.restore_carried_state(warm, header.last_dt_s);
+        self.time_s = header.time_s;
+        self.stats = header.stats;
+        self.settling = header.settling;
+        self.watchdog = super::Watchdog::of(&self.scene);
+        if let Some(limit) = header.max_speed_m_s {
+            self.watchdog.max_speed_m_s = limit;
+        }
+        for (solid, motion) in self.solids.iter_mut().zip(motions) {
+            solid.motion = motion;
+        }
+        if header.solid_states.len() == self.solids.len() {
+            for ((state, solid), &(pose, velocity)) in self
+                .states
+                .iter_mut()
+                .zip(&self.solids)
+                .zip(&header.solid_states)
+            {
+                *state = SolidState::new(&solid.shape, pose, velocity);
+            }
+        } else {
+            for (solid, state) in self.solids.iter().zip(self.states.iter_mut()) {
+                *state = solid.state_at(self.time_s);
+            }
+        }
+        self.solver.set_solid_states(&self.states);
+        if !self.search.update(&self.particles.position) {
+            return Err(bad("its positions are not finite"));
+        }
+        Ok(())
+    }
+}
+
+/// A checkpoint's contents, read and checked against its scene.
+struct Saved {
+    header: Header,
+    vectors: [Vec<Vec3>; 5],
+    scalars: [Vec<f32>; 2],
+    id: Vec<u32>,
+    warm: [Vec<f32>; 2],
+}
+
+impl Saved {
+    /// The contents of `bytes`, a checkpoint of a run of `scene` (`file` names it).
+    fn read(scene: &Scene, bytes: &[u8], file: &str) -> Result<Saved> {
         let bad = |message: String| Error::Parse {
             file: file.to_string(),
             message,
@@ -161,16 +262,10 @@ impl Simulation {
             .ok_or_else(|| bad("the header is not complete (truncated checkpoint)".into()))?;
         let header: Header = serde_json::from_slice(&rest[..line_end])
             .map_err(|e| bad(format!("the header is damaged: {e}")))?;
-        if header.scene != scene {
+        if header.scene != *scene {
             return Err(bad(
                 "it belongs to another scene than the run's (the scene changed since)".into(),
             ));
-        }
-        // Without settling the fills: the checkpoint holds the state.
-        scene.validate()?;
-        let mut sim = Simulation::new_checked(scene, &[], None, false)?;
-        if header.emitters.len() != sim.emitters.len() {
-            return Err(bad("its emitters do not match the scene's".into()));
         }
         let n = header.particles;
         let mut r = Reader {
@@ -197,47 +292,13 @@ impl Simulation {
         if r.at != r.bytes.len() {
             return Err(bad("it has bytes after its last array".into()));
         }
-        let p = &mut sim.particles;
-        let [position, velocity, velocity_half, acceleration, normal] = vectors;
-        let [density, pressure] = scalars;
-        p.mass_kg = header.mass_kg;
-        (p.position, p.velocity, p.velocity_half) = (position, velocity, velocity_half);
-        (p.acceleration, p.normal) = (acceleration, normal);
-        (p.density, p.pressure, p.id) = (density, pressure, id);
-        for (e, progress) in sim.emitters.iter_mut().zip(&header.emitters) {
-            e.set_progress(*progress);
-        }
-        sim.solver.restore_carried_state(warm, header.last_dt_s);
-        sim.time_s = header.time_s;
-        sim.stats = header.stats;
-        sim.settling = header.settling;
-        if let Some(limit) = header.max_speed_m_s {
-            sim.watchdog.max_speed_m_s = limit;
-        }
-        if header.motions.len() == sim.solids.len() {
-            for (solid, motion) in sim.solids.iter_mut().zip(header.motions) {
-                solid.motion = motion;
-            }
-        }
-        if header.solid_states.len() == sim.solids.len() {
-            for ((state, solid), &(pose, velocity)) in sim
-                .states
-                .iter_mut()
-                .zip(&sim.solids)
-                .zip(&header.solid_states)
-            {
-                *state = SolidState::new(&solid.shape, pose, velocity);
-            }
-        } else {
-            for (solid, state) in sim.solids.iter().zip(sim.states.iter_mut()) {
-                *state = solid.state_at(sim.time_s);
-            }
-        }
-        sim.solver.set_solid_states(&sim.states);
-        if !sim.search.update(&sim.particles.position) {
-            return Err(bad("its positions are not finite".into()));
-        }
-        Ok(sim)
+        Ok(Saved {
+            header,
+            vectors,
+            scalars,
+            id,
+            warm,
+        })
     }
 }
 
@@ -335,5 +396,74 @@ mod tests {
         let expected = set_at + lift.linear_m_s * 0.2;
         let got = resumed.states[k].pose.position_m;
         assert!((got - expected).length() < 1e-5, "{got} vs {expected}");
+    }
+
+    /// Restoring in place ([`Simulation::restore_checkpoint`]) a simulation that ran on
+    /// since (more particles from a stream, a controller's motion, warm starts of later
+    /// steps) goes on as a new simulation from the same bytes does, for the `paper`
+    /// preset and DFSPH; a damaged checkpoint leaves it as it was; a clone goes on alike.
+    #[test]
+    fn a_checkpoint_restored_in_place_goes_on_as_a_new_simulation_from_it() {
+        for (name, preset) in [
+            ("cup-to-cup", crate::preset::Preset::Paper),
+            ("cup-to-cup", crate::preset::Preset::Water),
+            ("glass", crate::preset::Preset::Water),
+        ] {
+            let o = Overrides {
+                particles: Some(400),
+                preset: Some(preset),
+                ..Default::default()
+            };
+            let scene = Scene::built_in(name, &o).unwrap();
+            let mut sim = Simulation::new(scene.clone()).unwrap();
+            sim.advance_to(0.05).unwrap();
+            let saved = sim.checkpoint();
+            sim.advance_to(0.1).unwrap();
+            let k = sim.solids.len() - 1;
+            let pose = sim.states[k].pose;
+            let name_k = sim.solids[k].name.clone();
+            let lift = RigidVelocity {
+                linear_m_s: Vec3::new(0.0, 0.0, 0.1),
+                angular_rad_s: Vec3::ZERO,
+            };
+            sim.set_solid_motion(&name_k, pose, lift).unwrap();
+            sim.advance_to(0.3).unwrap();
+            assert_ne!(sim.checkpoint(), saved);
+            sim.restore_checkpoint(&saved, "ck").unwrap();
+            assert!(
+                sim.checkpoint() == saved,
+                "{name} {preset:?}: not the saved state"
+            );
+            let mut fresh = Simulation::from_checkpoint(scene.clone(), &saved, "ck").unwrap();
+            sim.advance_to(0.25).unwrap();
+            fresh.advance_to(0.25).unwrap();
+            let same = sim.checkpoint() == fresh.checkpoint();
+            assert!(
+                same,
+                "{name} {preset:?}: restored in place, the run differs"
+            );
+            let before = sim.checkpoint();
+            assert!(
+                sim.restore_checkpoint(&saved[..saved.len() / 2], "ck")
+                    .is_err()
+            );
+            assert!(
+                sim.checkpoint() == before,
+                "{name}: changed by a damaged checkpoint"
+            );
+            // A clone goes on as the original; moving one leaves the other be.
+            let mut copy = sim.clone();
+            sim.advance_to(0.3).unwrap();
+            copy.advance_to(0.3).unwrap();
+            assert!(
+                sim.checkpoint() == copy.checkpoint(),
+                "{name}: the clone differs"
+            );
+            copy.set_solid_motion(&name_k, copy.states[k].pose, lift)
+                .unwrap();
+            copy.advance_to(0.35).unwrap();
+            sim.advance_to(0.35).unwrap();
+            assert_ne!(sim.states[k].pose, copy.states[k].pose, "{name}");
+        }
     }
 }

@@ -833,7 +833,7 @@ impl Dfsph {
 
 /// The `water` and `wine` presets' step: [`Dfsph`] with the density maps of the solids
 /// ([`crate::boundary::koschier2017`]) as its walls.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct DfsphSolver {
     dfsph: Dfsph,
     maps: DensityMaps,

@@ -102,8 +102,28 @@ pub struct StabilityLimit {
 /// length.
 pub type CarriedState<'a> = ([&'a [Real]; 2], Option<f64>);
 
-/// A pressure solver with its walls: one step of the liquid.
-pub trait Solver: std::fmt::Debug + Send + Sync {
+/// A boxed copy of a solver, for copying a simulation (`Simulation: Clone`): every
+/// solver that is `Clone` has it.
+pub trait SolverClone {
+    /// A copy of the solver with all its state.
+    fn clone_box(&self) -> Box<dyn Solver>;
+}
+
+impl<T: Solver + Clone + 'static> SolverClone for T {
+    fn clone_box(&self) -> Box<dyn Solver> {
+        Box::new(self.clone())
+    }
+}
+
+impl Clone for Box<dyn Solver> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// A pressure solver with its walls: one step of the liquid. A solver is `Clone` (derive
+/// it), so that a simulation can be copied.
+pub trait Solver: SolverClone + std::fmt::Debug + Send + Sync {
     /// Densities (and pressures) for the current positions, `search` updated for them.
     fn refresh_density(&mut self, particles: &mut Particles, search: &NeighborSearch);
 

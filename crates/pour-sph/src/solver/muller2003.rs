@@ -287,7 +287,7 @@ impl ForcePass<'_> {
 /// The `paper` preset's step (§4 (4), ① to ⑥): [`Muller2003`]'s densities, pressures and
 /// forces, the penalty response of the fixed particles lining the solids, the paper's
 /// time step and its leapfrog, then the guard.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct PaperSolver {
     forces: Muller2003,
     walls: PenaltyBoundary,

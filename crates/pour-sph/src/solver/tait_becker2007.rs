@@ -78,7 +78,7 @@ impl TaitEos {
 
 /// The `water-wcsph` preset's step: the Tait equation with the DFSPH presets' pairs,
 /// forces and density-map walls ([`DfsphSolver`]'s, whose solves it does not use).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct TaitSolver {
     base: DfsphSolver,
     eos: TaitEos,
