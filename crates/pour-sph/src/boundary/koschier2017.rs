@@ -243,8 +243,9 @@ pub struct GridMap {
     origin: Vec3,
     inv_cell: Real,
     dims: [usize; 3],
-    /// (ρ̂_B, ∇ρ̂_B, the moment's rows M_x·, M_y·, M_z·) per node, x fastest.
-    nodes: Vec<[Real; NODE]>,
+    /// (ρ̂_B, ∇ρ̂_B, the moment's rows M_x·, M_y·, M_z·) per node, x fastest; shared, not
+    /// copied, by copies of a simulation (it never changes once built).
+    nodes: std::sync::Arc<[[Real; NODE]]>,
     bounds: Aabb,
 }
 
@@ -366,7 +367,7 @@ impl GridMap {
             origin: b.min,
             inv_cell: 1.0 / cell,
             dims,
-            nodes,
+            nodes: nodes.into(),
             bounds: b,
         }
     }

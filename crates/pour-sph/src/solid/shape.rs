@@ -143,7 +143,7 @@ impl CavityProfile {
     }
 
     /// [`Self::measure`] with the samples asked for a vertical line at a time:
-    /// `column(x, y, zs, out)` sets `out[k]` where (x, y, zs[k]) is in the cavity (`zs`
+    /// `column(x, y, zs, out)` sets `out[k]` where (x, y, `zs[k]`) is in the cavity (`zs`
     /// rising), so that a shape can answer a line faster than its points one by one.
     pub fn measure_by_columns(
         b: Aabb,
