@@ -147,8 +147,8 @@ class Simulation:
         """Back to the state it was made in (time zero, fills settled; or its
         checkpoint), without settling again."""
     def copy(self) -> "Simulation":
-        """An independent copy in the state now, walls and all; `copy.copy` and
-        `copy.deepcopy` too."""
+        """An independent copy in the state now (the walls' density maps shared);
+        `copy.copy` and `copy.deepcopy` too."""
     def __copy__(self) -> "Simulation": ...
     def __deepcopy__(self, memo: Any) -> "Simulation": ...
     @property

@@ -514,10 +514,10 @@ impl Simulation {
             .map_err(engine_error)
     }
 
-    /// An independent copy of the simulation in its state now, walls and all (as much
-    /// memory again): both go on bit for bit alike until one is changed, and `reset()`
-    /// takes either back to the same start. `copy.copy` and `copy.deepcopy` make the
-    /// same.
+    /// An independent copy of the simulation in its state now (its walls' density maps,
+    /// which never change, are shared): both go on bit for bit alike until one is
+    /// changed, and `reset()` takes either back to the same start. `copy.copy` and
+    /// `copy.deepcopy` make the same.
     fn copy(&self) -> Self {
         Self {
             sim: self.sim.clone(),

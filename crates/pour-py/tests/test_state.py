@@ -85,3 +85,30 @@ def test_a_checkpoint_restores_in_a_new_simulation_and_refuses_other_data():
     other.duration_s = 3.0
     with pytest.raises(pour.SceneError, match="another scene"):
         pour.Simulation.from_checkpoint(other, data)
+
+
+def test_the_episodes_example_repeats_an_episode_to_the_bit():
+    """examples/episodes.py: episodes from one settled start with reset(); the same
+    tilt rate twice gives the same volumes exactly, and each episode's volumes add up to
+    the 200 mL poured."""
+    import json
+    import pathlib
+    import subprocess
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parents[3]
+    out = subprocess.run(
+        [sys.executable, str(root / "examples" / "episodes.py"), "--quick", "--json", "--rates", "120,30,120"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    result = json.loads(out)
+    runs = result["episodes"]
+    assert [r["rate_deg_s"] for r in runs] == [120.0, 30.0, 120.0]
+    keys = ["target_ml", "source_ml", "airborne_ml", "spilled_ml", "simulated_s"]
+    assert [runs[0][k] for k in keys] == [runs[2][k] for k in keys]
+    for r in runs:
+        total = r["target_ml"] + r["source_ml"] + r["airborne_ml"] + r["spilled_ml"]
+        assert total == pytest.approx(200.0, abs=2.0), r
+        assert r["target_ml"] > 150.0, r
