@@ -74,7 +74,8 @@ class Scene:
     Setting `particles`, `preset`, `duration_s` or `fps` applies the override of the
     same name of `pour run` and checks the scene again at once, raising `SceneError`
     (and keeping the earlier values) if the result is not valid. A `Simulation` takes a
-    copy: editing a scene afterwards does not change a running simulation.
+    copy: editing a scene afterwards does not change a running simulation. A scene
+    pickles as its source and edits, and is resolved again when unpickled.
     """
 
     @staticmethod
@@ -151,6 +152,8 @@ class Simulation:
         `copy.copy` and `copy.deepcopy` too."""
     def __copy__(self) -> "Simulation": ...
     def __deepcopy__(self, memo: Any) -> "Simulation": ...
+    def __reduce__(self) -> Tuple[Any, Tuple[Any, ...]]:
+        """Pickling: the scene, the state now and the start, as checkpoint bytes."""
     @property
     def scene(self) -> Scene:
         """A copy of the scene this simulation runs."""

@@ -14,16 +14,21 @@
 //!
 //! The simulation steps with the GIL released, so other Python threads run meanwhile.
 
-use numpy::ndarray::Array2;
+mod convert;
+
+use convert::{
+    engine_error, gather, in_python_words, liquid_look, os_error, parse_formats, render_error,
+    vectors,
+};
 use numpy::{PyArray1, PyArray2};
 use pour_sph::io::ParticleFrame;
-use pour_sph::io::mesh_io::{MeshFormat, write_mesh_at};
+use pour_sph::io::mesh_io::write_mesh_at;
 use pour_sph::math::Vec3;
 use pour_sph::preset::Preset;
 use pour_sph::scene::Overrides;
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyOSError, PyValueError};
+use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use std::path::{Path, PathBuf};
@@ -48,74 +53,6 @@ create_exception!(
     PourError,
     "The simulation became unstable (non-finite state, impossible speeds, liquid through the floor): the message says at which step and the likely cause."
 );
-
-/// The Python exception for an engine error.
-fn engine_error(e: pour_sph::Error) -> PyErr {
-    match e {
-        pour_sph::Error::InvalidInput { .. } | pour_sph::Error::Parse { .. } => {
-            SceneError::new_err(e.to_string())
-        }
-        pour_sph::Error::Diverged { .. } => SimulationError::new_err(e.to_string()),
-        pour_sph::Error::Io { path, error } => os_error(&path, &error),
-    }
-}
-
-/// The Python exception for a renderer error.
-fn render_error(e: pour_render::Error) -> PyErr {
-    match e {
-        pour_render::Error::Io { path, error } => os_error(&path, &error),
-        other => PourError::new_err(other.to_string()),
-    }
-}
-
-/// `OSError(errno, message, path)`: Python picks the subclass from the errno
-/// (`FileNotFoundError`, `PermissionError`, ...).
-fn os_error(path: &Path, error: &std::io::Error) -> PyErr {
-    match error.raw_os_error() {
-        Some(errno) => {
-            // Python prints `[Errno N] MESSAGE: 'PATH'`: the message without Rust's
-            // ` (os error N)`.
-            let text = error.to_string();
-            let suffix = format!(" (os error {errno})");
-            let message = text.strip_suffix(&suffix).unwrap_or(&text).to_string();
-            PyOSError::new_err((errno, message, path.display().to_string()))
-        }
-        None => PyOSError::new_err(format!("{}: {error}", path.display())),
-    }
-}
-
-/// An error about an override or a scene name in Python's words: the engine names them
-/// as `pour run` takes them (`<command line>: field `--duration``), Python code sets
-/// `Scene.duration_s`.
-fn in_python_words(e: pour_sph::Error) -> pour_sph::Error {
-    match e {
-        pour_sph::Error::InvalidInput {
-            file,
-            field,
-            message,
-        } => {
-            let field = match field.as_str() {
-                "--particles" => "particles".to_string(),
-                "--duration" => "duration_s".to_string(),
-                "--fps" => "fps".to_string(),
-                "--preset" => "preset".to_string(),
-                "--neighbors" => "neighbors".to_string(),
-                _ => field,
-            };
-            let file = if file == "<command line>" {
-                "<python>".to_string()
-            } else {
-                file
-            };
-            pour_sph::Error::InvalidInput {
-                file,
-                field,
-                message,
-            }
-        }
-        other => other,
-    }
-}
 
 /// Where a scene's TOML text comes from, kept so that edits re-resolve it.
 #[derive(Clone, Debug)]
@@ -303,6 +240,68 @@ impl Scene {
         serde_json::to_string_pretty(&self.resolved).map_err(|e| PourError::new_err(e.to_string()))
     }
 
+    /// Pickling (`pickle`, `copy`, `multiprocessing`): the scene's source (a built-in
+    /// name, or its TOML text and the name of its file) and its edits; unpickled, it is
+    /// resolved again, so a scene file's meshes are read again from their paths.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (bool, String, String, PickledOverrides))> {
+        let o = &self.overrides;
+        let edits = (
+            o.particles,
+            o.duration_s,
+            o.fps,
+            o.neighbors.map(|n| n.name().to_string()),
+            o.preset.map(|p| p.name().to_string()),
+        );
+        let (built_in, text, file) = match &self.origin {
+            Origin::BuiltIn(name) => (true, name.clone(), String::new()),
+            Origin::Toml { text, file } => (false, text.clone(), file.clone()),
+        };
+        let unpickle = py.get_type::<Scene>().getattr("_unpickle")?;
+        Ok((unpickle, (built_in, text, file, edits)))
+    }
+
+    /// The scene of [`Self::__reduce__`]'s state.
+    #[staticmethod]
+    fn _unpickle(
+        built_in: bool,
+        text: String,
+        file: String,
+        edits: PickledOverrides,
+    ) -> PyResult<Self> {
+        let (particles, duration_s, fps, neighbors, preset) = edits;
+        let bad = |what: &str, name: &str| {
+            PyValueError::new_err(format!("pickled scene: unknown {what} `{name}`"))
+        };
+        let neighbors = match neighbors {
+            Some(n) => Some(
+                serde_json::from_value(serde_json::Value::String(n.clone()))
+                    .map_err(|_| bad("neighbour search", &n))?,
+            ),
+            None => None,
+        };
+        let preset = match preset {
+            Some(p) => Some(Preset::from_name(&p).ok_or_else(|| bad("preset", &p))?),
+            None => None,
+        };
+        let origin = if built_in {
+            Origin::BuiltIn(text)
+        } else {
+            Origin::Toml { text, file }
+        };
+        let overrides = Overrides {
+            particles,
+            duration_s,
+            fps,
+            neighbors,
+            preset,
+        };
+        Self::new(origin, overrides)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scene(name={:?}, preset={:?}, particles={}, duration_s={}, fps={})",
@@ -314,6 +313,16 @@ impl Scene {
         )
     }
 }
+
+/// A scene's edits as pickled: particles, duration (s), fps, neighbour search and preset
+/// names.
+type PickledOverrides = (
+    Option<usize>,
+    Option<f64>,
+    Option<f64>,
+    Option<String>,
+    Option<String>,
+);
 
 /// How long the simulation runs between two looks for Ctrl-C (the GIL is taken back
 /// for each look).
@@ -351,69 +360,6 @@ const _: () = {
     const fn send_and_sync<T: Send + Sync>() {}
     send_and_sync::<pour_sph::simulation::Simulation>();
 };
-
-/// The particles' vectors as an (n, 3) float32 array (copied).
-fn vectors<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f32>> {
-    let flat: Vec<f32> = v.iter().flat_map(|x| x.to_array()).collect();
-    let array = Array2::from_shape_vec((v.len(), 3), flat).expect("n × 3 values");
-    PyArray2::from_owned_array(py, array)
-}
-
-/// `values[slots[k]]` for every k, as a numpy array.
-fn gather<'py, T: numpy::Element + Copy>(
-    py: Python<'py>,
-    values: &[T],
-    slots: &[u32],
-) -> Bound<'py, PyArray1<T>> {
-    PyArray1::from_vec(py, slots.iter().map(|&s| values[s as usize]).collect())
-}
-
-/// The look of the scene's liquid (as `pour run` chooses it).
-fn liquid_look(scene: &pour_sph::scene::Scene) -> pour_render::LiquidLook {
-    match scene.liquid.colour_name.as_str() {
-        "red-wine" => pour_render::LiquidLook::red_wine(),
-        "water" => pour_render::LiquidLook::water(),
-        _ => {
-            let c = scene.liquid.colour_rgb;
-            let srgb = pour_render::shading::linear_to_srgb;
-            pour_render::LiquidLook::from_rgb([srgb(c[0]), srgb(c[1]), srgb(c[2])])
-        }
-    }
-}
-
-/// The formats of a `formats` argument (the names of `pour run --formats`).
-fn parse_formats(
-    formats: &[String],
-) -> PyResult<(Vec<pour_sph::io::ParticleFormat>, Vec<MeshFormat>)> {
-    let mut particles = Vec::new();
-    let mut meshes = Vec::new();
-    for f in formats {
-        let (p, m) = match f.as_str() {
-            "vtu" => (
-                Some(pour_sph::io::ParticleFormat::Vtu),
-                Some(MeshFormat::Vtu),
-            ),
-            "ply" => (
-                Some(pour_sph::io::ParticleFormat::Ply),
-                Some(MeshFormat::Ply),
-            ),
-            "obj" => (None, Some(MeshFormat::Obj)),
-            "bgeo" => (Some(pour_sph::io::ParticleFormat::Bgeo), None),
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "format `{other}`: expected `vtu`, `ply`, `obj` or `bgeo`"
-                )));
-            }
-        };
-        if let Some(p) = p.filter(|p| !particles.contains(p)) {
-            particles.push(p);
-        }
-        if let Some(m) = m.filter(|m| !meshes.contains(m)) {
-            meshes.push(m);
-        }
-    }
-    Ok((particles, meshes))
-}
 
 impl Simulation {
     /// The liquid's surface now, kept off the vessel's wall and the floor (as `pour run`,
@@ -532,6 +478,32 @@ impl Simulation {
 
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
         self.copy()
+    }
+
+    /// Pickling (`pickle`, `multiprocessing`): the scene, the state now and the start
+    /// (for `reset()`), as checkpoint bytes; unpickled, it goes on bit for bit.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (Scene, Bound<'py, PyBytes>, Bound<'py, PyBytes>),
+    )> {
+        let unpickle = py.get_type::<Simulation>().getattr("_unpickle")?;
+        let state = PyBytes::new(py, &self.sim.checkpoint());
+        Ok((
+            unpickle,
+            (self.scene.clone(), state, PyBytes::new(py, &self.start)),
+        ))
+    }
+
+    /// The simulation of [`Self::__reduce__`]'s state.
+    #[staticmethod]
+    fn _unpickle(py: Python<'_>, scene: &Scene, state: &[u8], start: &[u8]) -> PyResult<Self> {
+        let mut made = Self::from_checkpoint(py, scene, state)?;
+        made.start = start.into();
+        Ok(made)
     }
 
     /// A copy of the scene this simulation runs.

@@ -112,3 +112,28 @@ def test_the_episodes_example_repeats_an_episode_to_the_bit():
         total = r["target_ml"] + r["source_ml"] + r["airborne_ml"] + r["spilled_ml"]
         assert total == pytest.approx(200.0, abs=2.0), r
         assert r["target_ml"] > 150.0, r
+
+
+def test_scenes_and_simulations_pickle_and_go_on_bit_for_bit():
+    import pickle
+
+    scene = pour.Scene.built_in("cube")
+    scene.particles = 300
+    scene.preset = "water"
+    back = pickle.loads(pickle.dumps(scene))
+    assert back.to_json() == scene.to_json() and back.particles == 300
+    toml = pickle.loads(pickle.dumps(pour.Scene.from_toml(CUPS)))
+    assert toml.to_json() == pour.Scene.from_toml(CUPS).to_json()
+
+    sim = pour.Simulation(pour.Scene.from_toml(CUPS))
+    sim.set_pose("source", [-0.16, 0.0, 0.0], [0, 0, 0, 1], velocity=[0.0, 0.05, 0.05])
+    sim.advance_to(0.1)
+    other = pickle.loads(pickle.dumps(sim))
+    assert same_state(other, sim)
+    for s in (sim, other):
+        s.advance_to(0.2)
+    assert same_state(other, sim)
+    # The start comes along: both reset to time zero, the fills settled.
+    for s in (sim, other):
+        s.reset()
+    assert same_state(other, sim) and other.time == 0.0
