@@ -208,9 +208,11 @@ impl Simulation {
         self.time_s = header.time_s;
         self.stats = header.stats;
         self.settling = header.settling;
-        self.watchdog = super::Watchdog::of(&self.scene);
-        if let Some(limit) = header.max_speed_m_s {
-            self.watchdog.max_speed_m_s = limit;
+        // The watchdog's box is the scene's; its speed limit is what the run had raised it
+        // to (an older checkpoint: the scene's).
+        match header.max_speed_m_s {
+            Some(limit) => self.watchdog.max_speed_m_s = limit,
+            None => self.watchdog = super::Watchdog::of(&self.scene),
         }
         for (solid, motion) in self.solids.iter_mut().zip(motions) {
             solid.motion = motion;

@@ -132,19 +132,10 @@ pub struct CavityProfile {
 }
 
 impl CavityProfile {
-    /// The profile of the cavity in box `b` from samples about `cell` (m) apart: a point
-    /// is in the cavity where `holds` says so.
-    pub fn measure(b: Aabb, cell: Real, holds: impl Fn(Vec3) -> bool + Sync) -> Self {
-        Self::measure_by_columns(b, cell, |x, y, zs, out| {
-            for (&z, held) in zs.iter().zip(out.iter_mut()) {
-                *held = holds(Vec3::new(x, y, z));
-            }
-        })
-    }
-
-    /// [`Self::measure`] with the samples asked for a vertical line at a time:
-    /// `column(x, y, zs, out)` sets `out[k]` where (x, y, `zs[k]`) is in the cavity (`zs`
-    /// rising), so that a shape can answer a line faster than its points one by one.
+    /// The profile of the cavity in box `b` from samples about `cell` (m) apart, asked a
+    /// vertical line at a time: `column(x, y, zs, out)` sets `out[k]` where (x, y,
+    /// `zs[k]`) is in the cavity (`zs` rising), so that a shape can answer a line faster
+    /// than its points one by one.
     pub fn measure_by_columns(
         b: Aabb,
         cell: Real,
