@@ -29,7 +29,7 @@ use glam::Vec3;
 use pour_sph::boundary::AkinciBoundary;
 use pour_sph::kernel::CubicSpline;
 use pour_sph::math::Aabb;
-use pour_sph::preset::{DfsphParams, LiquidModel, PaperParams};
+use pour_sph::preset::{DfsphParams, LiquidModel, PairStorage, PaperParams};
 use pour_sph::validation::dam_break::with_spacing;
 use pour_sph::validation::tank::{Tank, lattice};
 
@@ -66,6 +66,10 @@ pub struct DamBreakArgs {
     /// half): the preset's 100 by default; lower values are a what-if, not the preset.
     #[arg(long, default_value_t = DfsphParams::water().max_iterations)]
     pub pour_max_iterations: u32,
+    /// How pour's DFSPH stores its fluid pairs: `gradients` (the preset's) or `indices`
+    /// (memory and speed only; the same results).
+    #[arg(long, default_value = "gradients")]
+    pub pair_storage: PairStorage,
     /// Internal: run the first contender once at the first size and thread count in
     /// this process and print its sample as one JSON line (what each child run does).
     #[arg(long, hide = true)]
@@ -171,11 +175,18 @@ enum Contender {
 }
 
 impl Contender {
-    fn new(kind: Kind, scene: &DamScene, s: f32, pour_max_iterations: u32) -> anyhow::Result<Self> {
+    fn new(
+        kind: Kind,
+        scene: &DamScene,
+        s: f32,
+        pour_max_iterations: u32,
+        pair_storage: PairStorage,
+    ) -> anyhow::Result<Self> {
         let model = match kind {
             Kind::Paper => paper_model(s),
             Kind::Dfsph => LiquidModel::Dfsph(DfsphParams {
                 max_iterations: pour_max_iterations,
+                pair_storage,
                 ..dfsph_params(s)
             }),
             Kind::Salva => {
@@ -300,7 +311,13 @@ fn run_once(
     pool: &rayon::ThreadPool,
 ) -> anyhow::Result<Sample> {
     pool.install(|| {
-        let mut c = Contender::new(kind, scene, args.spacing_m, args.pour_max_iterations)?;
+        let mut c = Contender::new(
+            kind,
+            scene,
+            args.spacing_m,
+            args.pour_max_iterations,
+            args.pair_storage,
+        )?;
         c.advance_to(args.warm_up_s)?;
         let (steps0, t0, it0) = (c.steps(), c.time_s(), c.iterations(kind));
         let (r, wall_s) = timed(|| c.advance_to(args.warm_up_s + args.span_s));
@@ -344,6 +361,7 @@ fn run_in_child(
             "--pour-max-iterations={}",
             args.pour_max_iterations
         ))
+        .arg(format!("--pair-storage={}", args.pair_storage.name()))
         .stderr(std::process::Stdio::inherit())
         .output()
         .context("starting a child run")?;
@@ -414,8 +432,13 @@ pub fn run(args: &DamBreakArgs) -> anyhow::Result<()> {
     );
     println!(
         "dam break, spacing {} m, warm-up {} s, timed span {} s, {} repetitions, contenders \
-         and thread counts alternated (medians); pour DFSPH iteration limit {}",
-        args.spacing_m, args.warm_up_s, args.span_s, args.reps, args.pour_max_iterations
+         and thread counts alternated (medians); pour DFSPH iteration limit {}, pairs stored: {}",
+        args.spacing_m,
+        args.warm_up_s,
+        args.span_s,
+        args.reps,
+        args.pour_max_iterations,
+        args.pair_storage.name()
     );
     let mut rows = Vec::new();
     for &n in &args.sizes {

@@ -139,6 +139,42 @@ pub enum PressureSolver {
     Tait,
 }
 
+/// How DFSPH keeps the fluid pairs its solves iterate over (the results are the same to
+/// the bit; memory and speed differ).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PairStorage {
+    /// Each pair with its kernel gradient, 16 bytes: no kernel evaluation in the
+    /// solves' iterations (about 30 pairs per particle: 490 MB at a million). The
+    /// default.
+    #[default]
+    Gradients,
+    /// Each pair as its neighbour's index, 4 bytes, the gradient recomputed from the
+    /// positions in every pass (as SPlisHSPlasH keeps its neighbour lists).
+    Indices,
+}
+
+impl PairStorage {
+    /// Its name in scene files: `gradients` or `indices`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gradients => "gradients",
+            Self::Indices => "indices",
+        }
+    }
+}
+
+impl std::str::FromStr for PairStorage {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        [Self::Gradients, Self::Indices]
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| format!("expected gradients or indices, not {s:?}"))
+    }
+}
+
 /// The parameters of the physical presets (`water`, `wine`, `water-wcsph`): a liquid
 /// with physical material constants, Akinci et al. 2012 boundaries and Akinci et al.
 /// 2013 surface tension, whose pressure comes from DFSPH (Bender & Koschier 2015/2017,
@@ -205,6 +241,11 @@ pub struct DfsphParams {
     /// Exponent γ of the Tait equation p = B((ρ/ρ0)^γ − 1), B = ρ0 c²/γ (`tait` only).
     /// Becker & Teschner 2007 (after Monaghan 1994): 7.
     pub tait_exponent: Real,
+    /// How DFSPH stores the fluid pairs for its solves ([`PairStorage`]): `gradients`
+    /// (the default, faster) or `indices` (a quarter of the pairs' memory; at a million
+    /// particles 342 MiB in all against 688, for about twice the time). Memory and speed
+    /// only: the results are the same to the bit.
+    pub pair_storage: PairStorage,
 }
 
 impl DfsphParams {
@@ -229,6 +270,7 @@ impl DfsphParams {
             pressure_solver: PressureSolver::Dfsph,
             sound_speed_m_s: 40.0,
             tait_exponent: 7.0,
+            pair_storage: PairStorage::Gradients,
         }
     }
 

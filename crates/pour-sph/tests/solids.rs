@@ -10,15 +10,28 @@ use pour_sph::simulation::Simulation;
 
 /// Two cups of the built-in mesh; `source` filled with `ml` and moved by `motion`.
 fn two_cups(spacing: f32, ml: f64, duration: f64, motion: &str) -> Scene {
+    two_cups_with("water", spacing, "", ml, duration, motion)
+}
+
+/// [`two_cups`] with `preset` and more `[liquid.params]` lines.
+fn two_cups_with(
+    preset: &str,
+    spacing: f32,
+    params: &str,
+    ml: f64,
+    duration: f64,
+    motion: &str,
+) -> Scene {
     let text = format!(
         r#"
 name = "cups"
 duration_s = {duration}
 fps = 10
 [liquid]
-preset = "water"
+preset = "{preset}"
 [liquid.params]
 particle_spacing_m = {spacing}
+{params}
 [[solid]]
 name = "target"
 shape = "mesh"
@@ -148,6 +161,34 @@ fn the_same_bytes_for_one_and_two_threads_with_moving_solids() {
             })
     };
     assert_eq!(run(1), run(2));
+}
+
+/// The fluid pairs kept as indices, their gradients recomputed in every pass, give a
+/// pour the same bytes as pairs stored with their gradients (DFSPH with surface tension,
+/// and the explicit Tait step, which runs the same passes).
+#[test]
+fn pairs_kept_as_indices_give_the_same_bytes() {
+    let run = |preset: &str, storage: &str, duration: f64| {
+        let params = format!("pair_storage = \"{storage}\"");
+        let scene = two_cups_with(preset, 0.008, &params, 150.0, duration, POUR);
+        let mut sim = Simulation::new(scene).unwrap();
+        sim.advance_to(duration).unwrap();
+        let p = sim.particles();
+        p.position
+            .iter()
+            .chain(&p.velocity)
+            .flat_map(|x| x.to_array().map(f32::to_bits))
+            .chain(p.pressure.iter().map(|x| x.to_bits()))
+            .collect::<Vec<u32>>()
+    };
+    for (preset, duration) in [("water", 0.6), ("water-wcsph", 0.1)] {
+        let stored = run(preset, "gradients", duration);
+        assert!(!stored.is_empty());
+        assert!(
+            stored == run(preset, "indices", duration),
+            "{preset}: the runs differ"
+        );
+    }
 }
 
 #[test]

@@ -64,7 +64,7 @@ use glam::Vec3A;
 use rayon::prelude::*;
 
 mod pairs;
-use pairs::{BLOCK, Pair, PairBlock, PairsOf, push_pair};
+use pairs::{BLOCK, BlockPairs, PairItem, PairStore, PairView, with_pair_view};
 
 /// Particles per rayon task.
 const CHUNK: usize = 256;
@@ -87,9 +87,9 @@ const FULL_NEIGHBOURHOOD: Real = 33.5;
 
 /// The inputs of the non-pressure accelerations (viscosity, XSPH, surface tension,
 /// gravity), one gather per particle.
-struct NonPressure<'a> {
+struct NonPressure<'a, P> {
     kernel: &'a CubicSpline,
-    pairs: &'a PairsOf<'a>,
+    pairs: &'a P,
     velocity: &'a [Vec3A],
     density: &'a [Real],
     /// m/ρ of each particle.
@@ -105,7 +105,7 @@ struct NonPressure<'a> {
     inv_v: Real,
 }
 
-impl NonPressure<'_> {
+impl<P: PairView> NonPressure<'_, P> {
     /// The accelerations into `out`, with the viscosity, XSPH and surface-tension terms
     /// where `VISC`, `XSPH` and `ST` are set.
     fn run<const VISC: bool, const XSPH: bool, const ST: bool>(&self, out: &mut [Vec3]) {
@@ -162,9 +162,10 @@ pub struct Dfsph {
     volume: Vec<Real>,
     /// Fluid and boundary neighbours, itself included.
     neighbour_count: Vec<u32>,
-    /// Fluid neighbours j ≠ i of each particle with V ∇W_ij, in blocks of [`BLOCK`]
-    /// particles: the solves' iterations read these instead of searching again.
-    blocks: Vec<PairBlock>,
+    /// Fluid neighbours j ≠ i of each particle (with V ∇W_ij or not, as
+    /// [`DfsphParams::pair_storage`] says), in blocks of [`BLOCK`] particles: the
+    /// solves' iterations read these instead of searching again.
+    pairs: PairStore,
     /// ∇ρ̂_B, the gradient of the walls' density share (1/m).
     boundary_gradient: Vec<Vec3>,
     /// v_B·∇ρ̂_B, the walls' own share of the density rate (1/s).
@@ -217,7 +218,7 @@ impl Dfsph {
             density_hat: Vec::new(),
             volume: Vec::new(),
             neighbour_count: Vec::new(),
-            blocks: Vec::new(),
+            pairs: PairStore::default(),
             boundary_gradient: Vec::new(),
             boundary_flux: Vec::new(),
             boundary_share: Vec::new(),
@@ -232,6 +233,11 @@ impl Dfsph {
             partial_sums: Vec::new(),
             velocity_a: Vec::new(),
         }
+    }
+
+    /// The rest volume V = m/ρ0 of a particle (m³), the factor of the stored gradients.
+    fn rest_volume(&self) -> Real {
+        self.params.particle_mass_kg() / self.params.rest_density_kg_m3
     }
 
     /// The kernel.
@@ -321,81 +327,88 @@ impl Dfsph {
         );
         self.resize(n);
         self.contact_share = boundary.rest_contact_share();
+        self.pairs.prepare(self.params.pair_storage, n);
         let n_blocks = n.div_ceil(BLOCK);
-        if self.blocks.len() < n_blocks {
-            self.blocks.resize_with(n_blocks, PairBlock::default);
-        }
         let k = &self.kernel;
-        let v = self.params.particle_mass_kg() / self.params.rest_density_kg_m3;
+        let v = self.rest_volume();
         let rho0 = self.params.rest_density_kg_m3;
         let m = self.params.particle_mass_kg();
         let positions = &particles.position;
-        self.blocks[..n_blocks]
-            .par_iter_mut()
-            .zip(self.alpha.par_chunks_mut(BLOCK))
-            .zip(self.density_hat.par_chunks_mut(BLOCK))
-            .zip(self.neighbour_count.par_chunks_mut(BLOCK))
-            .zip(particles.density.par_chunks_mut(BLOCK))
-            .zip(self.boundary_gradient.par_chunks_mut(BLOCK))
-            .zip(self.volume.par_chunks_mut(BLOCK))
-            .zip(self.boundary_flux.par_chunks_mut(BLOCK))
-            .zip(self.boundary_share.par_chunks_mut(BLOCK))
-            .zip(self.boundary_rise.par_chunks_mut(BLOCK))
-            .enumerate()
-            .for_each(
-                |(
-                    b,
-                    (
-                        (
-                            (((((((block, alpha), rho_hat), count), rho), b_grad), vol), b_flux),
-                            b_share,
-                        ),
-                        b_rise,
-                    ),
-                )| {
-                    let PairBlock { offsets, pairs } = block;
-                    offsets.clear();
-                    pairs.clear();
-                    offsets.push(0);
-                    for (slot, alpha) in alpha.iter_mut().enumerate() {
-                        let i = b * BLOCK + slot;
-                        let x_i = positions[i];
-                        let (mut sum, mut grad, mut grad_sq, mut total) =
-                            (0.0, Vec3::ZERO, 0.0, 0u32);
-                        search.for_each_neighbor_of(i, positions, |j, r, q2| {
-                            let len = q2.sqrt();
-                            sum += v * k.value(len);
-                            total += 1;
-                            if j != i {
-                                let g = k.gradient(r, len) * v;
-                                grad += g;
-                                grad_sq += g.length_squared();
-                                push_pair(pairs, Pair::new(j as u32, g));
+        // The one pass, compiled for each form of the stored pairs.
+        macro_rules! density_pass {
+            ($blocks:expr) => {
+                $blocks[..n_blocks]
+                    .par_iter_mut()
+                    .zip(self.alpha.par_chunks_mut(BLOCK))
+                    .zip(self.density_hat.par_chunks_mut(BLOCK))
+                    .zip(self.neighbour_count.par_chunks_mut(BLOCK))
+                    .zip(particles.density.par_chunks_mut(BLOCK))
+                    .zip(self.boundary_gradient.par_chunks_mut(BLOCK))
+                    .zip(self.volume.par_chunks_mut(BLOCK))
+                    .zip(self.boundary_flux.par_chunks_mut(BLOCK))
+                    .zip(self.boundary_share.par_chunks_mut(BLOCK))
+                    .zip(self.boundary_rise.par_chunks_mut(BLOCK))
+                    .enumerate()
+                    .for_each(
+                        |(
+                            b,
+                            (
+                                (
+                                    (
+                                        ((((((block, alpha), rho_hat), count), rho), b_grad), vol),
+                                        b_flux,
+                                    ),
+                                    b_share,
+                                ),
+                                b_rise,
+                            ),
+                        )| {
+                            block.clear();
+                            for (slot, alpha) in alpha.iter_mut().enumerate() {
+                                let i = b * BLOCK + slot;
+                                let x_i = positions[i];
+                                let (mut sum, mut grad, mut grad_sq, mut total) =
+                                    (0.0, Vec3::ZERO, 0.0, 0u32);
+                                search.for_each_neighbor_of(i, positions, |j, r, q2| {
+                                    let len = q2.sqrt();
+                                    sum += v * k.value(len);
+                                    total += 1;
+                                    if j != i {
+                                        let g = k.gradient(r, len) * v;
+                                        grad += g;
+                                        grad_sq += g.length_squared();
+                                        block.push(PairItem::new(j as u32, g));
+                                    }
+                                });
+                                block.end_particle();
+                                let walls = boundary.sample(x_i);
+                                let g_b = walls.gradient;
+                                sum += walls.density_hat;
+                                // The walls count as the neighbours their share stands for.
+                                total += (walls.density_hat * FULL_NEIGHBOURHOOD).round() as u32;
+                                b_flux[slot] = walls.flux_per_s;
+                                b_share[slot] = walls.density_hat;
+                                b_rise[slot] = walls.pressure_rise;
+                                let denominator = (grad + g_b).length_squared() + grad_sq;
+                                *alpha = if denominator > 1.0e-6 {
+                                    1.0 / denominator
+                                } else {
+                                    0.0
+                                };
+                                rho_hat[slot] = sum;
+                                count[slot] = total;
+                                rho[slot] = rho0 * sum;
+                                vol[slot] = m / rho[slot];
+                                b_grad[slot] = g_b;
                             }
-                        });
-                        offsets.push(pairs.len() as u32);
-                        let walls = boundary.sample(x_i);
-                        let g_b = walls.gradient;
-                        sum += walls.density_hat;
-                        // The walls count as the neighbours their share stands for.
-                        total += (walls.density_hat * FULL_NEIGHBOURHOOD).round() as u32;
-                        b_flux[slot] = walls.flux_per_s;
-                        b_share[slot] = walls.density_hat;
-                        b_rise[slot] = walls.pressure_rise;
-                        let denominator = (grad + g_b).length_squared() + grad_sq;
-                        *alpha = if denominator > 1.0e-6 {
-                            1.0 / denominator
-                        } else {
-                            0.0
-                        };
-                        rho_hat[slot] = sum;
-                        count[slot] = total;
-                        rho[slot] = rho0 * sum;
-                        vol[slot] = m / rho[slot];
-                        b_grad[slot] = g_b;
-                    }
-                },
-            );
+                        },
+                    )
+            };
+        }
+        match &mut self.pairs {
+            PairStore::Gradients(blocks) => density_pass!(blocks),
+            PairStore::Indices(blocks) => density_pass!(blocks),
+        }
     }
 
     /// The CFL time step (s, [`DfsphParams::cfl_step_s`]).
@@ -409,8 +422,7 @@ impl Dfsph {
     fn source_pass(&mut self, particles: &Particles, dt: Real, density: bool) -> f64 {
         let velocity = &self.velocity_a;
         let (alpha, rho_hat, count) = (&self.alpha, &self.density_hat, &self.neighbour_count);
-        let (blocks, b_grad, b_flux, b_share) = (
-            &self.blocks,
+        let (b_grad, b_flux, b_share) = (
             &self.boundary_gradient,
             &self.boundary_flux,
             &self.boundary_share,
@@ -421,29 +433,30 @@ impl Dfsph {
         // (no relaxation) only where the liquid is thin (see below).
         let everywhere = relax > 0.0;
         assert!(
-            blocks.len() >= self.kappa_step.len().div_ceil(BLOCK),
+            self.pairs.blocks() >= self.kappa_step.len().div_ceil(BLOCK),
             "pairs not stored"
         );
+        let (kernel, v) = (&self.kernel, self.rest_volume());
         // One task item per pair block, its particles in a plain loop (the per-particle
         // closure of a particle iterator was not inlined: 125 instructions per particle).
-        self.kappa_step
+        with_pair_view!(&self.pairs, &particles.position, kernel, v, |pairs| self
+            .kappa_step
             .par_chunks_mut(BLOCK)
             .zip(self.kappa_wall.par_chunks_mut(BLOCK))
-            .zip(blocks.par_iter())
             .enumerate()
-            .for_each(|(b, ((kappa, kappa_w), block))| {
+            .for_each(|(b, (kappa, kappa_w))| {
+                let block = pairs.block(b);
                 for (slot, (kappa, kappa_w)) in kappa.iter_mut().zip(kappa_w).enumerate() {
                     let i = b * BLOCK + slot;
-                    let pairs = block.of(slot);
                     let v_i = velocity[i];
                     let wall_rate = v_i.dot(Vec3A::from(b_grad[i])) - b_flux[i];
                     // Σ_j (v_i − v_j)·V∇W_ij summed per axis, the axes added at the end: one SSE
                     // multiply and add per pair instead of a dot product's shuffles (rounds
                     // differently from a sum of dot products).
                     let mut rate_by_axis = Vec3A::ZERO;
-                    for p in pairs {
-                        rate_by_axis += (v_i - velocity[p.j()]) * p.grad();
-                    }
+                    block.for_each_gradient(slot, |j, grad| {
+                        rate_by_axis += (v_i - velocity[j]) * grad;
+                    });
                     let rate = wall_rate + rate_by_axis.element_sum();
                     let source = if density {
                         (rho_hat[i] + dt * rate - 1.0).max(0.0)
@@ -464,7 +477,8 @@ impl Dfsph {
                     // compressed against the wall (a drop, a film): a Jacobi push over its
                     // short step would throw a lattice's corner particles (where the walls'
                     // share is rightly above a flat wall's) out at tens of m/s.
-                    let thin = everywhere || pairs.len() < MIN_NEIGHBOURS_FOR_DIVERGENCE as usize;
+                    let thin =
+                        everywhere || block.count(slot) < MIN_NEIGHBOURS_FOR_DIVERGENCE as usize;
                     let excess = if thin {
                         b_share[i] - contact
                     } else {
@@ -484,7 +498,7 @@ impl Dfsph {
                         0.0
                     };
                 }
-            });
+            }));
         let n = particles.len();
         if n == 0 {
             return 0.0;
@@ -516,36 +530,38 @@ impl Dfsph {
     /// solve (κ̃ = κΔt²), or without the 1/Δt for the divergence solve (κ̃ = κΔt).
     /// Adds κ̃ to the running sum of the solve (`density` or divergence). Updates the
     /// velocities of [`Self::velocity_a`].
-    fn velocity_pass(&mut self, scale: Real, density: bool) {
+    fn velocity_pass(&mut self, positions: &[Vec3], scale: Real, density: bool) {
         let (kappa, kappa_w) = (&self.kappa_step, &self.kappa_wall);
-        let (blocks, b_grad) = (&self.blocks, &self.boundary_gradient);
+        let b_grad = &self.boundary_gradient;
+        let (kernel, v) = (&self.kernel, self.rest_volume());
         let sums = if density {
             &mut self.kappa_density
         } else {
             &mut self.kappa_divergence
         };
         assert!(
-            blocks.len() >= kappa.len().div_ceil(BLOCK),
+            self.pairs.blocks() >= kappa.len().div_ceil(BLOCK),
             "pairs not stored"
         );
         // One task item per pair block, as in the source pass.
-        self.velocity_a
+        with_pair_view!(&self.pairs, positions, kernel, v, |pairs| self
+            .velocity_a
             .par_chunks_mut(BLOCK)
             .zip(sums.par_chunks_mut(BLOCK))
-            .zip(blocks.par_iter())
             .enumerate()
-            .for_each(|(b, ((v, kappa_sum), block))| {
+            .for_each(|(b, (v, kappa_sum))| {
+                let block = pairs.block(b);
                 for (slot, (v_i, kappa_sum)) in v.iter_mut().zip(kappa_sum).enumerate() {
                     let i = b * BLOCK + slot;
                     let k_i = kappa[i];
                     let mut dv = Vec3A::from(b_grad[i]) * (k_i + kappa_w[i]);
-                    for p in block.of(slot) {
-                        dv += p.grad() * (k_i + kappa[p.j()]);
-                    }
+                    block.for_each_gradient(slot, |j, grad| {
+                        dv += grad * (k_i + kappa[j]);
+                    });
                     *v_i -= dv * scale;
                     *kappa_sum += k_i;
                 }
-            });
+            }));
     }
 
     /// Applies half of the last step's summed κ of the constant-density solve
@@ -574,7 +590,7 @@ impl Dfsph {
         // The warm start carries the liquid's pressure only; the walls' push is
         // recomputed by the first iteration.
         self.kappa_wall.iter_mut().for_each(|k| *k = 0.0);
-        self.velocity_pass(velocity_scale, density);
+        self.velocity_pass(&particles.position, velocity_scale, density);
     }
 
     /// The divergence-free solve (2017 §4.2, Algorithm 2) on the current velocities,
@@ -594,7 +610,7 @@ impl Dfsph {
         let mut error = self.source_pass(particles, 0.0, false);
         let mut iterations = 0;
         while (error > tolerance_per_s || iterations < p.min_iterations) && iterations < max {
-            self.velocity_pass(1.0, false);
+            self.velocity_pass(&particles.position, 1.0, false);
             iterations += 1;
             error = self.source_pass(particles, 0.0, false);
         }
@@ -624,55 +640,53 @@ impl Dfsph {
             ..
         } = particles;
         let (position, density) = (&*position, &*density);
-        let pairs = PairsOf {
-            blocks: &self.blocks,
-            positions: position,
-        };
         let volume = &self.volume;
         let inv_v = p.rest_density_kg_m3 / m;
-        if st.active() {
-            normal
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(CHUNK)
-                .for_each(|(i, n_i)| {
-                    let mut n = Vec3A::ZERO;
-                    // (m/ρ_j) ∇W_ij from the stored V ∇W_ij: no root, no kernel.
-                    for p in pairs.of(i) {
-                        n += p.grad() * (volume[p.j()] * inv_v);
-                    }
-                    *n_i = Vec3::from(n * h);
-                });
-        }
-        let forces = NonPressure {
-            kernel: k,
-            pairs: &pairs,
-            velocity,
-            density,
-            volume,
-            normal,
-            surface_tension: st,
-            viscosity: self.viscosity,
-            gravity: Vec3::new(0.0, 0.0, -p.gravity_m_s2),
-            xsph: p.xsph_coefficient / dt.max(1.0e-9),
-            mass: m,
-            inv_v,
-        };
-        // The terms that are on, chosen once per pass rather than per pair.
-        match (
-            forces.viscosity.kinematic_viscosity_m2_s > 0.0,
-            forces.xsph > 0.0,
-            st.active(),
-        ) {
-            (true, true, true) => forces.run::<true, true, true>(acceleration),
-            (true, true, false) => forces.run::<true, true, false>(acceleration),
-            (true, false, true) => forces.run::<true, false, true>(acceleration),
-            (true, false, false) => forces.run::<true, false, false>(acceleration),
-            (false, true, true) => forces.run::<false, true, true>(acceleration),
-            (false, true, false) => forces.run::<false, true, false>(acceleration),
-            (false, false, true) => forces.run::<false, false, true>(acceleration),
-            (false, false, false) => forces.run::<false, false, false>(acceleration),
-        }
+        with_pair_view!(&self.pairs, position, k, self.rest_volume(), |pairs| {
+            if st.active() {
+                normal
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(CHUNK)
+                    .for_each(|(i, n_i)| {
+                        let mut n = Vec3A::ZERO;
+                        // (m/ρ_j) ∇W_ij from V ∇W_ij.
+                        pairs.for_each_gradient(i, |j, grad| {
+                            n += grad * (volume[j] * inv_v);
+                        });
+                        *n_i = Vec3::from(n * h);
+                    });
+            }
+            let forces = NonPressure {
+                kernel: k,
+                pairs,
+                velocity,
+                density,
+                volume,
+                normal,
+                surface_tension: st,
+                viscosity: self.viscosity,
+                gravity: Vec3::new(0.0, 0.0, -p.gravity_m_s2),
+                xsph: p.xsph_coefficient / dt.max(1.0e-9),
+                mass: m,
+                inv_v,
+            };
+            // The terms that are on, chosen once per pass rather than per pair.
+            match (
+                forces.viscosity.kinematic_viscosity_m2_s > 0.0,
+                forces.xsph > 0.0,
+                st.active(),
+            ) {
+                (true, true, true) => forces.run::<true, true, true>(acceleration),
+                (true, true, false) => forces.run::<true, true, false>(acceleration),
+                (true, false, true) => forces.run::<true, false, true>(acceleration),
+                (true, false, false) => forces.run::<true, false, false>(acceleration),
+                (false, true, true) => forces.run::<false, true, true>(acceleration),
+                (false, true, false) => forces.run::<false, true, false>(acceleration),
+                (false, false, true) => forces.run::<false, false, true>(acceleration),
+                (false, false, false) => forces.run::<false, false, false>(acceleration),
+            }
+        })
     }
 
     /// The rest of a step once the divergence-free solve is done and `dt` (s) chosen:
@@ -700,7 +714,7 @@ impl Dfsph {
         while (error > p.max_density_error as f64 || iterations < p.min_iterations)
             && iterations < p.max_iterations
         {
-            self.velocity_pass(inv_dt, true);
+            self.velocity_pass(&particles.position, inv_dt, true);
             iterations += 1;
             error = self.source_pass(particles, dt, true);
         }
@@ -802,7 +816,7 @@ impl Dfsph {
                 *kappa = p / (rho0 * rho_hat.max(1.0e-3).powi(2)) * dt2;
             });
         self.load_velocities(particles);
-        self.velocity_pass(1.0 / dt, true);
+        self.velocity_pass(&particles.position, 1.0 / dt, true);
         self.store_velocities(particles);
         let corrections = self.move_and_guard(particles, dt, guard);
         (error, corrections)
