@@ -77,7 +77,7 @@ impl SalvaDam {
             min_pressure_iter: params.min_iterations as usize,
             max_pressure_iter: params.max_iterations as usize,
             max_density_error: params.max_density_error,
-            min_divergence_iter: params.min_iterations as usize,
+            min_divergence_iter: params.min_divergence_iterations as usize,
             max_divergence_iter: (params.max_iterations / 2).max(1) as usize,
             // Salva's threshold is this percentage of ρ0 per step (· 0.01 / Δt_previous in
             // 1/s): pour's per-step tolerance as it is.

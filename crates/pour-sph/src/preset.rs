@@ -208,8 +208,14 @@ pub struct DfsphParams {
     /// mean |Dρ/Dt|·Δt/ρ0, as a fraction (Bender & Koschier 2017 §4.2, SPlisHSPlasH's
     /// `maxErrorV` = 0.1 %). Default 0.001 (0.1 % per step).
     pub max_divergence_error: Real,
-    /// Fewest iterations of each solve. Default 2.
+    /// Fewest iterations of the constant-density solve. Default 2 (SPlisHSPlasH's).
     pub min_iterations: u32,
+    /// Fewest iterations of the divergence-free solve. Default 2. SPlisHSPlasH's
+    /// divergence loop runs at least once (`m_iterationsV < 1`); with 1 here a glass
+    /// filled at rest with 4 mm water let a particle fall into a gap at 0.155 m/s
+    /// (0.065 m/s with 2), for 3 % fewer instructions a step and no wall time measured
+    /// beyond the noise (docs/validation.md).
+    pub min_divergence_iterations: u32,
     /// Most iterations of the constant-density solve (the divergence-free solve has at
     /// most half as many, at least 1). Default 100.
     pub max_iterations: u32,
@@ -262,6 +268,7 @@ impl DfsphParams {
             max_density_error: 0.001,
             max_divergence_error: 0.001,
             min_iterations: 2,
+            min_divergence_iterations: 2,
             max_iterations: 100,
             courant_number: 0.4,
             min_cfl_speed_m_s: 0.632_455_5,

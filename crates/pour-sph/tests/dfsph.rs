@@ -44,7 +44,11 @@ fn every_built_in_scene_runs_with_water() {
             s.density_iterations_total >= 2 * stats.steps,
             "{name}: {s:?}"
         );
-        assert!(s.divergence_iterations_total > 0, "{name}: {s:?}");
+        // Both solves run their minimum of 2 iterations at least.
+        assert!(
+            s.divergence_iterations_total >= 2 * stats.steps,
+            "{name}: {s:?}"
+        );
         assert!(
             s.max_density_error_after_solve <= 0.001 + 1e-6 || s.density_solves_at_limit > 0,
             "{name}: the solve stopped above its tolerance without reaching its limit: {s:?}"

@@ -191,6 +191,27 @@ fn pairs_kept_as_indices_give_the_same_bytes() {
     }
 }
 
+/// `min_divergence_iterations` = 1 (SPlisHSPlasH's minimum) lets the divergence-free
+/// solve stop after one iteration where that meets its tolerance; the default, 2, runs
+/// two on every step.
+#[test]
+fn the_divergence_free_solve_runs_its_minimum_of_iterations() {
+    let iterations = |params: &str| {
+        let scene = two_cups_with("water", 0.008, params, 150.0, 0.3, POUR);
+        let mut sim = Simulation::new(scene).unwrap();
+        sim.advance_to(0.3).unwrap();
+        let stats = sim.stats();
+        (stats.steps, stats.solver.divergence_iterations_total)
+    };
+    let (steps, total) = iterations("");
+    assert!(steps > 10 && total >= 2 * steps, "{total} in {steps} steps");
+    let (steps, total) = iterations("min_divergence_iterations = 1");
+    assert!(
+        total >= steps && total < 2 * steps,
+        "{total} in {steps} steps"
+    );
+}
+
 #[test]
 fn a_fill_source_puts_the_volume_at_rest_in_the_cavity() {
     let beside = r#"

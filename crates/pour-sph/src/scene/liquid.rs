@@ -152,6 +152,13 @@ fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {
     )?;
     c.range(&f("min_iterations"), p.min_iterations, 0.0, 1000.0, "")?;
     c.range(
+        &f("min_divergence_iterations"),
+        p.min_divergence_iterations,
+        0.0,
+        ((p.max_iterations / 2).max(1)) as f64,
+        "(at most the divergence-free solve's limit, max_iterations / 2)",
+    )?;
+    c.range(
         &f("max_iterations"),
         p.max_iterations,
         p.min_iterations.max(1) as f64,

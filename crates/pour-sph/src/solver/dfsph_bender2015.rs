@@ -64,7 +64,9 @@ use glam::Vec3A;
 use rayon::prelude::*;
 
 mod pairs;
-use pairs::{BLOCK, BlockPairs, PairItem, PairStore, PairView, with_pair_view};
+use pairs::{
+    BLOCK, BlockPairs, PairBlock, PairItem, PairStore, PairView, push_pair, with_pair_view,
+};
 
 /// Particles per rayon task.
 const CHUNK: usize = 256;
@@ -364,6 +366,7 @@ impl Dfsph {
                             ),
                         )| {
                             block.clear();
+                            let PairBlock { offsets, pairs } = block;
                             for (slot, alpha) in alpha.iter_mut().enumerate() {
                                 let i = b * BLOCK + slot;
                                 let x_i = positions[i];
@@ -377,10 +380,10 @@ impl Dfsph {
                                         let g = k.gradient(r, len) * v;
                                         grad += g;
                                         grad_sq += g.length_squared();
-                                        block.push(PairItem::new(j as u32, g));
+                                        push_pair(pairs, PairItem::new(j as u32, g));
                                     }
                                 });
-                                block.end_particle();
+                                offsets.push(pairs.len() as u32);
                                 let walls = boundary.sample(x_i);
                                 let g_b = walls.gradient;
                                 sum += walls.density_hat;
@@ -609,7 +612,9 @@ impl Dfsph {
         self.warm_start(particles, 0.0, false);
         let mut error = self.source_pass(particles, 0.0, false);
         let mut iterations = 0;
-        while (error > tolerance_per_s || iterations < p.min_iterations) && iterations < max {
+        while (error > tolerance_per_s || iterations < p.min_divergence_iterations)
+            && iterations < max
+        {
             self.velocity_pass(&particles.position, 1.0, false);
             iterations += 1;
             error = self.source_pass(particles, 0.0, false);

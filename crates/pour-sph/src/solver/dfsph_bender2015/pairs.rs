@@ -116,23 +116,16 @@ impl<T: PairItem> PairBlock<T> {
         self.pairs.clear();
         self.offsets.push(0);
     }
+}
 
-    /// Appends `item` to the current particle's pairs, growing the buffer by an eighth
-    /// when it is full (kept out of line, so that the density pass's neighbour loop
-    /// stays small enough to inline).
-    #[inline]
-    pub(super) fn push(&mut self, item: T) {
-        if self.pairs.len() == self.pairs.capacity() {
-            grow(&mut self.pairs);
-        }
-        self.pairs.push(item);
+/// Appends `item`, growing the buffer by an eighth when it is full (kept out of line, so
+/// that the density pass's neighbour loop stays small enough to inline).
+#[inline]
+pub(super) fn push_pair<T>(pairs: &mut Vec<T>, item: T) {
+    if pairs.len() == pairs.capacity() {
+        grow(pairs);
     }
-
-    /// Ends the current particle's pairs.
-    #[inline]
-    pub(super) fn end_particle(&mut self) {
-        self.offsets.push(self.pairs.len() as u32);
-    }
+    pairs.push(item);
 }
 
 #[cold]
@@ -412,11 +405,11 @@ mod tests {
         for (j, &x_j) in positions.iter().enumerate().skip(1) {
             let r = x_i - x_j;
             let g = kernel.gradient(r, r.length_squared().sqrt()) * volume;
-            stored.push(Pair::new(j as u32, g));
-            indices.push(Index::new(j as u32, g));
+            push_pair(&mut stored.pairs, Pair::new(j as u32, g));
+            push_pair(&mut indices.pairs, Index::new(j as u32, g));
         }
-        stored.end_particle();
-        indices.end_particle();
+        stored.offsets.push(stored.pairs.len() as u32);
+        indices.offsets.push(indices.pairs.len() as u32);
         let (stored, indices) = ([stored], [indices]);
         let a = Stored {
             blocks: &stored,
