@@ -85,9 +85,9 @@ fn parse_preset(s: &str) -> Result<Preset, String> {
 }
 
 fn parse_neighbors(s: &str) -> Result<NeighborMethod, String> {
-    match s {
-        "exact" => Ok(NeighborMethod::Exact),
-        "paper-block" => Ok(NeighborMethod::PaperBlock),
+    // All pairs is for tests, not offered on the command line.
+    match NeighborMethod::from_name(s) {
+        Some(m) if m != NeighborMethod::BruteForce => Ok(m),
         _ => Err(format!("`{s}`: expected `exact` or `paper-block`")),
     }
 }

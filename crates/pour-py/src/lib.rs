@@ -24,6 +24,7 @@ use numpy::{PyArray1, PyArray2};
 use pour_sph::io::ParticleFrame;
 use pour_sph::io::mesh_io::write_mesh_at;
 use pour_sph::math::Vec3;
+use pour_sph::neighbors::NeighborMethod;
 use pour_sph::preset::Preset;
 use pour_sph::scene::Overrides;
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
@@ -277,10 +278,9 @@ impl Scene {
             PyValueError::new_err(format!("pickled scene: unknown {what} `{name}`"))
         };
         let neighbors = match neighbors {
-            Some(n) => Some(
-                serde_json::from_value(serde_json::Value::String(n.clone()))
-                    .map_err(|_| bad("neighbour search", &n))?,
-            ),
+            Some(n) => {
+                Some(NeighborMethod::from_name(&n).ok_or_else(|| bad("neighbour search", &n))?)
+            }
             None => None,
         };
         let preset = match preset {

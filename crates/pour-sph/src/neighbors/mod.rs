@@ -54,6 +54,13 @@ impl NeighborMethod {
             NeighborMethod::BruteForce => "brute-force",
         }
     }
+
+    /// The method of [`Self::name`] `name`, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Exact, Self::PaperBlock, Self::BruteForce]
+            .into_iter()
+            .find(|m| m.name() == name)
+    }
 }
 
 /// A neighbour search over one set of particles for one support radius.

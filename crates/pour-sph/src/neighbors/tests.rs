@@ -402,3 +402,16 @@ fn paper_steps_are_bit_identical_across_thread_counts() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
+
+/// Every method's name reads back as that method; other names as none.
+#[test]
+fn a_method_is_found_by_its_name() {
+    for m in [
+        NeighborMethod::Exact,
+        NeighborMethod::PaperBlock,
+        NeighborMethod::BruteForce,
+    ] {
+        assert_eq!(NeighborMethod::from_name(m.name()), Some(m));
+    }
+    assert_eq!(NeighborMethod::from_name("voxels"), None);
+}

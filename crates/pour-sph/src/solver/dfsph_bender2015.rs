@@ -872,3 +872,53 @@ mod permute_tests {
         assert_eq!(d.kappa_divergence, vec![0.0, 22.0, 20.0, 0.0, 21.0]);
     }
 }
+
+#[cfg(test)]
+mod pair_storage_tests {
+    use super::pairs::PairItem;
+    use super::*;
+    use crate::neighbors::NeighborMethod;
+    use crate::preset::PairStorage;
+
+    /// `pair_storage` decides the form the density pass keeps (so the scene-level test
+    /// that both forms give the same bytes compares two forms, not one twice), and the
+    /// indices kept are the stored pairs' neighbours.
+    #[test]
+    fn the_density_pass_keeps_the_pairs_in_the_form_asked_for() {
+        let params = DfsphParams::water();
+        let s = params.particle_spacing_m;
+        let mut particles = Particles::new(params.particle_mass_kg());
+        for k in 0..6 * 6 * 6 {
+            let (x, y, z) = ((k % 6) as Real, ((k / 6) % 6) as Real, (k / 36) as Real);
+            let jitter = 0.05 * s * ((k * 7 % 11) as Real / 11.0);
+            let at = Vec3::new(x * s + jitter, y * s, z * s - jitter);
+            particles.push(at, Vec3::ZERO, params.rest_density_kg_m3);
+        }
+        let kernel = CubicSpline::new(params.support_radius_m());
+        let mut search = NeighborSearch::new(NeighborMethod::Exact, kernel.h);
+        assert!(search.update(&particles.position));
+        let maps = DensityMaps::new(&[], &[], &kernel, s, Vec3::new(0.0, 0.0, -9.81));
+        let mut neighbours = Vec::new();
+        for storage in [PairStorage::Gradients, PairStorage::Indices] {
+            let mut d = Dfsph::new(DfsphParams {
+                pair_storage: storage,
+                ..params
+            });
+            d.compute_density_and_factor(&mut particles, &search, &maps);
+            let js: Vec<Vec<usize>> = match &d.pairs {
+                PairStore::Gradients(b) if storage == PairStorage::Gradients => (0..particles
+                    .len())
+                    .map(|i| b[i / BLOCK].of(i % BLOCK).iter().map(|p| p.j()).collect())
+                    .collect(),
+                PairStore::Indices(b) if storage == PairStorage::Indices => (0..particles.len())
+                    .map(|i| b[i / BLOCK].of(i % BLOCK).iter().map(|p| p.j()).collect())
+                    .collect(),
+                PairStore::Gradients(_) => panic!("{storage:?} asked, gradients kept"),
+                PairStore::Indices(_) => panic!("{storage:?} asked, indices kept"),
+            };
+            assert!(js.iter().any(|j| j.len() > 20));
+            neighbours.push(js);
+        }
+        assert_eq!(neighbours[0], neighbours[1]);
+    }
+}
