@@ -16,7 +16,6 @@ use pour_sph::math::Vec3;
 use pour_sph::scene::{CameraConfig, Scene};
 use pour_sph::solid::{Pose, Solid, SolidState};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
-use std::borrow::Cow;
 use std::path::PathBuf;
 
 /// A file format of `pour run --formats`: each applies to the outputs that have it.
@@ -446,11 +445,7 @@ impl FrameSink {
         self.times.files_s += clock.elapsed().as_secs_f64();
         if self.choice.render {
             let clock = std::time::Instant::now();
-            let posed = self.posed_pictures(states);
-            let solids: Vec<SolidSurface> = posed
-                .into_iter()
-                .map(|m| SolidSurface::glass(Cow::Owned(m)))
-                .collect();
+            let solids = self.posed_pictures(states);
             let floor = self.scene.domain.bounds.min.z;
             let image = match self.choice.view {
                 View::Surface => {
@@ -562,16 +557,19 @@ impl FrameSink {
         Some(mesh)
     }
 
-    /// The containers' meshes for the pictures (normals split at sharp edges) at
-    /// `states` (world).
-    fn posed_pictures(&self, states: &[SolidState]) -> Vec<TriangleMesh> {
+    /// The containers as the pictures draw them at `states`: vessels from their exact
+    /// shape, meshes with their normals split at sharp edges.
+    fn posed_pictures(&self, states: &[SolidState]) -> Vec<SolidSurface<'static>> {
         self.picture_meshes
             .iter()
             .zip(states)
-            .filter_map(|(m, state)| {
-                let mut mesh = m.clone()?;
-                state.pose.place_mesh(&mut mesh);
-                Some(mesh)
+            .zip(&self.solids)
+            .filter_map(|((m, state), solid)| {
+                Some(SolidSurface::container(
+                    &solid.shape,
+                    m.as_ref()?,
+                    &state.pose,
+                ))
             })
             .collect()
     }

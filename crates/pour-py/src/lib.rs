@@ -881,9 +881,12 @@ impl Simulation {
                 .zip(sim.solid_states())
                 .filter(|(s, _)| s.container)
                 .filter_map(|(s, state)| {
-                    let mut m = pour_render::solids::crease_normals(&s.shape.render_mesh()?, 30.0);
-                    state.pose.place_mesh(&mut m);
-                    Some(pour_render::SolidSurface::glass(std::borrow::Cow::Owned(m)))
+                    let m = pour_render::solids::crease_normals(&s.shape.render_mesh()?, 30.0);
+                    Some(pour_render::SolidSurface::container(
+                        &s.shape,
+                        &m,
+                        &state.pose,
+                    ))
                 })
                 .collect();
             let image = pour_render::render_surface_solids(

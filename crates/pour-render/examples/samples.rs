@@ -7,6 +7,7 @@ use pour_render::{
     LiquidLook, ParticleStyle, RenderSettings, SolidMaterial, SolidSurface, Stage,
     render_particles, render_surface, render_surface_solids, rest::liquid_at_rest,
 };
+use pour_sph::solid::Pose;
 use pour_sph::vessel::{Vessel, VesselShape};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -106,15 +107,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         position_m: Vec3::ZERO,
         wall_thickness_m: 0.012,
     };
-    let mut tilted = SolidSurface::from_vessel(&glass);
     let turn = Quat::from_rotation_y(-60f32.to_radians());
-    let mesh = tilted.mesh.to_mut();
-    for v in &mut mesh.vertices {
-        *v = turn * (*v - Vec3::new(0.0, 0.0, 0.15)) + Vec3::new(0.22, 0.0, 0.42);
-    }
-    for n in &mut mesh.normals {
-        *n = turn * *n;
-    }
+    let tilted = SolidSurface::from_vessel(&glass).posed(Pose {
+        position_m: Vec3::new(0.22, 0.0, 0.42) - turn * Vec3::new(0.0, 0.0, 0.15),
+        orientation: turn,
+    });
     let block = SolidSurface {
         material: SolidMaterial::Opaque {
             colour_linear_rgb: [0.05, 0.12, 0.5],

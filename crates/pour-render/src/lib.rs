@@ -20,6 +20,7 @@
 //!
 //! ```no_run
 //! use glam::{Quat, Vec3};
+//! use pour_sph::solid::Pose;
 //! use pour_sph::vessel::{Vessel, VesselShape};
 //! use pour_render::{LiquidLook, RenderSettings, SolidSurface, Stage, render_surface_solids};
 //! let glass = Vessel {
@@ -28,12 +29,12 @@
 //!     wall_thickness_m: 0.01,
 //! };
 //! // A second glass held above the first, turned 60° about its middle.
-//! let mut tilted = SolidSurface::from_vessel(&glass);
 //! let (turn, middle) = (Quat::from_rotation_y(60f32.to_radians()), Vec3::new(0.0, 0.0, 0.13));
 //! let to = Vec3::new(0.15, 0.0, 0.4);
-//! let mesh = tilted.mesh.to_mut();
-//! mesh.vertices.iter_mut().for_each(|v| *v = turn * (*v - middle) + to);
-//! mesh.normals.iter_mut().for_each(|n| *n = turn * *n);
+//! let tilted = SolidSurface::from_vessel(&glass).posed(Pose {
+//!     position_m: to - turn * middle,
+//!     orientation: turn,
+//! });
 //! let stage = Stage::new(vec![SolidSurface::from_vessel(&glass), tilted]);
 //! let settings = RenderSettings::default();
 //! let water = LiquidLook::water();
@@ -64,6 +65,7 @@ mod bvh;
 pub mod camera;
 mod contact;
 pub mod error;
+mod exact_wall;
 pub mod font;
 pub mod image;
 pub mod particles;

@@ -95,6 +95,7 @@ impl Still {
                 .map(|s| SolidSurface {
                     mesh: Cow::Owned(s.mesh.as_ref().clone()),
                     material: s.material,
+                    exact: s.exact,
                 })
                 .collect(),
             floor_z_bits: floor_z.to_bits(),
@@ -113,11 +114,12 @@ impl Still {
         self.floor_z_bits == floor_z.to_bits()
             && same_camera(&self.camera, camera)
             && self.solids.len() == solids.len()
-            && self
-                .solids
-                .iter()
-                .zip(solids)
-                .all(|(a, b)| same_material(a.material, b.material) && same_mesh(&a.mesh, &b.mesh))
+            && self.solids.iter().zip(solids).all(|(a, b)| {
+                // An exact shape equal as numbers is the same wall (a NaN never is).
+                same_material(a.material, b.material)
+                    && same_mesh(&a.mesh, &b.mesh)
+                    && a.exact == b.exact
+            })
     }
 
     /// Sample `k` of pixel `(x, y)` if kept.

@@ -1,10 +1,12 @@
 //! Every solid of a frame in one bounding volume hierarchy: each solid's tree is built
-//! on its own (in parallel), then joined under a small top tree. Queries give the
+//! on its own (in parallel), then joined under a small top tree; glass vessels with an
+//! exact shape are met exactly instead ([`crate::exact_wall`]). Queries give the
 //! nearest hit with its side (entering or leaving the solid), the crossings along a
 //! shadow ray, and the distance to the nearest surface.
 
 use crate::accel::Tri;
 use crate::bvh::Bvh;
+use crate::exact_wall::PosedWall;
 use crate::solids::{SolidMaterial, SolidSurface};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -42,6 +44,42 @@ pub(crate) struct SolidAccel {
     opaque_bounds: Option<(Vec3, Vec3)>,
     /// The box around each solid (`None` for one without valid triangles).
     solid_bounds: Vec<Option<(Vec3, Vec3)>>,
+    /// The glass walls met exactly, with their materials (not in `bvh`).
+    walls: Vec<(PosedWall, Material)>,
+}
+
+/// Marks a [`Candidate`] on an exact wall: `k` is then this bit, the wall's index
+/// shifted by one and the entering side in bit 0, and `(u, v)` the outward normal in
+/// octahedral coordinates (Meyer et al. 2010, "On floating-point normal vectors"),
+/// since a wall has no triangle to interpolate one from.
+const WALL_HIT: u32 = 1 << 31;
+
+/// A unit vector in octahedral coordinates, two numbers in `[-1, 1]`.
+fn octahedral(n: Vec3) -> (f32, f32) {
+    let l1 = n.x.abs() + n.y.abs() + n.z.abs();
+    let (x, y) = (n.x / l1, n.y / l1);
+    if n.z >= 0.0 {
+        (x, y)
+    } else {
+        (
+            (1.0 - y.abs()) * if x >= 0.0 { 1.0 } else { -1.0 },
+            (1.0 - x.abs()) * if y >= 0.0 { 1.0 } else { -1.0 },
+        )
+    }
+}
+
+/// The unit vector of octahedral coordinates `(u, v)` ([`octahedral`]).
+fn from_octahedral(u: f32, v: f32) -> Vec3 {
+    let z = 1.0 - u.abs() - v.abs();
+    let (x, y) = if z >= 0.0 {
+        (u, v)
+    } else {
+        (
+            (1.0 - v.abs()) * if u >= 0.0 { 1.0 } else { -1.0 },
+            (1.0 - u.abs()) * if v >= 0.0 { 1.0 } else { -1.0 },
+        )
+    };
+    Vec3::new(x, y, z).normalize_or_zero()
 }
 
 /// Same-side crossings closer than this (m) are one crossing of a shared edge, which
@@ -136,7 +174,15 @@ struct Part {
     normals: Vec<[Vec3; 3]>,
 }
 
-fn build_part(solid: &SolidSurface<'_>) -> Part {
+/// `solid`'s triangles, or none where it is met exactly (`exact`).
+fn build_part(solid: &SolidSurface<'_>, exact: bool) -> Part {
+    if exact {
+        return Part {
+            bvh: Bvh::default(),
+            tris: Vec::new(),
+            normals: Vec::new(),
+        };
+    }
     let mesh = &*solid.mesh;
     let mut tris = Vec::with_capacity(mesh.triangles.len());
     let mut normals = Vec::with_capacity(mesh.triangles.len());
@@ -171,6 +217,13 @@ fn build_part(solid: &SolidSurface<'_>) -> Part {
     }
 }
 
+/// The exact wall rays meet instead of `solid`'s mesh: a glass solid's exact shape
+/// where its mesh is a mesh of it ([`PosedWall::fits`]).
+fn exact_glass(solid: &SolidSurface<'_>) -> Option<PosedWall> {
+    let wall = PosedWall::new(solid.exact.as_ref()?);
+    (solid.material == SolidMaterial::Glass && wall.fits(&solid.mesh)).then_some(wall)
+}
+
 fn vertices(v: &[Vec3], t: [u32; 3]) -> Option<[Vec3; 3]> {
     Some([
         *v.get(t[0] as usize)?,
@@ -183,9 +236,21 @@ impl SolidAccel {
     /// Builds over every solid's valid triangles (bad indices and non-finite vertices
     /// are skipped); `None` if there are none.
     pub(crate) fn new(solids: &[SolidSurface<'_>]) -> Option<SolidAccel> {
-        let parts: Vec<Part> = solids.par_iter().map(build_part).collect();
+        let exact: Vec<Option<PosedWall>> = solids.iter().map(exact_glass).collect();
+        let parts: Vec<Part> = solids
+            .par_iter()
+            .zip(&exact)
+            .map(|(s, e)| build_part(s, e.is_some()))
+            .collect();
         let bvh = Bvh::combine(&parts.iter().map(|p| &p.bvh).collect::<Vec<_>>());
-        bvh.bounds()?;
+        let walls: Vec<(PosedWall, Material)> = exact
+            .iter()
+            .flatten()
+            .map(|&w| (w, Material::Glass))
+            .collect();
+        if bvh.bounds().is_none() && walls.is_empty() {
+            return None;
+        }
         let mut opaque_bounds: Option<(Vec3, Vec3)> = None;
         let materials = solids
             .iter()
@@ -207,7 +272,19 @@ impl SolidAccel {
                 }
             })
             .collect();
-        let solid_bounds = parts.iter().map(|p| p.bvh.bounds()).collect();
+        let solid_bounds = solids
+            .iter()
+            .zip(&parts)
+            .zip(&exact)
+            .map(|((s, p), e)| {
+                if e.is_some() {
+                    let b = s.bounds();
+                    (!b.is_empty()).then_some((b.min, b.max))
+                } else {
+                    p.bvh.bounds()
+                }
+            })
+            .collect();
         let n: usize = parts.iter().map(|p| p.tris.len()).sum();
         let (mut tris, mut normals, mut solid) = (
             Vec::with_capacity(n),
@@ -227,6 +304,7 @@ impl SolidAccel {
             materials,
             opaque_bounds,
             solid_bounds,
+            walls,
         })
     }
 
@@ -248,7 +326,31 @@ impl SolidAccel {
                 None => t_max,
             }
         });
+        self.each_wall_hit(o, d, t_min, t_max, |c| {
+            if best.is_none_or(|b| c.0 < b.0) {
+                best = Some(c);
+            }
+        });
         best.map(|h| self.hit(h, d))
+    }
+
+    /// Calls `f` with every crossing of an exact wall after `t_min` and before `t_max`
+    /// as a [`Candidate`] (see [`WALL_HIT`]).
+    fn each_wall_hit(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_min: f32,
+        t_max: f32,
+        mut f: impl FnMut(Candidate),
+    ) {
+        for (w, (wall, _)) in self.walls.iter().enumerate() {
+            let (hits, n) = wall.crossings(o, d, t_min, t_max);
+            for &(t, normal, entering) in &hits[..n] {
+                let (u, v) = octahedral(normal);
+                f((t, WALL_HIT | (w as u32) << 1 | entering as u32, u, v));
+            }
+        }
     }
 
     /// The nearest hit after `t_min` and before `t_max`, and the nearest at least `gap`
@@ -265,11 +367,8 @@ impl SolidAccel {
         let tris = &self.tris;
         let mut first: Option<Candidate> = None;
         let mut second: Option<Candidate> = None;
-        self.bvh.traverse(o, d, t_max, |p, bound| {
-            let Some((t, u, v)) = tris[p as usize].hit_closed(o, d, t_min, bound) else {
-                return bound;
-            };
-            let h = (t, p, u, v);
+        let mut offer = |h: Candidate| {
+            let t = h.0;
             match first {
                 None => first = Some(h),
                 Some(f) if t < f.0 => {
@@ -278,11 +377,20 @@ impl SolidAccel {
                     }
                     first = Some(h);
                 }
-                Some(f) if t >= f.0 + gap => second = Some(h),
+                Some(f) if t >= f.0 + gap && second.is_none_or(|s| t < s.0) => second = Some(h),
                 Some(_) => {}
             }
             // Only hits before the second can change either.
             second.map_or(t_max, |s| s.0)
+        };
+        self.bvh.traverse(o, d, t_max, |p, bound| {
+            let Some((t, u, v)) = tris[p as usize].hit_closed(o, d, t_min, bound) else {
+                return bound;
+            };
+            offer((t, p, u, v))
+        });
+        self.each_wall_hit(o, d, t_min, t_max, |c| {
+            offer(c);
         });
         first.map(|f| (self.hit(f, d), second.map(|s| self.hit(s, d))))
     }
@@ -304,11 +412,20 @@ impl SolidAccel {
                 t_max
             }
         });
+        self.each_wall_hit(o, d, t_min, t_max, |c| line.insert(c));
         line
     }
 
     /// The hit of a candidate: its smooth normal, side and material.
     fn hit(&self, (t, k, u, v): Candidate, d: Vec3) -> SolidHit {
+        if k & WALL_HIT != 0 {
+            return SolidHit {
+                t,
+                normal: from_octahedral(u, v),
+                entering: k & 1 == 1,
+                material: self.walls[((k & !WALL_HIT) >> 1) as usize].1,
+            };
+        }
         let k = k as usize;
         let tri = &self.tris[k];
         let face = tri.e1.cross(tri.e2).normalize_or_zero();
@@ -358,6 +475,12 @@ impl SolidAccel {
         if blocked {
             return None;
         }
+        for (wall, _) in &self.walls {
+            let (hits, k) = wall.crossings(o, d, t_min, t_max);
+            for &(t, _, entering) in &hits[..k] {
+                n = crate::accel::insert_crossing(out, n, t, entering);
+            }
+        }
         // Drop the second hit of a shared edge (same side, nearly the same place).
         let mut kept = 0;
         for i in 0..n {
@@ -379,11 +502,15 @@ impl SolidAccel {
     pub(crate) fn distance(&self, p: Vec3, limit: f32, tolerance: f32) -> f32 {
         let tris = &self.tris;
         let slack = (1.0 + tolerance.max(0.0)).powi(2);
-        self.bvh
+        let meshes = self
+            .bvh
             .nearest_point(p, limit * limit, slack, |k| {
                 tris[k as usize].distance_squared(p)
             })
-            .sqrt()
+            .sqrt();
+        self.walls
+            .iter()
+            .fold(meshes, |m, (wall, _)| m.min(wall.distance(p)))
     }
 
     /// The box around each solid's triangles (`None` for a solid without any).
@@ -418,6 +545,124 @@ mod tests {
             }
         }
         m
+    }
+
+    /// The four vessels, tilted and moved, met exactly and through their meshes: the
+    /// same hits (within the facets' sag), the same sides and the same crossings along
+    /// a fan of rays; a mesh moved without its exact shape is met as a mesh.
+    #[test]
+    fn exact_walls_answer_as_their_meshes_do() {
+        use pour_sph::solid::Pose;
+        let pose = Pose {
+            position_m: Vec3::new(0.3, -0.1, 0.2),
+            orientation: glam::Quat::from_axis_angle(Vec3::new(1.0, 0.5, 0.2).normalize(), 0.7),
+        };
+        for v in crate::exact_wall::tests::vessels() {
+            let shape = v.shape;
+            let exact = SolidSurface::from_vessel(&v).posed(pose);
+            let mesh = SolidSurface::glass(exact.mesh.clone());
+            let (a, b) = (
+                SolidAccel::new(std::slice::from_ref(&exact)).unwrap(),
+                SolidAccel::new(std::slice::from_ref(&mesh)).unwrap(),
+            );
+            assert_eq!(
+                (a.walls.len(), a.tris.len()),
+                (1, 0),
+                "{shape:?} met exactly"
+            );
+            assert_eq!(b.walls.len(), 0);
+            assert_eq!(a.solid_bounds(), b.solid_bounds());
+            let centre = pose.to_world(v.bounds().center());
+            let (mut hits, mut same_count, mut far, mut grazing) = (0, 0, 0, 0);
+            for i in 0..400 {
+                let (s, t) = (i as f32 * 0.7, (i as f32 * 0.37).sin() * 1.4);
+                let o = centre + Vec3::new(s.cos() * t.cos(), s.sin() * t.cos(), t.sin()) * 2.0;
+                let aim = Vec3::new(
+                    (i as f32 * 1.3).sin(),
+                    (i as f32 * 2.1).cos(),
+                    (i as f32 * 0.9).sin(),
+                ) * 0.3;
+                let d = (centre + aim - o).normalize();
+                let (ha, hb) = (
+                    a.intersect(o, d, 0.0, f32::INFINITY),
+                    b.intersect(o, d, 0.0, f32::INFINITY),
+                );
+                // A ray grazing the wall may miss the facets or the exact wall alone.
+                if ha.is_some() != hb.is_some() {
+                    grazing += 1;
+                    continue;
+                }
+                if let (Some(ha), Some(hb)) = (ha, hb) {
+                    hits += 1;
+                    // 128 facets around the axis sag by r (1 − cos(π/128)) ≈ 0.1 mm;
+                    // grazing rays meet them farther apart.
+                    assert!(
+                        (ha.t - hb.t).abs() < 3e-3,
+                        "{shape:?} ray {i}: {} {}",
+                        ha.t,
+                        hb.t
+                    );
+                    assert!(ha.entering && hb.entering);
+                    assert!(ha.normal.dot(hb.normal) > 0.9, "{shape:?} ray {i}");
+                    let (pa, pb) = (
+                        a.intersect_pair(o, d, 0.0, f32::INFINITY, 1e-4).unwrap(),
+                        b.intersect_pair(o, d, 0.0, f32::INFINITY, 1e-4).unwrap(),
+                    );
+                    assert_eq!(pa.0.t, ha.t);
+                    assert_eq!(pa.1.map(|e| e.entering), pb.1.map(|e| e.entering));
+                    let line = a.line_crossings(o, d, 0.0, f32::INFINITY);
+                    let read = line.pair(&a, d, 0.0, 0.0, f32::INFINITY, 1e-4).unwrap();
+                    assert_eq!(read.map(|p| p.0.t), Some(ha.t));
+                    let p = o + d * (ha.t + 0.01);
+                    assert!((a.distance(p, 1.0, 0.0) - b.distance(p, 1.0, 0.0)).abs() < 2e-3);
+                }
+                let (mut ca, mut cb) = ([(0.0, false); 8], [(0.0, false); 8]);
+                let na = a.crossings(o, d, 0.0, f32::INFINITY, &mut ca).unwrap();
+                let nb = b.crossings(o, d, 0.0, f32::INFINITY, &mut cb).unwrap();
+                // A ray grazing a facet may cross it where the exact wall is missed, and
+                // meets the facets of the wall's profile up to a few mm from the wall.
+                if na == nb {
+                    same_count += 1;
+                    for (x, y) in ca[..na].iter().zip(&cb[..nb]) {
+                        let off = (x.0 - y.0).abs();
+                        assert!(off < 1e-2 && x.1 == y.1, "{shape:?} ray {i}: {ca:?} {cb:?}");
+                        far += (off > 3e-3) as usize;
+                    }
+                }
+            }
+            assert!(hits > 100, "{shape:?}: {hits} hits");
+            assert!(
+                grazing <= 4,
+                "{shape:?}: {grazing} of 400 rays met one way only"
+            );
+            assert!(same_count >= 392, "{shape:?}: {same_count} of 400 alike");
+            assert!(far <= 8, "{shape:?}: {far} crossings more than 3 mm apart");
+            // The mesh moved on without its exact shape: drawn as the mesh it now is.
+            let mut moved = exact.clone();
+            for p in &mut moved.mesh.to_mut().vertices {
+                *p += Vec3::new(0.05, 0.0, 0.0);
+            }
+            let accel = SolidAccel::new(&[moved]).unwrap();
+            assert!(
+                accel.walls.is_empty() && !accel.tris.is_empty(),
+                "{shape:?}"
+            );
+        }
+    }
+
+    /// Octahedral coordinates give back the unit vector.
+    #[test]
+    fn octahedral_normals_round_trip() {
+        for i in 0..2000 {
+            let (a, b) = (i as f32 * 0.61, (i as f32 * 0.013).sin() * 1.6);
+            let n = Vec3::new(a.cos() * b.cos(), a.sin() * b.cos(), b.sin()).normalize();
+            let (u, v) = octahedral(n);
+            assert!((from_octahedral(u, v) - n).length() < 1e-5, "{n}");
+        }
+        for n in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
+            let (u, v) = octahedral(n);
+            assert!((from_octahedral(u, v) - n).length() < 1e-6, "{n}");
+        }
     }
 
     #[test]

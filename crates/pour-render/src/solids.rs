@@ -1,9 +1,11 @@
 //! What a frame shows besides the liquid: solids, each a closed triangle mesh already
-//! posed in world coordinates, drawn as clear glass or as an opaque colour, standing
-//! above a floor plane.
+//! posed in world coordinates (and, for the paper's vessels, their exact shape), drawn
+//! as clear glass or as an opaque colour, standing above a floor plane.
 
+pub use crate::exact_wall::ExactVessel;
 use glam::Vec3;
 use pour_sph::math::Aabb;
+use pour_sph::solid::{Pose, Shape};
 use pour_sph::surface::TriangleMesh;
 use pour_sph::vessel::Vessel;
 use std::borrow::Cow;
@@ -40,26 +42,63 @@ pub struct SolidSurface<'a> {
     pub mesh: Cow<'a, TriangleMesh>,
     /// How it is drawn.
     pub material: SolidMaterial,
+    /// The exact shape of a glass vessel's wall at its pose, which rays then meet instead
+    /// of `mesh` (a query costs a fraction of one through the mesh's hierarchy, and the
+    /// wall has no facets); `mesh` still gives the solid's extent. Ignored for opaque
+    /// solids, and where the box around `mesh` is not the exact wall's (a mesh moved
+    /// without it: see [`Self::posed`]).
+    pub exact: Option<ExactVessel>,
 }
 
 impl SolidSurface<'static> {
-    /// The wall of `vessel` as glass: [`Vessel::wall_mesh`] with [`VESSEL_SEGMENTS`],
-    /// its normals split at the rim and at a box's edges.
+    /// The wall of `vessel` as glass, drawn from its exact shape, with
+    /// [`Vessel::wall_mesh`] of [`VESSEL_SEGMENTS`] (normals split at the rim and at a
+    /// box's edges) for its extent.
     pub fn from_vessel(vessel: &Vessel) -> SolidSurface<'static> {
-        let mesh = crease_normals(&vessel.wall_mesh(VESSEL_SEGMENTS), DEFAULT_CREASE_DEG);
+        Self::posed_vessel(vessel, Pose::IDENTITY)
+    }
+
+    /// [`Self::from_vessel`] at `pose` (`vessel` in the solid's own frame).
+    pub fn posed_vessel(vessel: &Vessel, pose: Pose) -> SolidSurface<'static> {
+        let mut mesh = crease_normals(&vessel.wall_mesh(VESSEL_SEGMENTS), DEFAULT_CREASE_DEG);
+        pose.place_mesh(&mut mesh);
         SolidSurface {
             mesh: Cow::Owned(mesh),
             material: SolidMaterial::Glass,
+            exact: Some(ExactVessel {
+                vessel: *vessel,
+                pose,
+            }),
+        }
+    }
+
+    /// A container of a simulation as glass at `pose`, from `mesh`, its surface in the
+    /// solid's own frame (see [`crease_normals`]): a vessel is then drawn from its exact
+    /// shape, `mesh` giving its extent.
+    pub fn container(shape: &Shape, mesh: &TriangleMesh, pose: &Pose) -> SolidSurface<'static> {
+        let mut posed = mesh.clone();
+        pose.place_mesh(&mut posed);
+        SolidSurface {
+            mesh: Cow::Owned(posed),
+            material: SolidMaterial::Glass,
+            exact: match shape {
+                Shape::Vessel(vessel) => Some(ExactVessel {
+                    vessel: *vessel,
+                    pose: *pose,
+                }),
+                _ => None,
+            },
         }
     }
 }
 
 impl<'a> SolidSurface<'a> {
-    /// A glass solid (`Cow::Borrowed(&mesh)` or `Cow::Owned(mesh)`).
+    /// A glass solid (`Cow::Borrowed(&mesh)` or `Cow::Owned(mesh)`), drawn from its mesh.
     pub fn glass(mesh: Cow<'a, TriangleMesh>) -> SolidSurface<'a> {
         SolidSurface {
             mesh,
             material: SolidMaterial::Glass,
+            exact: None,
         }
     }
 
@@ -68,7 +107,23 @@ impl<'a> SolidSurface<'a> {
         SolidSurface {
             mesh,
             material: SolidMaterial::Opaque { colour_linear_rgb },
+            exact: None,
         }
+    }
+
+    /// This solid moved by `pose` (applied after wherever it stands): its mesh and its
+    /// exact shape together. Move a solid this way rather than by editing `mesh`, which
+    /// would leave `exact` behind (the renderer then falls back to the mesh, see
+    /// [`Self::exact`]).
+    pub fn posed(mut self, pose: Pose) -> SolidSurface<'a> {
+        pose.place_mesh(self.mesh.to_mut());
+        if let Some(e) = &mut self.exact {
+            e.pose = Pose {
+                position_m: pose.to_world(e.pose.position_m),
+                orientation: (pose.orientation * e.pose.orientation).normalize(),
+            };
+        }
+        self
     }
 
     /// The box around the vertices the triangles use, ignoring non-finite ones.

@@ -11,6 +11,7 @@ use pour_render::{
 };
 use pour_sph::math::Aabb;
 use pour_sph::scene::CameraConfig;
+use pour_sph::solid::Pose;
 use pour_sph::surface::TriangleMesh;
 use pour_sph::vessel::{Vessel, VesselShape};
 use std::borrow::Cow;
@@ -53,19 +54,15 @@ fn difference(a: &Image, b: &Image, big: u8) -> (f64, f64) {
 
 /// `solid` turned by `rotation` about `pivot`, then moved so that `pivot` is at `to`.
 fn posed(
-    mut solid: SolidSurface<'static>,
+    solid: SolidSurface<'static>,
     rotation: Quat,
     pivot: Vec3,
     to: Vec3,
 ) -> SolidSurface<'static> {
-    let mesh = solid.mesh.to_mut();
-    for v in &mut mesh.vertices {
-        *v = rotation * (*v - pivot) + to;
-    }
-    for n in &mut mesh.normals {
-        *n = rotation * *n;
-    }
-    solid
+    solid.posed(Pose {
+        position_m: to - rotation * pivot,
+        orientation: rotation,
+    })
 }
 
 /// The pixels (inside the picture) that `mesh`'s vertices project to.
@@ -128,9 +125,10 @@ fn cuboid(min: Vec3, max: Vec3) -> TriangleMesh {
 }
 
 /// The reference pictures were rendered with the former analytic walls (exact
-/// ray–wall intervals) at the same settings, before the renderer took meshes.
+/// ray–wall intervals) at the same settings, before the renderer took meshes. A vessel
+/// is drawn from its exact shape again, and from its wall mesh alone it looks the same.
 #[test]
-fn a_vessel_from_its_wall_mesh_looks_as_the_analytic_walls_drew_it() -> TestResult {
+fn a_vessel_exact_or_from_its_wall_mesh_looks_as_the_analytic_walls_drew_it() -> TestResult {
     let settings = small(Antialiasing::Adaptive, None);
     let cases = [
         (
@@ -176,16 +174,34 @@ fn a_vessel_from_its_wall_mesh_looks_as_the_analytic_walls_drew_it() -> TestResu
             env!("CARGO_MANIFEST_DIR")
         );
         let reference = Image::read_png(path)?;
-        let image = render_surface(&v, &look, Some(&mesh), &settings);
-        let (mean, far) = difference(&image, &reference, 24);
-        println!(
-            "{name}: mean |Δ| {mean:.3} levels, {:.2} % of pixels off by > 24",
-            100.0 * far
+        let exact = render_surface(&v, &look, Some(&mesh), &settings);
+        // The same wall as a mesh only, in the same frame.
+        let wall = SolidSurface::glass(SolidSurface::from_vessel(&v).mesh);
+        let framed = small(Antialiasing::Adaptive, Some(v.bounds()));
+        assert_eq!(
+            framed.camera_for_solids(std::slice::from_ref(&wall)),
+            settings.camera_for(&v)
         );
-        // Measured: mean 0.04–0.13 levels, at most 0.05 % of the pixels (edges of
-        // reflected lights, which the wall's facets move by a pixel).
-        assert!(mean < 0.4, "{name}: mean difference {mean}");
-        assert!(far < 0.005, "{name}: {far} of the pixels differ much");
+        let meshed =
+            render_surface_solids(&[wall], v.outer_bottom_z(), &look, Some(&mesh), &framed);
+        // Different pictures: the samples kept from an earlier frame are not taken for
+        // a wall drawn otherwise.
+        assert_ne!(exact.rgb, meshed.rgb, "{name}: exact and mesh drawn alike");
+        for (how, image, mean_limit) in [("exact", &exact, 0.1), ("mesh", &meshed, 0.4)] {
+            let (mean, far) = difference(image, &reference, 24);
+            println!(
+                "{name}, {how}: mean |Δ| {mean:.3} levels, {:.3} % of pixels off by > 24",
+                100.0 * far
+            );
+            // Measured: exact 0.04–0.05 levels and at most 0.02 % of the pixels; mesh
+            // 0.04–0.13 levels, at most 0.05 % (edges of reflected lights, which the
+            // wall's facets move by a pixel).
+            assert!(mean < mean_limit, "{name}, {how}: mean difference {mean}");
+            assert!(
+                far < 0.005,
+                "{name}, {how}: {far} of the pixels differ much"
+            );
+        }
     }
     Ok(())
 }
