@@ -111,8 +111,12 @@ pub struct FrameSink {
     look: LiquidLook,
     settings: RenderSettings,
     fps: f64,
-    gif: Option<GifWriter>,
-    sheet: ContactSheet,
+    /// The animation and the contact sheet; `None` while a frame's pictures are being
+    /// written (`encoding` has them).
+    animation: Option<Animation>,
+    /// The last rendered frame's pictures, written on their own thread while the next
+    /// frame is meshed and rendered.
+    encoding: Option<Encoding>,
     sheet_frames: Vec<usize>,
     /// The `.pvd` collections and the `.series` of the VTU frames, growing frame by frame.
     particle_pvd: Index<TimeStep>,
@@ -149,6 +153,50 @@ pub struct StageTimes {
     pub render_s: f64,
     /// PNG files, the GIF and the contact sheet, and the video.
     pub encode_s: f64,
+}
+
+/// The animation (if the run makes one) and the contact sheet, which every frame's
+/// picture joins in order.
+struct Animation {
+    gif: Option<GifWriter>,
+    sheet: ContactSheet,
+}
+
+impl Animation {
+    /// Adds a frame's picture: to the GIF, and to the contact sheet with `label`.
+    fn add(&mut self, image: &pour_render::Image, label: Option<&str>) -> pour_render::Result<()> {
+        if let Some(gif) = &mut self.gif {
+            gif.add(image)?;
+        }
+        if let Some(label) = label {
+            self.sheet.add(image, label)?;
+        }
+        Ok(())
+    }
+}
+
+/// A frame's pictures being written on their own thread: the animation comes back
+/// with the outcome and the seconds it took.
+struct Encoding {
+    index: usize,
+    handle: Option<std::thread::JoinHandle<EncodeOutcome>>,
+}
+
+type EncodeOutcome = (Animation, pour_render::Result<()>, f64);
+
+impl Encoding {
+    /// Waits for the pictures; `None` if the thread panicked.
+    fn wait(&mut self) -> Option<EncodeOutcome> {
+        self.handle.take()?.join().ok()
+    }
+}
+
+impl Drop for Encoding {
+    /// A run that fails mid-frame still lets the last pictures finish (or fail) before
+    /// its folder is closed.
+    fn drop(&mut self) {
+        let _ = self.wait();
+    }
 }
 
 /// What `solids/poses.json` holds, said in the file.
@@ -241,8 +289,11 @@ impl FrameSink {
             look: liquid_look(scene),
             settings,
             fps: scene.fps,
-            gif,
-            sheet: ContactSheet::new(SHEET_PANEL_W, panel_h),
+            animation: Some(Animation {
+                gif,
+                sheet: ContactSheet::new(SHEET_PANEL_W, panel_h),
+            }),
+            encoding: None,
             sheet_frames: contact_sheet_frames(frames, 6),
             scene: scene.clone(),
             particle_pvd: Index::default(),
@@ -346,12 +397,8 @@ impl FrameSink {
                     );
                 }
                 let image = pour_render::Image::read_png(&png)?;
-                if let Some(gif) = &mut self.gif {
-                    gif.add(&image)?;
-                }
-                if self.sheet_frames.contains(&index) {
-                    self.sheet.add(&image, &format!("t = {t:.2} s"))?;
-                }
+                let label = self.sheet_label(index);
+                self.animation()?.add(&image, label.as_deref())?;
             }
         }
         Ok(())
@@ -360,6 +407,8 @@ impl FrameSink {
     /// Writes `bytes` as the run's checkpoint after frame `frame`, atomically, and
     /// records it in the manifest.
     pub fn checkpoint(&mut self, frame: usize, bytes: &[u8]) -> Result<()> {
+        // The frames before it are whole first.
+        self.settle_encoding()?;
         let path = self.target(crate::run_folder::CHECKPOINT)?;
         pour_sph::io::write_atomic(&path, |w| {
             use std::io::Write;
@@ -367,6 +416,12 @@ impl FrameSink {
         })?;
         self.folder.manifest.checkpoint_frame = Some(frame);
         self.folder.save()
+    }
+
+    /// Waits for the pictures of the last frame written to be written too, and records
+    /// that frame as whole.
+    pub fn settle(&mut self) -> Result<()> {
+        self.settle_encoding()
     }
 
     /// The folder's manifest, to record in.
@@ -465,25 +520,75 @@ impl FrameSink {
             self.times.render_s += clock.elapsed().as_secs_f64();
             let clock = std::time::Instant::now();
             let png_path = self.target(&format!("render/{name}.png"))?;
-            // The PNG's compression and the GIF frame's quantisation are both serial:
-            // side by side they take the time of the longer.
-            let gif = self.gif.as_ref();
-            let (png, gif_frame) = rayon::join(
-                || image.write_png_fast(&png_path),
-                || gif.map(|g| g.prepare(&image)),
-            );
-            png?;
-            if let (Some(gif), Some(frame)) = (&mut self.gif, gif_frame) {
-                gif.add_prepared(frame)?;
-            }
-            if self.sheet_frames.contains(&index) {
-                let t = index as f64 / self.fps;
-                self.sheet.add(&image, &format!("t = {t:.2} s"))?;
-            }
+            let label = self.sheet_label(index);
+            // The previous frame's pictures are written; this frame's are written on
+            // their own thread while the next frame is meshed and rendered (the PNG's
+            // compression and the GIF frame's quantisation are serial, and took a
+            // tenth of the run on its critical path).
+            let mut animation = self.take_animation()?;
             self.times.encode_s += clock.elapsed().as_secs_f64();
+            let handle = std::thread::Builder::new()
+                .name(format!("pour-encode-{index}"))
+                .spawn(move || {
+                    let clock = std::time::Instant::now();
+                    let written = image
+                        .write_png_fast(&png_path)
+                        .and_then(|()| animation.add(&image, label.as_deref()));
+                    (animation, written, clock.elapsed().as_secs_f64())
+                })
+                .context("cannot start the thread that writes a frame's pictures")?;
+            self.encoding = Some(Encoding {
+                index,
+                handle: Some(handle),
+            });
+            return Ok(());
         }
         if !self.choice.particles.is_empty() {
             // The frame is whole: say so, so that an interrupted run keeps it.
+            self.folder.manifest.frames_written = index + 1;
+            self.folder.save()?;
+        }
+        Ok(())
+    }
+
+    /// The contact sheet's label of frame `index`, if the sheet shows it.
+    fn sheet_label(&self, index: usize) -> Option<String> {
+        self.sheet_frames
+            .contains(&index)
+            .then(|| format!("t = {:.2} s", index as f64 / self.fps))
+    }
+
+    /// The animation, once the last frame's pictures are written.
+    fn animation(&mut self) -> Result<&mut Animation> {
+        self.settle_encoding()?;
+        self.animation
+            .as_mut()
+            .context("the animation was lost with a failed frame")
+    }
+
+    /// [`Self::animation`], moved out (for the thread that writes a frame's pictures,
+    /// or to finish it).
+    fn take_animation(&mut self) -> Result<Animation> {
+        self.settle_encoding()?;
+        self.animation
+            .take()
+            .context("the animation was lost with a failed frame")
+    }
+
+    /// Waits for the last frame's pictures to be written, takes the animation back and
+    /// records the frame as whole.
+    fn settle_encoding(&mut self) -> Result<()> {
+        let Some(mut encoding) = self.encoding.take() else {
+            return Ok(());
+        };
+        let index = encoding.index;
+        let (animation, written, seconds) = encoding.wait().with_context(|| {
+            format!("the writer of frame {index}'s pictures stopped unexpectedly")
+        })?;
+        self.animation = Some(animation);
+        self.times.encode_s += seconds;
+        written?;
+        if !self.choice.particles.is_empty() {
             self.folder.manifest.frames_written = index + 1;
             self.folder.save()?;
         }
@@ -764,16 +869,18 @@ impl FrameSink {
     /// user, and the folder.
     pub fn finish(mut self) -> Result<(Vec<String>, RunFolder, StageTimes)> {
         let mut notes = Vec::new();
+        self.settle_encoding()?;
         let clock = std::time::Instant::now();
-        if let Some(gif) = self.gif.take() {
+        let Animation { gif, sheet } = self.take_animation()?;
+        if let Some(gif) = gif {
             self.target("pour.gif")?;
             gif.finish()?;
             notes.push(format!(
                 "animation: {}",
                 self.folder.dir().join("pour.gif").display()
             ));
-            let sheet = self.target("contact_sheet.png")?;
-            self.sheet.write(&sheet)?;
+            let path = self.target("contact_sheet.png")?;
+            sheet.write(&path)?;
             notes.push(format!(
                 "contact sheet: {}",
                 self.folder.dir().join("contact_sheet.png").display()

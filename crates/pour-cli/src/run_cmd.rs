@@ -257,6 +257,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Ok(Some(frame)) => Some(frame),
         Err(e) => {
             log.finish();
+            // The last frame's pictures finish (or fail) first; the first error is
+            // the one reported.
+            let _ = sink.settle();
             let folder = sink.folder_mut();
             folder.finish(RunState::Failed, Some(format!("{e:#}")))?;
             return Err(e);
@@ -264,6 +267,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     if let Some(frame) = stopped {
         log.finish();
+        // The frames whose pictures are written are the complete ones.
+        if let Err(e) = sink.settle() {
+            sink.folder_mut()
+                .finish(RunState::Failed, Some(format!("{e:#}")))?;
+            return Err(e);
+        }
         let folder = sink.folder_mut();
         let written = folder.manifest.frames_written;
         let resume = match folder.manifest.checkpoint_frame {

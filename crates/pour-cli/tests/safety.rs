@@ -134,6 +134,39 @@ fn ctrl_c_stops_cleanly_with_whole_frames_and_says_so() {
     assert!(files(&out).iter().all(|(n, _)| !n.contains("partial")));
 }
 
+/// The pictures of a frame are written on their own thread while the next frame is
+/// rendered: a frame the manifest counts as whole has its picture, whole, and one
+/// interrupted while its picture is written is not counted.
+#[test]
+fn ctrl_c_during_a_rendered_run_counts_only_frames_with_their_pictures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let mut args = LONG.to_vec();
+    args.retain(|a| *a != "--no-render");
+    args.extend(["--preview", "--out", out.to_str().unwrap()]);
+    let child = spawn(&args);
+    wait_for_frames(&out, 4);
+    signal(&child, "-INT");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let m = manifest(&out);
+    assert_eq!(m["state"], "interrupted");
+    let written = m["frames_written"].as_u64().unwrap();
+    assert!(written >= 4);
+    for k in 0..written {
+        let path = out.join(format!("render/frame_{k:05}.png"));
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        // Decoded to its last row: a whole picture.
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .expect("a PNG");
+        let mut pixels = vec![0; reader.output_buffer_size().expect("a size")];
+        let info = reader.next_frame(&mut pixels).expect("a whole PNG");
+        assert_eq!((info.width, info.height), (480, 360), "{}", path.display());
+    }
+    assert!(files(&out).iter().all(|(n, _)| !n.contains("partial")));
+}
+
 #[test]
 fn a_second_run_into_a_busy_folder_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
