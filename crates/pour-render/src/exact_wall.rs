@@ -330,11 +330,22 @@ impl PosedWall {
     ) -> ([WallCrossing; 4], usize) {
         let mut out = [(0.0, Vec3::ZERO, false); 4];
         let mut n = 0;
-        let (lo, ld) = (self.pose.to_local(o), self.pose.unrotate(d));
+        // A vessel standing where its own frame puts it (most scenes) needs no turning.
+        let identity = self.pose.is_identity();
+        let (lo, ld) = if identity {
+            (o, d)
+        } else {
+            (self.pose.to_local(o), self.pose.unrotate(d))
+        };
         for s in self.geometry.spans(lo, ld, t_min).into_iter().flatten() {
             for (t, normal, entering) in [(s.t0, s.n0, true), (s.t1, s.n1, false)] {
                 if t > t_min && t < t_max {
-                    out[n] = (t, self.pose.rotate(normal), entering);
+                    let normal = if identity {
+                        normal
+                    } else {
+                        self.pose.rotate(normal)
+                    };
+                    out[n] = (t, normal, entering);
                     n += 1;
                 }
             }

@@ -495,8 +495,50 @@ impl Scene<'_> {
                     let (through, next) =
                         self.pass_glass(s, o, d, !in_liquid, &mut acc, throughput);
                     throughput *= through;
-                    ahead += (next - o).dot(d);
-                    o = next;
+                    // Liquid against a wall is meshed onto the wall's surface, within
+                    // rounding on either side of it: a liquid surface crossed inside the
+                    // glass, or so close behind it that the next query (from `EPS_M`
+                    // past the exit, for hits `EPS_M` past that) would not see it, is
+                    // crossed where the ray leaves the glass, glass to liquid (or liquid
+                    // to glass) with no air between. Passed over, the ray would take the
+                    // liquid's far side for its near one.
+                    let crossed = line.and_then(|(m, _)| m).filter(|m| {
+                        let t = m.t - ahead;
+                        t > EPS_M && t <= s.t1 + 2.0 * EPS_M && m.entering != in_liquid
+                    });
+                    let Some((m, liquid)) = crossed.zip(self.liquid.as_ref()) else {
+                        ahead += (next - o).dot(d);
+                        o = next;
+                        if throughput.max_element() < 2e-3 {
+                            break;
+                        }
+                        continue;
+                    };
+                    let mut n = if m.entering { m.normal } else { -m.normal };
+                    if n.dot(d) > 0.0 {
+                        n = -n;
+                    }
+                    // The thin glass does not bend the ray, so it bends as from air (or
+                    // into it), and reflects totally where liquid into air would.
+                    let eta = if m.entering {
+                        1.0 / liquid.ior
+                    } else {
+                        liquid.ior
+                    };
+                    match refract(d, n, eta) {
+                        Some(t) => {
+                            o = next;
+                            d = t;
+                            in_liquid = m.entering;
+                        }
+                        None => {
+                            // Back into the liquid from where it meets the glass.
+                            o += d * (m.t - ahead);
+                            d = reflect(d, n);
+                        }
+                    }
+                    o += d * EPS_M;
+                    line = None;
                 }
                 Event::Liquid => {
                     let Some(liquid) = &self.liquid else { break };

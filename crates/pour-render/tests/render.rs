@@ -317,3 +317,51 @@ fn particle_view_colours_particles_and_draws_a_legend() {
     assert!(legend.iter().filter(|p| p.iter().all(|&c| c > 235)).count() > 400);
     assert!(legend.iter().filter(|p| p.iter().all(|&c| c < 60)).count() > 20);
 }
+
+/// Liquid against a wall is meshed onto the wall's surface, within rounding on either
+/// side of it. Pushed 0.02 mm into the glass, the wine at rest in each vessel still shows
+/// as wine through the wall, as it does a millimetre inside: a ray meets the liquid's
+/// surface inside the glass and goes on in the liquid (it used to leave the glass past
+/// that surface and take the liquid's far side for its near one, drawing the sky there:
+/// 0 % of the glass's wine pixels stayed wine; 97.7–99.7 % now).
+#[test]
+fn liquid_touching_the_wall_shows_through_it() {
+    let settings = small(Antialiasing::Off);
+    for v in vessels() {
+        let inside = liquid_at_rest(&v, 0.45 * v.capacity());
+        let mut touching = inside.clone();
+        // Every vertex but the flat top's, moved along its normal through the 1 mm gap
+        // the mesh leaves, to 0.02 mm into the wall.
+        for (p, n) in touching.vertices.iter_mut().zip(&touching.normals) {
+            if n.z < 0.99 {
+                *p += *n * 1.02e-3;
+            }
+        }
+        let look = LiquidLook::red_wine();
+        let a = render_surface(&v, &look, Some(&inside), &settings);
+        let b = render_surface(&v, &look, Some(&touching), &settings);
+        let wine: Vec<usize> = pixels(&a)
+            .enumerate()
+            .filter(|(_, (_, _, p))| is_wine(*p))
+            .map(|(k, _)| k)
+            .collect();
+        assert!(
+            wine.len() > 200,
+            "{:?}: {} wine pixels",
+            v.shape,
+            wine.len()
+        );
+        let still = wine
+            .iter()
+            .filter(|&&k| is_wine(b.rgb[3 * k..3 * k + 3].try_into().unwrap()))
+            .count();
+        let share = still as f64 / wine.len() as f64;
+        println!(
+            "{:?}: {:.1} % of {} wine pixels",
+            v.shape,
+            100.0 * share,
+            wine.len()
+        );
+        assert!(share > 0.97, "{:?}: only {share} still wine", v.shape);
+    }
+}
