@@ -518,15 +518,13 @@ impl FrameSink {
                 }
             };
             self.times.render_s += clock.elapsed().as_secs_f64();
-            let clock = std::time::Instant::now();
             let png_path = self.target(&format!("render/{name}.png"))?;
             let label = self.sheet_label(index);
             // The previous frame's pictures are written; this frame's are written on
             // their own thread while the next frame is meshed and rendered (the PNG's
             // compression and the GIF frame's quantisation are serial, and took a
-            // tenth of the run on its critical path).
+            // tenth of the run on its critical path). Their time is the thread's.
             let mut animation = self.take_animation()?;
-            self.times.encode_s += clock.elapsed().as_secs_f64();
             let handle = std::thread::Builder::new()
                 .name(format!("pour-encode-{index}"))
                 .spawn(move || {

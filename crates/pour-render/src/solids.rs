@@ -45,7 +45,7 @@ pub struct SolidSurface<'a> {
     /// The exact shape of a glass vessel's wall at its pose, which rays then meet instead
     /// of `mesh` (a query costs a fraction of one through the mesh's hierarchy, and the
     /// wall has no facets); `mesh` still gives the solid's extent. Ignored for opaque
-    /// solids, and where the box around `mesh` is not the exact wall's (a mesh moved
+    /// solids, and where `mesh`'s vertices do not lie on the exact wall (a mesh moved
     /// without it: see [`Self::posed`]).
     pub exact: Option<ExactVessel>,
 }
