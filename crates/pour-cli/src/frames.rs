@@ -18,6 +18,9 @@ use pour_sph::solid::{Pose, Solid, SolidState};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use std::path::PathBuf;
 
+mod encoding;
+use encoding::{Animation, Encoding};
+
 /// A file format of `pour run --formats`: each applies to the outputs that have it.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -153,50 +156,6 @@ pub struct StageTimes {
     pub render_s: f64,
     /// PNG files, the GIF and the contact sheet, and the video.
     pub encode_s: f64,
-}
-
-/// The animation (if the run makes one) and the contact sheet, which every frame's
-/// picture joins in order.
-struct Animation {
-    gif: Option<GifWriter>,
-    sheet: ContactSheet,
-}
-
-impl Animation {
-    /// Adds a frame's picture: to the GIF, and to the contact sheet with `label`.
-    fn add(&mut self, image: &pour_render::Image, label: Option<&str>) -> pour_render::Result<()> {
-        if let Some(gif) = &mut self.gif {
-            gif.add(image)?;
-        }
-        if let Some(label) = label {
-            self.sheet.add(image, label)?;
-        }
-        Ok(())
-    }
-}
-
-/// A frame's pictures being written on their own thread: the animation comes back
-/// with the outcome and the seconds it took.
-struct Encoding {
-    index: usize,
-    handle: Option<std::thread::JoinHandle<EncodeOutcome>>,
-}
-
-type EncodeOutcome = (Animation, pour_render::Result<()>, f64);
-
-impl Encoding {
-    /// Waits for the pictures; `None` if the thread panicked.
-    fn wait(&mut self) -> Option<EncodeOutcome> {
-        self.handle.take()?.join().ok()
-    }
-}
-
-impl Drop for Encoding {
-    /// A run that fails mid-frame still lets the last pictures finish (or fail) before
-    /// its folder is closed.
-    fn drop(&mut self) {
-        let _ = self.wait();
-    }
 }
 
 /// What `solids/poses.json` holds, said in the file.
@@ -1023,3 +982,6 @@ impl<T> Index<T> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -135,8 +135,10 @@ fn ctrl_c_stops_cleanly_with_whole_frames_and_says_so() {
 }
 
 /// The pictures of a frame are written on their own thread while the next frame is
-/// rendered: a frame the manifest counts as whole has its picture, whole, and one
-/// interrupted while its picture is written is not counted.
+/// rendered: after Ctrl-C, a frame the manifest counts as whole has its picture, whole.
+/// (That a frame is counted only once its pictures are written is checked on the frame
+/// sink itself, `frames::tests`: here the last pictures are finished before exit either
+/// way.)
 #[test]
 fn ctrl_c_during_a_rendered_run_counts_only_frames_with_their_pictures() {
     let tmp = tempfile::tempdir().unwrap();

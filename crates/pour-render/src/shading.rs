@@ -514,17 +514,9 @@ impl Scene<'_> {
                         }
                         continue;
                     };
-                    let mut n = if m.entering { m.normal } else { -m.normal };
-                    if n.dot(d) > 0.0 {
-                        n = -n;
-                    }
                     // The thin glass does not bend the ray, so it bends as from air (or
                     // into it), and reflects totally where liquid into air would.
-                    let eta = if m.entering {
-                        1.0 / liquid.ior
-                    } else {
-                        liquid.ior
-                    };
+                    let (n, eta) = liquid_interface(&m, d, liquid.ior);
                     match refract(d, n, eta) {
                         Some(t) => {
                             o = next;
@@ -544,13 +536,8 @@ impl Scene<'_> {
                     let Some(liquid) = &self.liquid else { break };
                     let h = mesh_hit.expect("liquid event has a hit");
                     let p = o + d * h.t;
-                    let ior = liquid.ior;
-                    let mut n = if h.entering { h.normal } else { -h.normal };
-                    if n.dot(d) > 0.0 {
-                        n = -n;
-                    }
-                    let f = schlick(-d.dot(n), ior);
-                    let eta = if h.entering { 1.0 / ior } else { ior };
+                    let (n, eta) = liquid_interface(&h, d, liquid.ior);
+                    let f = schlick(-d.dot(n), liquid.ior);
                     if h.entering {
                         let r = reflect(d, n);
                         acc += throughput
@@ -714,6 +701,15 @@ impl Scene<'_> {
 /// The pass through glass that starts with hit `h` (its entry, or its exit for a ray
 /// that started inside): to `next` if that is its exit, else none (a sheet without
 /// thickness), as where a mesh is not closed.
+/// At the liquid's surface `h` met along `d`: the surface's unit normal facing the ray,
+/// and the ratio of refractive indices across it (into the liquid, or out of it), for
+/// a liquid of index `ior`.
+fn liquid_interface(h: &MeshHit, d: Vec3, ior: f32) -> (Vec3, f32) {
+    let n = if h.entering { h.normal } else { -h.normal };
+    let n = if n.dot(d) > 0.0 { -n } else { n };
+    (n, if h.entering { 1.0 / ior } else { ior })
+}
+
 fn glass_span(h: SolidHit, next: Option<SolidHit>) -> Span {
     if !h.entering {
         return Span {

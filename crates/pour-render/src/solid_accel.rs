@@ -44,12 +44,12 @@ pub(crate) struct SolidAccel {
     opaque_bounds: Option<(Vec3, Vec3)>,
     /// The box around each solid (`None` for one without valid triangles).
     solid_bounds: Vec<Option<(Vec3, Vec3)>>,
-    /// The glass walls met exactly, with their materials (not in `bvh`).
-    walls: Vec<(PosedWall, Material)>,
+    /// The glass walls met exactly (not in `bvh`).
+    walls: Vec<PosedWall>,
 }
 
-/// Marks a [`Candidate`] on an exact wall: `k` is then this bit, the wall's index
-/// shifted by one and the entering side in bit 0, and `(u, v)` the outward normal in
+/// Marks a [`Candidate`] on an exact wall (always glass): `k` is then this bit and the
+/// entering side in bit 0, and `(u, v)` the outward normal in
 /// octahedral coordinates (Meyer et al. 2010, "On floating-point normal vectors"),
 /// since a wall has no triangle to interpolate one from.
 const WALL_HIT: u32 = 1 << 31;
@@ -243,11 +243,7 @@ impl SolidAccel {
             .map(|(s, e)| build_part(s, e.is_some()))
             .collect();
         let bvh = Bvh::combine(&parts.iter().map(|p| &p.bvh).collect::<Vec<_>>());
-        let walls: Vec<(PosedWall, Material)> = exact
-            .iter()
-            .flatten()
-            .map(|&w| (w, Material::Glass))
-            .collect();
+        let walls: Vec<PosedWall> = exact.iter().flatten().copied().collect();
         if bvh.bounds().is_none() && walls.is_empty() {
             return None;
         }
@@ -344,11 +340,11 @@ impl SolidAccel {
         t_max: f32,
         mut f: impl FnMut(Candidate),
     ) {
-        for (w, (wall, _)) in self.walls.iter().enumerate() {
+        for wall in &self.walls {
             let (hits, n) = wall.crossings(o, d, t_min, t_max);
             for &(t, normal, entering) in &hits[..n] {
                 let (u, v) = octahedral(normal);
-                f((t, WALL_HIT | (w as u32) << 1 | entering as u32, u, v));
+                f((t, WALL_HIT | entering as u32, u, v));
             }
         }
     }
@@ -423,7 +419,8 @@ impl SolidAccel {
                 t,
                 normal: from_octahedral(u, v),
                 entering: k & 1 == 1,
-                material: self.walls[((k & !WALL_HIT) >> 1) as usize].1,
+                // Only glass is met exactly.
+                material: Material::Glass,
             };
         }
         let k = k as usize;
@@ -475,7 +472,7 @@ impl SolidAccel {
         if blocked {
             return None;
         }
-        for (wall, _) in &self.walls {
+        for wall in &self.walls {
             let (hits, k) = wall.crossings(o, d, t_min, t_max);
             for &(t, _, entering) in &hits[..k] {
                 n = crate::accel::insert_crossing(out, n, t, entering);
@@ -510,7 +507,7 @@ impl SolidAccel {
             .sqrt();
         self.walls
             .iter()
-            .fold(meshes, |m, (wall, _)| m.min(wall.distance(p)))
+            .fold(meshes, |m, wall| m.min(wall.distance(p)))
     }
 
     /// The box around each solid's triangles (`None` for a solid without any).
