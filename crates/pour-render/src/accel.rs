@@ -4,6 +4,7 @@
 use crate::bvh::Bvh;
 use glam::Vec3;
 use pour_sph::surface::TriangleMesh;
+use rayon::prelude::*;
 
 /// A triangle in the form Möller & Trumbore (1997) intersect fastest.
 #[derive(Clone, Copy, Debug)]
@@ -142,7 +143,17 @@ pub(crate) struct MeshHit {
     pub normal: Vec3,
     /// Whether the ray enters the liquid here (it meets the triangle's front side).
     pub entering: bool,
+    /// For a facet lying on a wall (see [`MeshAccel::mark_walls`]), how far it stands
+    /// off the wall at most (m).
+    pub wall_standoff_m: Option<f32>,
 }
+
+/// How near a wall (m) a vertex of the liquid's mesh counts as on it. The
+/// reconstruction clips the liquid at the simulation's walls, which the renderer draws
+/// where the simulation has them: measured within 0.07 mm at the 95th percentile of the
+/// vertices near the glass (frame 125 of the default run). A gap drawn on purpose, as
+/// the 1 mm of [`crate::rest::liquid_at_rest`], stays a gap.
+const WALL_TOUCH_M: f32 = 2.5e-4;
 
 /// The liquid surface prepared for ray queries.
 pub(crate) struct MeshAccel<'a> {
@@ -151,6 +162,9 @@ pub(crate) struct MeshAccel<'a> {
     tris: Vec<Tri>,
     /// Original triangle index of each entry of `tris`.
     ids: Vec<u32>,
+    /// For each entry of `tris` whose corners all lie on a wall, how far it stands off
+    /// it (empty until [`MeshAccel::mark_walls`]).
+    standoff_m: Vec<Option<f32>>,
 }
 
 impl<'a> MeshAccel<'a> {
@@ -187,7 +201,50 @@ impl<'a> MeshAccel<'a> {
             bvh,
             tris: order.iter().map(|&k| tris[k as usize]).collect(),
             ids: order.iter().map(|&k| ids[k as usize]).collect(),
+            standoff_m: Vec::new(),
         }
+    }
+
+    /// Marks the facets that lie on a wall, given the distance `wall(p, limit)` from
+    /// `p` to the nearest wall (or `limit` if that is nearer): those whose three corners
+    /// are within [`WALL_TOUCH_M`] of one. Between its corners a flat facet stands off
+    /// a curved wall, by `c²/(8R)` for an edge `c` on a wall of radius `R`: that much,
+    /// measured at its edges' midpoints and its centre, is how far the liquid there is
+    /// still on the wall.
+    pub(crate) fn mark_walls(&mut self, wall: impl Fn(Vec3, f32) -> f32 + Sync) {
+        let touching: Vec<bool> = self
+            .mesh
+            .vertices
+            .par_iter()
+            .map(|&v| v.is_finite() && wall(v, 2.0 * WALL_TOUCH_M) <= WALL_TOUCH_M)
+            .collect();
+        let (mesh, tris) = (self.mesh, &self.tris);
+        self.standoff_m = self
+            .ids
+            .par_iter()
+            .zip(tris)
+            .map(|(&id, tri)| {
+                let on = mesh.triangles[id as usize]
+                    .iter()
+                    .all(|&k| touching[k as usize]);
+                if !on {
+                    return None;
+                }
+                let (a, b, c) = (tri.v0, tri.v0 + tri.e1, tri.v0 + tri.e2);
+                let longest = tri.e1.length().max(tri.e2.length()).max((c - b).length());
+                let points = [
+                    (a + b) * 0.5,
+                    (b + c) * 0.5,
+                    (c + a) * 0.5,
+                    (a + b + c) / 3.0,
+                ];
+                Some(
+                    points
+                        .iter()
+                        .fold(WALL_TOUCH_M, |m, &p| m.max(wall(p, longest))),
+                )
+            })
+            .collect();
     }
 
     /// The nearest hit after `t_min` and before `t_max`.
@@ -208,6 +265,7 @@ impl<'a> MeshAccel<'a> {
             t,
             normal,
             entering,
+            wall_standoff_m: self.standoff_m.get(k as usize).copied().flatten(),
         })
     }
 

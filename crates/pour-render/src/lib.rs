@@ -250,7 +250,7 @@ fn frame_among_solids<'m>(
     (floor_z, aa, reuse): (f32, Antialiasing, bool),
     moving: impl FnOnce() -> (Option<Liquid<'m>>, Option<SphereAccel>) + Send,
 ) -> Image {
-    let (mut still, (liquid, spheres)) = rayon::join(
+    let (mut still, (mut liquid, spheres)) = rayon::join(
         || {
             if reuse {
                 Still::take(camera, solids, floor_z)
@@ -260,6 +260,13 @@ fn frame_among_solids<'m>(
         },
         moving,
     );
+    // Which of the liquid's facets lie on a wall, for the tracer to cross them with
+    // the glass (see `Scene::radiance`).
+    if let (Some(liquid), Some(walls)) = (liquid.as_mut(), still.accel.as_ref()) {
+        liquid
+            .mesh
+            .mark_walls(|p, limit| walls.distance(p, limit, 0.0));
+    }
     let (image, fresh) = {
         let scene = Scene {
             solids: still.accel.as_ref(),

@@ -495,16 +495,23 @@ impl Scene<'_> {
                     let (through, next) =
                         self.pass_glass(s, o, d, !in_liquid, &mut acc, throughput);
                     throughput *= through;
-                    // Liquid against a wall is meshed onto the wall's surface, within
-                    // rounding on either side of it: a liquid surface crossed inside the
-                    // glass, or so close behind it that the next query (from `EPS_M`
-                    // past the exit, for hits `EPS_M` past that) would not see it, is
-                    // crossed where the ray leaves the glass, glass to liquid (or liquid
-                    // to glass) with no air between. Passed over, the ray would take the
-                    // liquid's far side for its near one.
+                    // Liquid against a wall is meshed onto the wall's surface: its
+                    // vertices within rounding on either side of it, its flat facets
+                    // between them standing off a curved wall by up to their sagitta.
+                    // A liquid surface crossed inside the glass, or so close behind it
+                    // that the next query would not see it, or on a facet that lies on
+                    // the wall and no farther off it (along its normal) than the facet
+                    // stands off, is crossed where the ray leaves the glass, glass to
+                    // liquid (or liquid to glass) with no air between. Passed over, the
+                    // ray would take the liquid's far side for its near one; taken as a
+                    // separate surface, it would add a reflection of the sky where
+                    // facets stand off the wall and none where vertices touch it: dots.
                     let crossed = line.and_then(|(m, _)| m).filter(|m| {
                         let t = m.t - ahead;
-                        t > EPS_M && t <= s.t1 + 2.0 * EPS_M && m.entering != in_liquid
+                        let on_wall = m
+                            .wall_standoff_m
+                            .is_some_and(|gap| (t - s.t1) * d.dot(s.n1).abs() <= gap + 2.0 * EPS_M);
+                        t > EPS_M && m.entering != in_liquid && (t <= s.t1 + 2.0 * EPS_M || on_wall)
                     });
                     let Some((m, liquid)) = crossed.zip(self.liquid.as_ref()) else {
                         ahead += (next - o).dot(d);
@@ -515,11 +522,16 @@ impl Scene<'_> {
                         continue;
                     };
                     // The thin glass does not bend the ray, so it bends as from air (or
-                    // into it), and reflects totally where liquid into air would.
-                    let (n, eta) = liquid_interface(&m, d, liquid.ior);
+                    // into it), and reflects totally where liquid into air would. The
+                    // liquid there lies on the wall, so the wall's smooth normal is its
+                    // surface's: the mesh's facets along the wall would speckle it.
+                    let on_glass = MeshHit { normal: s.n1, ..m };
+                    let (n, eta) = liquid_interface(&on_glass, d, liquid.ior);
                     match refract(d, n, eta) {
                         Some(t) => {
-                            o = next;
+                            // On from past both the glass and the liquid's surface, so
+                            // that the next query does not meet that surface again.
+                            o += d * (m.t - ahead).max(s.t1 + EPS_M);
                             d = t;
                             in_liquid = m.entering;
                         }
@@ -698,9 +710,6 @@ impl Scene<'_> {
     }
 }
 
-/// The pass through glass that starts with hit `h` (its entry, or its exit for a ray
-/// that started inside): to `next` if that is its exit, else none (a sheet without
-/// thickness), as where a mesh is not closed.
 /// At the liquid's surface `h` met along `d`: the surface's unit normal facing the ray,
 /// and the ratio of refractive indices across it (into the liquid, or out of it), for
 /// a liquid of index `ior`.
@@ -710,6 +719,9 @@ fn liquid_interface(h: &MeshHit, d: Vec3, ior: f32) -> (Vec3, f32) {
     (n, if h.entering { 1.0 / ior } else { ior })
 }
 
+/// The pass through glass that starts with hit `h` (its entry, or its exit for a ray
+/// that started inside): to `next` if that is its exit, else none (a sheet without
+/// thickness), as where a mesh is not closed.
 fn glass_span(h: SolidHit, next: Option<SolidHit>) -> Span {
     if !h.entering {
         return Span {

@@ -1,0 +1,102 @@
+//! Liquid meshed against a curved wall, as `pour run` meshes it: seen through the glass
+//! it shows as liquid, not as a lattice of dots where the mesh's flat facets stand off
+//! the curved wall between vertices that lie on it.
+
+use glam::Vec3;
+use pour_render::{Image, LiquidLook, RenderSettings, render_surface};
+use pour_sph::scene::{Overrides, Scene};
+use pour_sph::surface::{SurfaceParams, reconstruct_surface};
+
+/// Luminance (0–255) of the pixel at `(x, y)`.
+fn luminance(img: &Image, x: u32, y: u32) -> f32 {
+    let [r, g, b] = img.pixel(x, y).map(f32::from);
+    0.2126 * r + 0.7152 * g + 0.0722 * b
+}
+
+/// Deep red (as in tests/render.rs).
+fn is_wine(p: [u8; 3]) -> bool {
+    let [r, g, b] = p.map(|c| c as f32);
+    r > 25.0 && r > 2.2 * g && r > 1.8 * b
+}
+
+#[test]
+fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
+    let scene = Scene::built_in("glass", &Overrides::default()).expect("the glass scene");
+    let vessel = scene.vessel().expect("the glass scene's vessel");
+    let radius = scene.liquid.params.particle_radius_m();
+    let spacing = 2.0 * radius;
+    // Particles as the simulation leaves them at rest: a layer half a spacing off the
+    // wall, about a spacing apart, and a lattice inside it.
+    let top = vessel.inner_bottom_z() + (vessel.rim_z() - vessel.inner_bottom_z()) / 3.0;
+    let mut positions: Vec<Vec3> = vessel
+        .surface_points(spacing, 0.0)
+        .into_iter()
+        .filter(|&p| vessel.cavity_sdf(p).abs() < 1e-4)
+        .map(|p| p - vessel.cavity_normal(p) * (0.5 * spacing))
+        .filter(|p| p.z < top)
+        .collect();
+    let bounds = vessel.bounds();
+    let count = ((bounds.max - bounds.min) / spacing).ceil().as_uvec3();
+    for k in 0..count.z {
+        for j in 0..count.y {
+            for i in 0..count.x {
+                let p = bounds.min + (Vec3::new(i as f32, j as f32, k as f32) + 0.5) * spacing;
+                if p.z < top && vessel.cavity_sdf(p) <= -1.5 * spacing {
+                    positions.push(p);
+                }
+            }
+        }
+    }
+    assert!(positions.len() > 300, "{} particles", positions.len());
+    let params = SurfaceParams::new(radius);
+    let solids = scene.build_solids().expect("the scene's solids");
+    let states: Vec<_> = solids.iter().map(|s| s.state_at(0.0)).collect();
+    let solid = |p: Vec3| pour_sph::simulation::solid_distance(&solids, &states, p);
+    let mesh = reconstruct_surface(&positions, &params, Some(&solid)).expect("a surface");
+    let settings = RenderSettings {
+        camera: scene.camera,
+        frame_box_m: Some(scene.subject_bounds()),
+        ..RenderSettings::default()
+    };
+    let img = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &settings);
+    // The lowest 30 % of the rows with wine: the liquid seen through the wall it lies
+    // on, below the crest of its free surface.
+    let rows: Vec<u32> = (0..img.height)
+        .filter(|&y| (0..img.width).any(|x| is_wine(img.pixel(x, y))))
+        .collect();
+    let (first, last) = (rows[0], rows[rows.len() - 1]);
+    let from = last - (0.3 * (last - first) as f32) as u32;
+    // A dot: a wine pixel darker by more than 6 levels than the mean of the eight
+    // around it, all wine too (so not an edge of the liquid).
+    let (mut wine, mut dots) = (0usize, 0usize);
+    for y in from..last {
+        for x in 1..img.width - 1 {
+            let around: Vec<(u32, u32)> = (0..9)
+                .filter(|&k| k != 4)
+                .map(|k| (x + k % 3 - 1, y + k / 3 - 1))
+                .collect();
+            if !is_wine(img.pixel(x, y)) || !around.iter().all(|&(u, v)| is_wine(img.pixel(u, v))) {
+                continue;
+            }
+            wine += 1;
+            let mean = around
+                .iter()
+                .map(|&(u, v)| luminance(&img, u, v))
+                .sum::<f32>()
+                / 8.0;
+            if luminance(&img, x, y) < mean - 6.0 {
+                dots += 1;
+            }
+        }
+    }
+    let share = dots as f64 / wine as f64;
+    println!(
+        "{dots} dots among {wine} wine pixels ({:.2} %)",
+        100.0 * share
+    );
+    assert!(wine > 3000, "{wine} wine pixels");
+    // Measured: none of 8043; 112 of 5895 (1.9 %) when such liquid was taken for a
+    // surface of its own behind the glass, reflecting the sky where facets stand off
+    // the wall and not where vertices touch it.
+    assert!(share < 0.002, "{dots} dots among {wine} wine pixels");
+}
