@@ -3,9 +3,10 @@
 //! the curved wall between vertices that lie on it.
 
 use glam::Vec3;
-use pour_render::{Image, LiquidLook, RenderSettings, render_surface};
+use pour_render::{Antialiasing, Image, LiquidLook, RenderSettings, render_surface};
 use pour_sph::scene::{Overrides, Scene};
-use pour_sph::surface::{SurfaceParams, reconstruct_surface};
+use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
+use pour_sph::vessel::Vessel;
 
 /// Luminance (0–255) of the pixel at `(x, y)`.
 fn luminance(img: &Image, x: u32, y: u32) -> f32 {
@@ -19,8 +20,9 @@ fn is_wine(p: [u8; 3]) -> bool {
     r > 25.0 && r > 2.2 * g && r > 1.8 * b
 }
 
-#[test]
-fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
+/// The built-in glass with a third of its depth of liquid at rest, meshed as `pour run`
+/// meshes it, and the settings `pour run` renders it with.
+fn glass_at_rest() -> (Vessel, TriangleMesh, RenderSettings) {
     let scene = Scene::built_in("glass", &Overrides::default()).expect("the glass scene");
     let vessel = scene.vessel().expect("the glass scene's vessel");
     let radius = scene.liquid.params.particle_radius_m();
@@ -58,6 +60,12 @@ fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
         frame_box_m: Some(scene.subject_bounds()),
         ..RenderSettings::default()
     };
+    (vessel, mesh, settings)
+}
+
+#[test]
+fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
+    let (vessel, mesh, settings) = glass_at_rest();
     let img = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &settings);
     // The lowest 30 % of the rows with wine: the liquid seen through the wall it lies
     // on, below the crest of its free surface.
@@ -99,4 +107,40 @@ fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
     // surface of its own behind the glass, reflecting the sky where facets stand off
     // the wall and not where vertices touch it.
     assert!(share < 0.002, "{dots} dots among {wine} wine pixels");
+}
+
+/// Adaptive sampling (one sample where the picture is flat, interpolated where a 2×2
+/// block agrees, up to five at edges) draws what four samples in every pixel draw.
+#[test]
+fn adaptive_sampling_draws_what_full_sampling_draws() {
+    let (vessel, mesh, settings) = glass_at_rest();
+    let look = LiquidLook::red_wine();
+    let draw = |antialiasing| {
+        let settings = RenderSettings {
+            antialiasing,
+            ..settings
+        };
+        render_surface(&vessel, &look, Some(&mesh), &settings)
+    };
+    let (adaptive, full) = (draw(Antialiasing::Adaptive), draw(Antialiasing::Full));
+    let levels: Vec<u8> = adaptive
+        .rgb
+        .iter()
+        .zip(&full.rgb)
+        .map(|(a, b)| a.abs_diff(*b))
+        .collect();
+    let mean = levels.iter().map(|&d| f64::from(d)).sum::<f64>() / levels.len() as f64;
+    let far = levels
+        .chunks(3)
+        .filter(|p| p.iter().any(|&d| d > 32))
+        .count();
+    let share = far as f64 / (levels.len() / 3) as f64;
+    println!(
+        "mean {mean:.3} levels; {far} pixels ({:.3} %) over 32",
+        100.0 * share
+    );
+    // Measured: 0.181 levels, 54 pixels (0.008 %); 0.178 and 46 when the liquid was
+    // traced at every pixel.
+    assert!(mean < 0.3, "mean difference {mean} levels");
+    assert!(share < 0.0005, "{far} pixels differ by over 32 levels");
 }
