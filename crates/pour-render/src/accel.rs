@@ -418,6 +418,47 @@ pub(crate) fn insert_crossing(out: &mut [(f32, bool)], n: usize, t: f32, enterin
 mod tests {
     use super::*;
 
+    /// Facets on a curved wall are marked with their sagitta; facets off it are not.
+    #[test]
+    fn facets_on_a_wall_are_marked_with_how_far_they_stand_off_it() {
+        // The inside of a sphere of radius 50 mm: a facet with its corners on it, and the
+        // same facet 1 mm inside.
+        let radius = 0.05_f32;
+        let wall = |p: Vec3, limit: f32| (radius - p.length()).abs().min(limit);
+        let corners = [
+            Vec3::new(0.008, 0.0, -0.05),
+            Vec3::new(-0.004, 0.007, -0.05),
+            Vec3::new(-0.004, -0.007, -0.05),
+        ]
+        .map(|c| c.normalize() * radius);
+        let mut mesh = TriangleMesh::default();
+        for inset in [0.0, 1e-3] {
+            let first = mesh.vertices.len() as u32;
+            for c in corners {
+                mesh.vertices.push(c.normalize() * (radius - inset));
+                mesh.normals.push(-c.normalize());
+            }
+            mesh.triangles.push([first, first + 1, first + 2]);
+        }
+        let mut accel = MeshAccel::new(&mesh);
+        accel.mark_walls(wall);
+        let mut marked: Vec<(u32, Option<f32>)> = accel
+            .ids
+            .iter()
+            .copied()
+            .zip(accel.standoff_m.iter().copied())
+            .collect();
+        marked.sort_by_key(|m| m.0);
+        // The centre of a facet of circumradius 8 mm stands r²/(2R) = 0.64 mm off.
+        let gap = marked[0].1.expect("the facet on the wall is marked");
+        assert!((gap - 0.64e-3).abs() < 0.03e-3, "{gap}");
+        assert_eq!(marked[1].1, None, "the facet 1 mm off the wall");
+        let down = accel
+            .intersect(Vec3::ZERO, -Vec3::Z, 0.0, 1.0)
+            .expect("a ray down meets the inner facet");
+        assert_eq!(down.wall_standoff_m, None);
+    }
+
     /// The hierarchy finds the same nearest triangle as testing them all.
     #[test]
     fn bvh_matches_brute_force() {
