@@ -1,7 +1,8 @@
 //! Times the surface view of frames of a `pour run` output folder, meshed and framed as
 //! `pour run` does for the built-in `glass` scene:
 //! `cargo run --release -p pour-render --example run_frames -- RUN_DIR [FRAME...]`
-//! (default frames 40 80 120). `POUR_BENCH_OUT=DIR` writes the pictures there.
+//! (default frames 40 80 120). `POUR_BENCH_OUT=DIR` writes the pictures there;
+//! `POUR_SCENE=bowl` takes another built-in scene of one vessel.
 
 use pour_render::{LiquidLook, RenderSettings, render_surface};
 use pour_sph::io::frame::read_particle_frame;
@@ -15,7 +16,14 @@ fn main() {
     if frames.is_empty() {
         frames = vec![40, 80, 120];
     }
-    let scene = Scene::built_in("glass", &Overrides::default()).expect("the glass scene");
+    // `POUR_SCENE` names another built-in single-vessel scene (water for any but `glass`).
+    let name = std::env::var("POUR_SCENE").unwrap_or_else(|_| "glass".into());
+    let scene = Scene::built_in(&name, &Overrides::default()).expect("a built-in scene");
+    let look = if name == "glass" {
+        LiquidLook::red_wine()
+    } else {
+        LiquidLook::water()
+    };
     let vessel = scene.vessel().expect("the glass scene's vessel");
     let settings = RenderSettings {
         camera: scene.camera,
@@ -33,7 +41,7 @@ fn main() {
         let mesh =
             reconstruct_surface(&particles.position, &params, Some(&solid)).expect("a surface");
         let start = std::time::Instant::now();
-        let image = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &settings);
+        let image = render_surface(&vessel, &look, Some(&mesh), &settings);
         let s = start.elapsed().as_secs_f64();
         total += s;
         println!("frame {f}: {} triangles, {s:.3} s", mesh.triangles.len());

@@ -354,7 +354,11 @@ impl Scene<'_> {
         // the floor), found with it: the glass passes along it read them instead of
         // querying again from each exit.
         let mut solid_line = LineCrossings::EMPTY;
+        // Whether the ray has just left the liquid through its surface on a glass wall,
+        // so that it enters the glass as from the liquid, with no air between.
+        let mut on_glass = false;
         for event_index in 0..MAX_EVENTS {
+            let from_liquid = std::mem::take(&mut on_glass) || in_liquid;
             let floor_t = if d.z < -1e-6 {
                 (self.env.floor_z - o.z) / d.z
             } else {
@@ -493,7 +497,7 @@ impl Scene<'_> {
                     let (h, exit) = pair.expect("glass event has a hit");
                     let s = glass_span(h, exit);
                     let (through, next) =
-                        self.pass_glass(s, o, d, !in_liquid, &mut acc, throughput);
+                        self.pass_glass(s, o, d, !from_liquid, &mut acc, throughput);
                     throughput *= through;
                     // Liquid against a wall is meshed onto the wall's surface: its
                     // vertices within rounding on either side of it, its flat facets
@@ -548,6 +552,30 @@ impl Scene<'_> {
                     let Some(liquid) = &self.liquid else { break };
                     let h = mesh_hit.expect("liquid event has a hit");
                     let p = o + d * h.t;
+                    // Leaving the liquid through a facet that lies on a wall, with the
+                    // glass right behind it (no farther off than the facet stands off
+                    // the wall): the liquid's surface is the wall's, so it bends about
+                    // the wall's smooth normal and enters the glass with no air between,
+                    // as where the ray enters the liquid (the glass event). Else the
+                    // glass would reflect the sky where facets stand off the wall and
+                    // not where they lie in it: dots.
+                    let glass = h
+                        .wall_standoff_m
+                        .filter(|_| !h.entering)
+                        .zip(self.solids)
+                        .and_then(|(gap, solids)| {
+                            let reach = 4.0 * (gap + 2.0 * EPS_M);
+                            solids.intersect(p, d, 0.0, reach).filter(|g| {
+                                g.entering
+                                    && g.material == Material::Glass
+                                    && g.t * d.dot(g.normal).abs() <= gap + 2.0 * EPS_M
+                            })
+                        });
+                    on_glass = glass.is_some();
+                    let h = glass.map_or(h, |g| MeshHit {
+                        normal: g.normal,
+                        ..h
+                    });
                     let (n, eta) = liquid_interface(&h, d, liquid.ior);
                     let f = schlick(-d.dot(n), liquid.ior);
                     if h.entering {

@@ -1,10 +1,11 @@
-//! Liquid meshed against a curved wall, as `pour run` meshes it: seen through the glass
-//! it shows as liquid, not as a lattice of dots where the mesh's flat facets stand off
-//! the curved wall between vertices that lie on it.
+//! Liquid meshed against a curved wall, as `pour run` meshes it: seen through the glass,
+//! or through the liquid to the glass behind it, it shows as liquid, not as a lattice of
+//! dots where the mesh's flat facets stand off the curved wall between vertices that lie
+//! on it.
 
 use glam::Vec3;
 use pour_render::{Antialiasing, Image, LiquidLook, RenderSettings, render_surface};
-use pour_sph::scene::{Overrides, Scene};
+use pour_sph::scene::{CameraConfig, Overrides, Scene};
 use pour_sph::surface::{SurfaceParams, TriangleMesh, reconstruct_surface};
 use pour_sph::vessel::Vessel;
 
@@ -20,10 +21,10 @@ fn is_wine(p: [u8; 3]) -> bool {
     r > 25.0 && r > 2.2 * g && r > 1.8 * b
 }
 
-/// The built-in glass with a third of its depth of liquid at rest, meshed as `pour run`
-/// meshes it, and the settings `pour run` renders it with.
-fn glass_at_rest() -> (Vessel, TriangleMesh, RenderSettings) {
-    let scene = Scene::built_in("glass", &Overrides::default()).expect("the glass scene");
+/// The vessel of the built-in scene `name` with a third of its depth of liquid at rest,
+/// meshed as `pour run` meshes it, and the settings `pour run` renders it with.
+fn at_rest(name: &str) -> (Vessel, TriangleMesh, RenderSettings) {
+    let scene = Scene::built_in(name, &Overrides::default()).expect("a built-in scene");
     let vessel = scene.vessel().expect("the glass scene's vessel");
     let radius = scene.liquid.params.particle_radius_m();
     let spacing = 2.0 * radius;
@@ -65,7 +66,7 @@ fn glass_at_rest() -> (Vessel, TriangleMesh, RenderSettings) {
 
 #[test]
 fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
-    let (vessel, mesh, settings) = glass_at_rest();
+    let (vessel, mesh, settings) = at_rest("glass");
     let img = render_surface(&vessel, &LiquidLook::red_wine(), Some(&mesh), &settings);
     // The lowest 30 % of the rows with wine: the liquid seen through the wall it lies
     // on, below the crest of its free surface.
@@ -103,7 +104,7 @@ fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
         100.0 * share
     );
     assert!(wine > 3000, "{wine} wine pixels");
-    // Measured: none of 8043; 112 of 5895 (1.9 %) when such liquid was taken for a
+    // Measured: none of 8054; 112 of 5895 (1.9 %) when such liquid was taken for a
     // surface of its own behind the glass, reflecting the sky where facets stand off
     // the wall and not where vertices touch it.
     assert!(share < 0.002, "{dots} dots among {wine} wine pixels");
@@ -113,7 +114,7 @@ fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
 /// block agrees, up to five at edges) draws what four samples in every pixel draw.
 #[test]
 fn adaptive_sampling_draws_what_full_sampling_draws() {
-    let (vessel, mesh, settings) = glass_at_rest();
+    let (vessel, mesh, settings) = at_rest("glass");
     let look = LiquidLook::red_wine();
     let draw = |antialiasing| {
         let settings = RenderSettings {
@@ -139,8 +140,61 @@ fn adaptive_sampling_draws_what_full_sampling_draws() {
         "mean {mean:.3} levels; {far} pixels ({:.3} %) over 32",
         100.0 * share
     );
-    // Measured: 0.181 levels, 54 pixels (0.008 %); 0.178 and 46 when the liquid was
+    // Measured: 0.18 levels, 55 pixels (0.008 %); 0.178 and 46 when the liquid was
     // traced at every pixel.
     assert!(mean < 0.3, "mean difference {mean} levels");
     assert!(share < 0.0005, "{far} pixels differ by over 32 levels");
+}
+
+/// Water in the bowl, its floor seen through the water's surface: where the
+/// ray leaves the water for the glass it meets no air between them, so the glass
+/// reflects no sky there (it did where the water's facets stood off the bowl: a lattice
+/// of bright cells).
+#[test]
+fn the_glass_behind_water_on_a_curved_wall_shows_no_dots() {
+    let (vessel, mesh, settings) = at_rest("bowl");
+    let bounds = vessel.bounds();
+    let centre = Vec3::new(
+        0.5 * (bounds.min.x + bounds.max.x),
+        0.5 * (bounds.min.y + bounds.max.y),
+        vessel.inner_bottom_z(),
+    );
+    // The floor appears lifted through the water's surface, seen obliquely.
+    let depth = mesh.vertices.iter().fold(f32::MIN, |m, v| m.max(v.z)) - centre.z;
+    let settings = RenderSettings {
+        camera: CameraConfig {
+            position_m: Some(settings.camera_for(&vessel).eye_m),
+            target_m: Some(centre + Vec3::Z * (0.6 * depth)),
+            fov_deg: Some(6.0),
+            width_px: Some(240),
+            height_px: Some(240),
+        },
+        ..settings
+    };
+    let img = render_surface(&vessel, &LiquidLook::water(), Some(&mesh), &settings);
+    // A cell's edge: a pixel more than 4 levels off the mean of the eight around it, in
+    // the floor under the middle of the water (rows 100–150, columns 60–180 of 240:
+    // above them the water's far side, below them its near side against the glass).
+    let (mut seen, mut edges) = (0usize, 0usize);
+    for y in 100..150 {
+        for x in 60..180 {
+            let mean = (0..9)
+                .filter(|&k| k != 4)
+                .map(|k| luminance(&img, x + k % 3 - 1, y + k / 3 - 1))
+                .sum::<f32>()
+                / 8.0;
+            seen += 1;
+            if (luminance(&img, x, y) - mean).abs() > 4.0 {
+                edges += 1;
+            }
+        }
+    }
+    let share = edges as f64 / seen as f64;
+    println!(
+        "{edges} of {seen} pixels ({:.1} %) stand out",
+        100.0 * share
+    );
+    // Measured: 7 of 6000 (0.12 %); 525 (8.75 %) with air between the water and the
+    // glass where the water's facets stood off the bowl.
+    assert!(share < 0.01, "{edges} of {seen} pixels stand out");
 }
