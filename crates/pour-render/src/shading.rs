@@ -529,8 +529,8 @@ impl Scene<'_> {
                     // into it), and reflects totally where liquid into air would. The
                     // liquid there lies on the wall, so the wall's smooth normal is its
                     // surface's: the mesh's facets along the wall would speckle it.
-                    let on_glass = MeshHit { normal: s.n1, ..m };
-                    let (n, eta) = liquid_interface(&on_glass, d, liquid.ior);
+                    let against_glass = MeshHit { normal: s.n1, ..m };
+                    let (n, eta) = liquid_interface(&against_glass, d, liquid.ior);
                     match refract(d, n, eta) {
                         Some(t) => {
                             // On from past both the glass and the liquid's surface, so
