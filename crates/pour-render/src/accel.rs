@@ -144,7 +144,7 @@ pub(crate) struct MeshHit {
     /// Whether the ray enters the liquid here (it meets the triangle's front side).
     pub entering: bool,
     /// For a facet lying on a wall (see [`MeshAccel::mark_walls`]), how far it stands
-    /// off the wall at most (m).
+    /// off the wall (m), estimated from a few points on it.
     pub wall_standoff_m: Option<f32>,
 }
 
@@ -153,7 +153,7 @@ pub(crate) struct MeshHit {
 /// where the simulation has them: measured within 0.07 mm at the 95th percentile of the
 /// vertices near the glass (frame 125 of the default run). A gap drawn on purpose, as
 /// the 1 mm of [`crate::rest::liquid_at_rest`], stays a gap.
-const WALL_TOUCH_M: f32 = 2.5e-4;
+pub(crate) const WALL_TOUCH_M: f32 = 2.5e-4;
 
 /// The liquid surface prepared for ray queries.
 pub(crate) struct MeshAccel<'a> {
@@ -206,11 +206,12 @@ impl<'a> MeshAccel<'a> {
     }
 
     /// Marks the facets that lie on a wall, given the distance `wall(p, limit)` from
-    /// `p` to the nearest wall (or `limit` if that is nearer): those whose three corners
-    /// are within [`WALL_TOUCH_M`] of one. Between its corners a flat facet stands off
-    /// a curved wall, by `c²/(8R)` for an edge `c` on a wall of radius `R`: that much,
-    /// measured at its edges' midpoints and its centre, is how far the liquid there is
-    /// still on the wall.
+    /// `p` to the nearest solid surface (or `limit` if that is nearer): those whose
+    /// three corners are each within [`WALL_TOUCH_M`] of one (not necessarily the same
+    /// one, where a facet bridges a corner). Between its corners a flat facet stands off
+    /// a curved wall, by up to `c²/(8R)` for an edge `c` on a wall of radius `R`: that
+    /// much, estimated as the largest distance at its edges' midpoints and its centre
+    /// (at least [`WALL_TOUCH_M`]), is how far the liquid there is still on the wall.
     pub(crate) fn mark_walls(&mut self, wall: impl Fn(Vec3, f32) -> f32 + Sync) {
         let touching: Vec<bool> = self
             .mesh
@@ -418,45 +419,61 @@ pub(crate) fn insert_crossing(out: &mut [(f32, bool)], n: usize, t: f32, enterin
 mod tests {
     use super::*;
 
-    /// Facets on a curved wall are marked with their sagitta; facets off it are not.
+    /// Facets on a curved wall are marked with their sagitta; facets off it are not; and
+    /// a ray meets each with its own mark, in whatever order the hierarchy keeps them.
     #[test]
     fn facets_on_a_wall_are_marked_with_how_far_they_stand_off_it() {
-        // The inside of a sphere of radius 50 mm: a facet with its corners on it, and the
-        // same facet 1 mm inside.
+        // The inside of a sphere of radius 50 mm: facets of circumradius 8 mm on its
+        // lower part, every other one with its corners on it, the others 1 mm inside.
         let radius = 0.05_f32;
         let wall = |p: Vec3, limit: f32| (radius - p.length()).abs().min(limit);
-        let corners = [
-            Vec3::new(0.008, 0.0, -0.05),
-            Vec3::new(-0.004, 0.007, -0.05),
-            Vec3::new(-0.004, -0.007, -0.05),
-        ]
-        .map(|c| c.normalize() * radius);
         let mut mesh = TriangleMesh::default();
-        for inset in [0.0, 1e-3] {
+        let mut centres = Vec::new();
+        // Two rings, eight facets and four, none over another.
+        for i in 0..12u32 {
+            let (polar, azimuth): (f32, f32) = if i < 8 {
+                (2.3, i as f32 * std::f32::consts::FRAC_PI_4)
+            } else {
+                (2.75, (i - 8) as f32 * std::f32::consts::FRAC_PI_2 + 0.3)
+            };
+            let axis = Vec3::new(
+                polar.sin() * azimuth.cos(),
+                polar.sin() * azimuth.sin(),
+                polar.cos(),
+            );
+            let (u, v) = axis.any_orthonormal_pair();
+            let inset = if i % 2 == 0 { 0.0 } else { 1e-3 };
             let first = mesh.vertices.len() as u32;
-            for c in corners {
-                mesh.vertices.push(c.normalize() * (radius - inset));
-                mesh.normals.push(-c.normalize());
+            for k in 0..3 {
+                let a = k as f32 * std::f32::consts::TAU / 3.0;
+                let on = (axis * radius + (u * a.cos() + v * a.sin()) * 0.008).normalize();
+                mesh.vertices.push(on * (radius - inset));
+                mesh.normals.push(-on);
             }
             mesh.triangles.push([first, first + 1, first + 2]);
+            centres.push(axis);
         }
         let mut accel = MeshAccel::new(&mesh);
+        assert_ne!(
+            accel.ids,
+            (0..12).collect::<Vec<u32>>(),
+            "the hierarchy keeps the facets in another order"
+        );
         accel.mark_walls(wall);
-        let mut marked: Vec<(u32, Option<f32>)> = accel
-            .ids
-            .iter()
-            .copied()
-            .zip(accel.standoff_m.iter().copied())
-            .collect();
-        marked.sort_by_key(|m| m.0);
-        // The centre of a facet of circumradius 8 mm stands r²/(2R) = 0.64 mm off.
-        let gap = marked[0].1.expect("the facet on the wall is marked");
-        assert!((gap - 0.64e-3).abs() < 0.03e-3, "{gap}");
-        assert_eq!(marked[1].1, None, "the facet 1 mm off the wall");
-        let down = accel
-            .intersect(Vec3::ZERO, -Vec3::Z, 0.0, 1.0)
-            .expect("a ray down meets the inner facet");
-        assert_eq!(down.wall_standoff_m, None);
+        for (i, axis) in centres.iter().enumerate() {
+            let hit = accel
+                .intersect(Vec3::ZERO, *axis, 0.0, 1.0)
+                .expect("a ray out meets its facet");
+            if i % 2 == 0 {
+                // The centre of a facet of circumradius r stands r²/(2R) = 0.64 mm off.
+                let gap = hit
+                    .wall_standoff_m
+                    .expect("the facet on the wall is marked");
+                assert!((gap - 0.64e-3).abs() < 0.03e-3, "facet {i}: {gap}");
+            } else {
+                assert_eq!(hit.wall_standoff_m, None, "facet {i}, 1 mm off the wall");
+            }
+        }
     }
 
     /// The hierarchy finds the same nearest triangle as testing them all.

@@ -126,11 +126,9 @@ pub enum Antialiasing {
     /// One sample at each centre, then four more on a rotated grid where a pixel
     /// differs from a neighbour or sees a different surface: edges get 5 samples,
     /// flat areas 1. An edge seen through the liquid first gets the two of the four
-    /// opposite about its centre, and stops at 3 samples where they agree with it. Open
-    /// floor and sky away from the liquid, and the liquid itself, are first sampled at
-    /// every other pixel of every other row, and where a 2×2 block's four corners see
-    /// the same surfaces and agree closely its other pixels are interpolated instead of
-    /// traced.
+    /// opposite about its centre, and stops at 3 samples where they agree with it. Open floor and sky away from the liquid are first sampled at
+    /// every other pixel of every other row, and where a 2×2 block's four corners
+    /// agree closely its other pixels are interpolated instead of traced.
     #[default]
     Adaptive,
     /// Four rotated-grid samples in every pixel.
@@ -493,8 +491,7 @@ fn through_liquid(code: u32) -> bool {
 }
 
 /// Largest difference (display units) between the four corners of a 2×2 block of open
-/// floor or sky, or of liquid seen the same way, whose other pixels are interpolated
-/// instead of traced.
+/// floor or sky whose other pixels are interpolated instead of traced.
 const FLAT_THRESHOLD: f32 = 0.01;
 
 /// Screen rectangles `(x0, y0, x1, y1)` (pixels) where every pixel is traced: around
@@ -563,8 +560,7 @@ fn render_scene(
     };
     let mut fresh = Vec::new();
     // Adaptive: first every other pixel of every other row; a 2×2 block of open floor
-    // or sky, or of liquid seen through the same surfaces, whose four corners agree gets
-    // its other pixels interpolated.
+    // or sky whose four corners agree gets its other pixels interpolated.
     let coarse = aa == Antialiasing::Adaptive;
     let grid: Vec<Vec<Traced>> = if coarse {
         let (grid, kept): (Vec<Vec<Traced>>, Vec<Vec<Fresh>>) = (0..h.div_ceil(2))
@@ -592,6 +588,13 @@ fn render_scene(
         if x0 + 2 >= w || y0 + 2 >= h {
             return None;
         }
+        let (fx0, fy0, fx1, fy1) = (x0 as f32, y0 as f32, x0 as f32 + 3.0, y0 as f32 + 3.0);
+        if detail
+            .iter()
+            .any(|r| fx1 >= r[0] && fx0 <= r[2] && fy1 >= r[1] && fy0 <= r[3])
+        {
+            return None;
+        }
         let c = [
             grid[by][bx],
             grid[by][bx + 1],
@@ -599,21 +602,9 @@ fn render_scene(
             grid[by + 1][bx + 1],
         ];
         let code = c[0].1;
-        if c.iter().any(|s| s.1 != code) {
-            return None;
-        }
-        // Blocks that see the liquid everywhere lie within the liquid's rectangle, where
-        // only the liquid itself could fall between their corners.
-        let liquid = through_liquid(code);
-        let (fx0, fy0, fx1, fy1) = (x0 as f32, y0 as f32, x0 as f32 + 3.0, y0 as f32 + 3.0);
-        if !liquid
-            && detail
-                .iter()
-                .any(|r| fx1 >= r[0] && fx0 <= r[2] && fy1 >= r[1] && fy0 <= r[3])
+        if !(code == Event::Sky as u32 || code == Event::Floor as u32)
+            || c.iter().any(|s| s.1 != code)
         {
-            return None;
-        }
-        if !(liquid || code == Event::Sky as u32 || code == Event::Floor as u32) {
             return None;
         }
         let lo = c.iter().fold(Vec3::INFINITY, |m, s| m.min(s.0));

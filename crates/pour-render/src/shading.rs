@@ -9,7 +9,7 @@
 //! them unbent (their refraction would shift the picture by about the wall thickness).
 //! Opaque solids are diffuse (Lambert) under the key light and the sky.
 
-use crate::accel::{MeshAccel, MeshHit, SphereAccel, SphereHit};
+use crate::accel::{MeshAccel, MeshHit, SphereAccel, SphereHit, WALL_TOUCH_M};
 use crate::contact::{self, Contact};
 use crate::solid_accel::{LineCrossings, Material, SolidAccel, SolidHit};
 use glam::Vec3;
@@ -512,9 +512,12 @@ impl Scene<'_> {
                     // facets stand off the wall and none where vertices touch it: dots.
                     let crossed = line.and_then(|(m, _)| m).filter(|m| {
                         let t = m.t - ahead;
-                        let on_wall = m
-                            .wall_standoff_m
-                            .is_some_and(|gap| (t - s.t1) * d.dot(s.n1).abs() <= gap + 2.0 * EPS_M);
+                        // Along the ray at most four times as far, so that a grazing
+                        // ray does not reach a surface far past the wall.
+                        let on_wall = m.wall_standoff_m.is_some_and(|gap| {
+                            let reach = gap + 2.0 * EPS_M;
+                            t - s.t1 <= 4.0 * reach && (t - s.t1) * d.dot(s.n1).abs() <= reach
+                        });
                         t > EPS_M && m.entering != in_liquid && (t <= s.t1 + 2.0 * EPS_M || on_wall)
                     });
                     let Some((m, liquid)) = crossed.zip(self.liquid.as_ref()) else {
@@ -559,17 +562,23 @@ impl Scene<'_> {
                     // as where the ray enters the liquid (the glass event). Else the
                     // glass would reflect the sky where facets stand off the wall and
                     // not where they lie in it: dots.
+                    // The query starts as far back as a facet's corners may lie inside
+                    // the glass, so that it meets the glass's entry there too.
                     let glass = h
                         .wall_standoff_m
                         .filter(|_| !h.entering)
                         .zip(self.solids)
                         .and_then(|(gap, solids)| {
-                            let reach = 4.0 * (gap + 2.0 * EPS_M);
-                            solids.intersect(p, d, 0.0, reach).filter(|g| {
-                                g.entering
-                                    && g.material == Material::Glass
-                                    && g.t * d.dot(g.normal).abs() <= gap + 2.0 * EPS_M
-                            })
+                            let reach = gap + 2.0 * EPS_M;
+                            let back = 4.0 * (WALL_TOUCH_M + 2.0 * EPS_M);
+                            let from = p - d * back;
+                            solids
+                                .intersect(from, d, 0.0, back + 4.0 * reach)
+                                .filter(|g| {
+                                    g.entering
+                                        && g.material == Material::Glass
+                                        && (g.t - back) * d.dot(g.normal).abs() <= reach
+                                })
                         });
                     on_glass = glass.is_some();
                     let h = glass.map_or(h, |g| MeshHit {
@@ -577,7 +586,14 @@ impl Scene<'_> {
                         ..h
                     });
                     let (n, eta) = liquid_interface(&h, d, liquid.ior);
-                    let f = schlick(-d.dot(n), liquid.ior);
+                    // Onto the glass the liquid meets no air: the pass through the glass
+                    // counts what its entry reflects, as where the ray comes the other
+                    // way (the glass event).
+                    let f = if on_glass {
+                        0.0
+                    } else {
+                        schlick(-d.dot(n), liquid.ior)
+                    };
                     if h.entering {
                         let r = reflect(d, n);
                         acc += throughput

@@ -104,14 +104,14 @@ fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
         100.0 * share
     );
     assert!(wine > 3000, "{wine} wine pixels");
-    // Measured: none of 8054; 112 of 5895 (1.9 %) when such liquid was taken for a
+    // Measured: none of 8008; 112 of 5895 (1.9 %) when such liquid was taken for a
     // surface of its own behind the glass, reflecting the sky where facets stand off
     // the wall and not where vertices touch it.
     assert!(share < 0.002, "{dots} dots among {wine} wine pixels");
 }
 
-/// Adaptive sampling (one sample where the picture is flat, interpolated where a 2×2
-/// block agrees, up to five at edges) draws what four samples in every pixel draw.
+/// Adaptive sampling (one sample where the picture is flat, up to five at edges) draws
+/// what four samples in every pixel draw.
 #[test]
 fn adaptive_sampling_draws_what_full_sampling_draws() {
     let (vessel, mesh, settings) = at_rest("glass");
@@ -140,8 +140,7 @@ fn adaptive_sampling_draws_what_full_sampling_draws() {
         "mean {mean:.3} levels; {far} pixels ({:.3} %) over 32",
         100.0 * share
     );
-    // Measured: 0.18 levels, 55 pixels (0.008 %); 0.178 and 46 when the liquid was
-    // traced at every pixel.
+    // Measured: 0.177 levels, 45 pixels (0.007 %).
     assert!(mean < 0.3, "mean difference {mean} levels");
     assert!(share < 0.0005, "{far} pixels differ by over 32 levels");
 }
@@ -194,7 +193,7 @@ fn the_glass_behind_water_on_a_curved_wall_shows_no_dots() {
         "{edges} of {seen} pixels ({:.1} %) stand out",
         100.0 * share
     );
-    // Measured: 7 of 6000 (0.12 %); 525 (8.75 %) with air between the water and the
+    // Measured: 5 of 6000 (0.08 %); 525 (8.75 %) with air between the water and the
     // glass where the water's facets stood off the bowl.
     assert!(share < 0.01, "{edges} of {seen} pixels stand out");
 }
