@@ -512,11 +512,13 @@ impl Scene<'_> {
                     // facets stand off the wall and none where vertices touch it: dots.
                     let crossed = line.and_then(|(m, _)| m).filter(|m| {
                         let t = m.t - ahead;
-                        // Along the ray at most four times as far, so that a grazing
-                        // ray does not reach a surface far past the wall.
+                        // Along the ray at most sixteen times as far, so that a grazing
+                        // ray does not reach a surface far past the wall: leaving a wall
+                        // of radius R, a ray stays within g of it for up to √(2Rg),
+                        // 13 mm for R = 0.1 m and g = 0.84 mm (edges are jagged at 4×).
                         let on_wall = m.wall_standoff_m.is_some_and(|gap| {
                             let reach = gap + 2.0 * EPS_M;
-                            t - s.t1 <= 4.0 * reach && (t - s.t1) * d.dot(s.n1).abs() <= reach
+                            t - s.t1 <= 16.0 * reach && (t - s.t1) * d.dot(s.n1).abs() <= reach
                         });
                         t > EPS_M && m.entering != in_liquid && (t <= s.t1 + 2.0 * EPS_M || on_wall)
                     });

@@ -104,7 +104,7 @@ fn liquid_meshed_onto_a_curved_wall_shows_no_dots_through_it() {
         100.0 * share
     );
     assert!(wine > 3000, "{wine} wine pixels");
-    // Measured: none of 8008; 112 of 5895 (1.9 %) when such liquid was taken for a
+    // Measured: none of 8042; 112 of 5895 (1.9 %) when such liquid was taken for a
     // surface of its own behind the glass, reflecting the sky where facets stand off
     // the wall and not where vertices touch it.
     assert!(share < 0.002, "{dots} dots among {wine} wine pixels");
@@ -140,7 +140,7 @@ fn adaptive_sampling_draws_what_full_sampling_draws() {
         "mean {mean:.3} levels; {far} pixels ({:.3} %) over 32",
         100.0 * share
     );
-    // Measured: 0.177 levels, 45 pixels (0.007 %).
+    // Measured: 0.176 levels, 46 pixels (0.007 %).
     assert!(mean < 0.3, "mean difference {mean} levels");
     assert!(share < 0.0005, "{far} pixels differ by over 32 levels");
 }
