@@ -16,15 +16,14 @@ fn main() {
     if frames.is_empty() {
         frames = vec![40, 80, 120];
     }
-    // `POUR_SCENE` names another built-in single-vessel scene (water for any but `glass`).
     let name = std::env::var("POUR_SCENE").unwrap_or_else(|_| "glass".into());
     let scene = Scene::built_in(&name, &Overrides::default()).expect("a built-in scene");
-    let look = if name == "glass" {
-        LiquidLook::red_wine()
-    } else {
-        LiquidLook::water()
+    // The scene's liquid as `pour run` draws it (a custom colour as water).
+    let look = match scene.liquid.colour_name.as_str() {
+        "red-wine" => LiquidLook::red_wine(),
+        _ => LiquidLook::water(),
     };
-    let vessel = scene.vessel().expect("the glass scene's vessel");
+    let vessel = scene.vessel().expect("a scene of one vessel");
     let settings = RenderSettings {
         camera: scene.camera,
         frame_box_m: Some(scene.subject_bounds()),
