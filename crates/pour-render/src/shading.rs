@@ -175,6 +175,14 @@ const GLASS_ABSORPTION_PER_M: Vec3 = Vec3::new(2.2, 1.5, 1.8);
 const HORIZON: Vec3 = Vec3::new(0.62, 0.63, 0.66);
 /// Offset of a ray's new origin past the surface it left (m).
 const EPS_M: f32 = 1e-4;
+
+/// How far off a wall (m, along its normal) a liquid surface that stands `standoff_m`
+/// off it still counts as lying on it: the stand-off and the tracer's step off a surface
+/// on either side. Both the way into the liquid through the glass and the way out
+/// through a facet on a wall test against it.
+fn wall_reach(standoff_m: f32) -> f32 {
+    standoff_m + 2.0 * EPS_M
+}
 /// Most surfaces one camera ray passes (glass, liquid) before it is cut off.
 const MAX_EVENTS: usize = 14;
 /// Fraction of the key light that one pass through glass lets through besides its
@@ -517,8 +525,8 @@ impl Scene<'_> {
                         // of radius R, a ray stays within g of it for up to √(2Rg),
                         // 13 mm for R = 0.1 m and g = 0.84 mm (edges are jagged at 4×).
                         let on_wall = m.wall_standoff_m.is_some_and(|gap| {
-                            let reach = gap + 2.0 * EPS_M;
-                            t - s.t1 <= 16.0 * reach && (t - s.t1) * d.dot(s.n1).abs() <= reach
+                            t - s.t1 <= 16.0 * wall_reach(gap)
+                                && (t - s.t1) * d.dot(s.n1).abs() <= wall_reach(gap)
                         });
                         t > EPS_M && m.entering != in_liquid && (t <= s.t1 + 2.0 * EPS_M || on_wall)
                     });
@@ -571,8 +579,8 @@ impl Scene<'_> {
                         .filter(|_| !h.entering)
                         .zip(self.solids)
                         .and_then(|(gap, solids)| {
-                            let reach = gap + 2.0 * EPS_M;
-                            let back = 4.0 * (WALL_TOUCH_M + 2.0 * EPS_M);
+                            let reach = wall_reach(gap);
+                            let back = 4.0 * wall_reach(WALL_TOUCH_M);
                             let from = p - d * back;
                             solids
                                 .intersect(from, d, 0.0, back + 4.0 * reach)
