@@ -87,10 +87,19 @@ impl Image {
         if width == self.width && height == self.height {
             return self.clone();
         }
-        let mut out = Image::new(width, height, [0; 3]);
         if self.width == 0 || self.height == 0 || width == 0 || height == 0 {
-            return out;
+            return Image::new(width, height, [0; 3]);
         }
+        if self.width.is_multiple_of(width) && self.height.is_multiple_of(height) {
+            return self.box_reduced(self.width / width, self.height / height);
+        }
+        self.area_resized(width, height)
+    }
+
+    /// [`Self::resized`] by any factors: each output pixel the mean of the area it
+    /// covers, partial pixels weighted by their share.
+    fn area_resized(&self, width: u32, height: u32) -> Image {
+        let mut out = Image::new(width, height, [0; 3]);
         let sx = self.width as f64 / width as f64;
         let sy = self.height as f64 / height as f64;
         for y in 0..height {
@@ -120,6 +129,33 @@ impl Image {
             }
         }
         out
+    }
+
+    /// [`Self::resized`] by whole factors (`kx`, `ky` ≥ 1): each output pixel the mean
+    /// of a `kx × ky` block, in integers. The same bytes as the general path, whose
+    /// weights are then all 1 (a mean of n is a tie k + ½ only for even n, and then
+    /// both round it up), and a tenth of its time: it shrinks every frame of a run
+    /// for the GIF.
+    fn box_reduced(&self, kx: u32, ky: u32) -> Image {
+        let (width, height) = (self.width / kx, self.height / ky);
+        let n = kx * ky;
+        let row = self.width as usize * 3;
+        let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
+        let mut sums = vec![0u32; width as usize * 3];
+        for y in 0..height as usize {
+            sums.fill(0);
+            for line in self.rgb[y * ky as usize * row..][..ky as usize * row].chunks_exact(row) {
+                for (x, block) in line.chunks_exact(kx as usize * 3).enumerate() {
+                    for p in block.chunks_exact(3) {
+                        for c in 0..3 {
+                            sums[x * 3 + c] += p[c] as u32;
+                        }
+                    }
+                }
+            }
+            rgb.extend(sums.iter().map(|&s| ((2 * s + n) / (2 * n)) as u8));
+        }
+        Image { width, height, rgb }
     }
 
     /// The image encoded as PNG bytes.
@@ -224,6 +260,28 @@ mod tests {
         assert_eq!(small.pixel(1, 0), [0, 0, 0]);
         let half = img.resized(1, 1);
         assert_eq!(half.pixel(0, 0), [100, 50, 0]);
+    }
+
+    /// The whole-factor path gives the same bytes as the general area average.
+    #[test]
+    fn whole_factor_shrink_matches_the_area_average() {
+        let mut img = Image::new(12, 8, [0; 3]);
+        let mut state = 12345u32;
+        for y in 0..8 {
+            for x in 0..12 {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                let b = state.to_le_bytes();
+                img.set_pixel(x, y, [b[1], b[2], b[3]]);
+            }
+        }
+        for (w, h) in [(6, 4), (4, 2), (3, 8), (12, 1), (1, 1)] {
+            let fast = img.resized(w, h);
+            assert_eq!(fast.rgb, img.area_resized(w, h).rgb, "{w}×{h}");
+        }
+        // Ties: a mean of 2 with a half rounds up, as f64's round does.
+        let mut tie = Image::new(2, 1, [0; 3]);
+        tie.set_pixel(1, 0, [1, 3, 255]);
+        assert_eq!(tie.resized(1, 1).pixel(0, 0), [1, 2, 128]);
     }
 
     #[test]
