@@ -39,6 +39,12 @@ pub struct FixedParticles {
     pub radius_m: Real,
 }
 
+/// Fixed particles in contact with one liquid particle that [`PenaltyBoundary`] keeps
+/// from its grid scan (a lining of spacing s and contact radius R has about
+/// π R² / s² per layer in contact; the paper's 1.2 cm and 2 cm about 9, two layers at a
+/// thin wall's edge 18).
+const IN_CONTACT_CAPACITY: usize = 48;
+
 /// The penalty response of one solid: fixed particles lining it (in its own frame), or
 /// the plane itself.
 #[derive(Clone, Debug)]
@@ -183,9 +189,22 @@ impl PenaltyBoundary {
         v: Vec3,
     ) -> Vec3 {
         let r2 = contact_radius * contact_radius;
+        // One scan of the grid: the fixed particles in contact are kept (in the grid's
+        // order) for the blend below, which then needs no second scan; more than fit
+        // (not seen with the built-in linings, about 10 in contact) scan again.
+        let mut in_contact = [(0.0, 0u32, Vec3::ZERO); IN_CONTACT_CAPACITY];
+        let (mut found, mut overflow) = (0, false);
         let mut nearest = (r2, usize::MAX, Vec3::ZERO);
         grid.for_each_candidate(x, |b, x_b| {
             let q2 = (x - x_b).length_squared();
+            if q2 < r2 {
+                if found < IN_CONTACT_CAPACITY {
+                    in_contact[found] = (q2, b as u32, x_b);
+                    found += 1;
+                } else {
+                    overflow = true;
+                }
+            }
             if q2 < nearest.0 {
                 nearest = (q2, b, x_b);
             }
@@ -193,7 +212,6 @@ impl PenaltyBoundary {
         if nearest.1 == usize::MAX {
             return Vec3::ZERO;
         }
-        let (mut w_sum, mut depth, mut normal) = (0.0, 0.0, Vec3::ZERO);
         let mut side = fixed_normal[nearest.1];
         if side.dot(x - nearest.2) < 0.0 {
             // Behind the nearest fixed particle's wall: in it, or in front of the far
@@ -204,17 +222,29 @@ impl PenaltyBoundary {
             side = shape.material_normal(x);
         }
         let inv_r2 = 1.0 / r2;
-        grid.for_each_candidate(x, |b, x_b| {
-            let q2 = (x - x_b).length_squared();
+        let (mut w_sum, mut depth, mut normal) = (0.0, 0.0, Vec3::ZERO);
+        let mut blend = |q2: Real, b: usize, x_b: Vec3| {
             let n = fixed_normal[b];
-            if q2 < r2 && n.dot(side) > 0.5 {
+            if n.dot(side) > 0.5 {
                 let w = 1.0 - q2 * inv_r2;
                 let w = w * w;
                 w_sum += w;
                 depth += w * (contact_radius - n.dot(x - x_b));
                 normal += w * n;
             }
-        });
+        };
+        if overflow {
+            grid.for_each_candidate(x, |b, x_b| {
+                let q2 = (x - x_b).length_squared();
+                if q2 < r2 {
+                    blend(q2, b, x_b);
+                }
+            });
+        } else {
+            for &(q2, b, x_b) in &in_contact[..found] {
+                blend(q2, b as usize, x_b);
+            }
+        }
         if w_sum > 0.0 {
             self.response(depth / w_sum, normal.normalize_or_zero(), v)
         } else {
@@ -331,5 +361,126 @@ impl<'a> Guard<'a> {
     #[inline]
     pub fn apply(&self, x_prev: Vec3, x: &mut Vec3, v: &mut Vec3) -> bool {
         confine(self.solids, self.states, x_prev, x, v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Overrides, Scene};
+
+    /// The blended response of one lining, from every fixed particle in contact
+    /// (brute force, in index order): the reference for [`PenaltyBoundary`]'s one scan.
+    fn reference(walls: &PenaltyBoundary, shape: &Shape, x: Vec3, v: Vec3) -> Vec3 {
+        let Lining::Fixed {
+            normal,
+            grid,
+            contact_radius,
+            ..
+        } = &walls.linings[0]
+        else {
+            unreachable!("the glass is lined")
+        };
+        let r2 = contact_radius * contact_radius;
+        let mut all = Vec::new();
+        grid.for_each_candidate(x, |b, x_b| all.push((b, x_b)));
+        all.sort_by_key(|&(b, _)| b);
+        let in_contact: Vec<_> = all
+            .into_iter()
+            .filter(|&(_, x_b)| (x - x_b).length_squared() < r2)
+            .collect();
+        let Some(&(nearest, x_n)) = in_contact.iter().min_by(|a, b| {
+            (x - a.1)
+                .length_squared()
+                .total_cmp(&(x - b.1).length_squared())
+        }) else {
+            return Vec3::ZERO;
+        };
+        let mut side = normal[nearest];
+        if side.dot(x - x_n) < 0.0 {
+            side = shape.material_normal(x);
+        }
+        let (mut w_sum, mut depth, mut n_sum) = (0.0, 0.0, Vec3::ZERO);
+        for (b, x_b) in in_contact {
+            let n = normal[b];
+            if n.dot(side) > 0.5 {
+                let w = (1.0 - (x - x_b).length_squared() / r2).powi(2);
+                w_sum += w;
+                depth += w * (contact_radius - n.dot(x - x_b));
+                n_sum += w * n;
+            }
+        }
+        if w_sum > 0.0 {
+            walls.response(depth / w_sum, n_sum.normalize_or_zero(), v)
+        } else {
+            Vec3::ZERO
+        }
+    }
+
+    /// With the paper's lining (about 10 fixed particles in contact) and with one so
+    /// dense that more are in contact than one scan keeps (the second scan), the
+    /// response is the blend over all of them, at points along the glass's wall, its
+    /// round bottom and its rim.
+    #[test]
+    fn the_response_blends_every_fixed_particle_in_contact() {
+        let text = r#"
+name = "lined"
+duration_s = 0.1
+[liquid]
+preset = "paper"
+[[solid]]
+name = "glass"
+shape = "glass"
+radius_m = 0.25
+height_m = 0.6
+wall_thickness_m = 0.03
+[[source]]
+kind = "fill"
+solid = "glass"
+volume_ml = 50
+"#;
+        let scene = Scene::from_toml_in(text, "<test>", None, &Overrides::default()).unwrap();
+        let solids = scene.build_solids().unwrap();
+        let glass = &solids[..1];
+        let paper = scene.linings()[0];
+        let dense = FixedParticles {
+            spacing_m: 0.25 * paper.spacing_m,
+            ..paper
+        };
+        let v = Vec3::new(0.2, -0.1, -0.5);
+        for lining in [paper, dense] {
+            let walls = PenaltyBoundary::new(glass, &[lining], 0.01, 3.0e4, 128.0);
+            let mut compared = 0;
+            for k in 0..400 {
+                // Points on a spiral from the axis to the wall, from the glass's
+                // bottom to its rim; those within reach of the wall are compared.
+                let t = k as Real / 400.0;
+                let (angle, height) = (37.0 * t, 0.6 * t);
+                let r = 0.25 * (1.0 - ((k * 7) % 10) as Real / 40.0);
+                let x = Vec3::new(r * angle.cos(), r * angle.sin(), height);
+                let ours = walls.lined_response(
+                    &glass[0].shape,
+                    match &walls.linings[0] {
+                        Lining::Fixed {
+                            normal,
+                            grid,
+                            contact_radius,
+                            ..
+                        } => (normal, grid, *contact_radius),
+                        Lining::Plane => unreachable!(),
+                    },
+                    x,
+                    v,
+                );
+                let expected = reference(&walls, &glass[0].shape, x, v);
+                let scale = expected.length().max(1.0);
+                assert!(
+                    (ours - expected).length() <= 1e-4 * scale,
+                    "{lining:?} at {x}: {ours} vs {expected}"
+                );
+                compared += usize::from(expected != Vec3::ZERO);
+            }
+            assert!(compared > 100, "{compared} points in contact");
+        }
     }
 }
