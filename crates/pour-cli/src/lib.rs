@@ -61,12 +61,19 @@ pub enum Command {
     Validate(ValidateArgs),
 }
 
+/// The upper limit of `--threads` is four per core, and never below this.
+const MAX_THREADS_AT_LEAST: usize = 64;
+
 /// Runs the command line `args` (program name first).
 pub fn run(args: impl IntoIterator<Item = OsString>) -> Result<()> {
     let cli = Cli::try_parse_from(args)?;
     if let Some(n) = cli.threads {
-        if n == 0 {
-            anyhow::bail!("--threads: expected at least 1");
+        // More threads than a few per core only add start-up and scheduling: 10⁵ of
+        // them took minutes to start before any work.
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let most = (4 * cores).max(MAX_THREADS_AT_LEAST);
+        if n == 0 || n > most {
+            anyhow::bail!("--threads {n}: expected 1 to {most} (this machine has {cores} cores)");
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)

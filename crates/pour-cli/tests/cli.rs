@@ -335,4 +335,12 @@ fn bad_arguments_are_usage_errors() {
     assert!(stderr(&o).contains("paper-block"));
     let o = pour(&["--threads", "0", "scenes"]);
     assert!(!o.status.success());
+    // A hundred thousand threads are refused before any is started.
+    let o = pour(&["--threads", "100000", "scenes"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--threads 100000: expected 1 to"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -34,8 +34,9 @@ pub fn read_limited(path: &Path) -> Result<Vec<u8>> {
 /// Reads `path` whole, refusing more than `limit` bytes, and anything that is not a
 /// regular file (a device such as `/dev/zero` never ends; a folder is not an input).
 pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    // What the path names is checked before it is opened: opening a pipe (a FIFO) for
+    // reading waits for a writer, possibly for ever.
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     let refuse = |message: String| Error::Parse {
         file: path.display().to_string(),
         message,
@@ -53,6 +54,7 @@ pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
             meta.len()
         )));
     }
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut bytes = Vec::new();
     file.take(limit + 1)
         .read_to_end(&mut bytes)
@@ -69,6 +71,28 @@ pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A pipe is refused at once: opened, it would wait for a writer for ever.
+    #[cfg(unix)]
+    #[test]
+    fn a_pipe_is_refused_without_waiting_for_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("scene.toml");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("no mkfifo here: skipped");
+            return;
+        }
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(read_limited(&fifo).map(|_| ()).map_err(|e| e.to_string()));
+        });
+        let outcome = rx
+            .recv_timeout(std::time::Duration::from_secs(10))
+            .expect("reading a pipe returned within 10 s");
+        let e = outcome.unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
 
     #[test]
     fn devices_folders_and_oversized_files_are_refused_without_reading_them() {

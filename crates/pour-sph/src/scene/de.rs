@@ -6,36 +6,54 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, IgnoredAny, SeqAccess, Visitor};
 use std::fmt;
 
-struct Exact3;
+/// A sequence of exactly `N` values, described as `expecting` in messages.
+struct Exact<T, const N: usize> {
+    expecting: &'static str,
+    item: std::marker::PhantomData<T>,
+}
 
-impl<'de> Visitor<'de> for Exact3 {
-    type Value = [f32; 3];
+impl<T, const N: usize> Exact<T, N> {
+    const fn new(expecting: &'static str) -> Self {
+        Self {
+            expecting,
+            item: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<'de, T: Deserialize<'de> + Copy + Default, const N: usize> Visitor<'de> for Exact<T, N> {
+    type Value = [T; N];
 
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a vector of exactly three numbers [x, y, z]")
+        f.write_str(self.expecting)
     }
 
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
-        let mut v = [0.0f32; 3];
+        let mut v = [T::default(); N];
         for (k, slot) in v.iter_mut().enumerate() {
             *slot = seq
-                .next_element::<f32>()?
+                .next_element::<T>()?
                 .ok_or_else(|| de::Error::invalid_length(k, &self))?;
         }
-        let mut n = 3;
+        // Counted to the end, so that the message says how many there were.
+        let mut n = N;
         while seq.next_element::<IgnoredAny>()?.is_some() {
             n += 1;
         }
-        if n != 3 {
+        if n != N {
             return Err(de::Error::invalid_length(n, &self));
         }
         Ok(v)
     }
 }
 
+const THREE: &str = "a vector of exactly three numbers [x, y, z]";
+const AXIS_ANGLE: &str = "exactly four numbers [x, y, z, degrees]";
+const TIME_ANGLE: &str = "a pair of exactly two numbers [time_s, angle_deg]";
+
 /// `[x, y, z]`, refusing two or four numbers.
 pub fn exact3<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
-    d.deserialize_seq(Exact3)
+    d.deserialize_seq(Exact::<f32, 3>::new(THREE))
 }
 
 /// `[x, y, z]` as a value of its own, so that `Option` can wrap it (`null` in JSON).
@@ -50,6 +68,36 @@ impl<'de> serde::Deserialize<'de> for V3 {
 /// An optional `[x, y, z]`.
 pub fn exact3_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
     Ok(Option::<V3>::deserialize(d)?.map(|v| v.0))
+}
+
+/// `[x, y, z, degrees]` as a value of its own.
+struct AxisAngle([f32; 4]);
+
+impl<'de> serde::Deserialize<'de> for AxisAngle {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_seq(Exact::<f32, 4>::new(AXIS_ANGLE))
+            .map(AxisAngle)
+    }
+}
+
+/// An optional axis and angle `[x, y, z, degrees]`, refusing three or five numbers.
+pub fn axis_angle_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 4]>, D::Error> {
+    Ok(Option::<AxisAngle>::deserialize(d)?.map(|v| v.0))
+}
+
+/// `[time_s, angle_deg]` as a value of its own.
+struct TimeAngle([f64; 2]);
+
+impl<'de> serde::Deserialize<'de> for TimeAngle {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_seq(Exact::<f64, 2>::new(TIME_ANGLE))
+            .map(TimeAngle)
+    }
+}
+
+/// An optional list of `[time_s, angle_deg]` pairs, each of exactly two numbers.
+pub fn time_angles_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
+    Ok(Option::<Vec<TimeAngle>>::deserialize(d)?.map(|v| v.into_iter().map(|p| p.0).collect()))
 }
 
 /// An optional `[x, y, z]` as a vector.
@@ -78,7 +126,9 @@ impl<'de> serde::Deserialize<'de> for RawColour {
                 Ok(RawColour::Named(s.to_owned()))
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawColour, A::Error> {
-                Exact3.visit_seq(seq).map(RawColour::Rgb)
+                Exact::<f32, 3>::new(THREE)
+                    .visit_seq(seq)
+                    .map(RawColour::Rgb)
             }
         }
         d.deserialize_any(Colour)

@@ -2,7 +2,7 @@
 //! `vessel`), checked, and the floor and side walls of the domain as plane solids.
 
 use super::FixedParticles;
-use super::de::exact3_opt;
+use super::de::{axis_angle_opt, exact3_opt, time_angles_opt};
 use super::raw::RawVessel;
 use super::validate::{Checker, resolve_lining, resolve_vessel};
 use crate::Result;
@@ -157,6 +157,7 @@ pub struct RawSolid {
     #[serde(default, deserialize_with = "exact3_opt")]
     pub euler_deg: Option<[f32; 3]>,
     /// Orientation as an axis and an angle: `[x, y, z, degrees]`.
+    #[serde(default, deserialize_with = "axis_angle_opt")]
     pub axis_angle_deg: Option<[f32; 4]>,
     /// Whether read-outs count what it holds; default true except for planes.
     pub container: Option<bool>,
@@ -181,6 +182,7 @@ pub struct RawMotion {
     #[serde(default, deserialize_with = "exact3_opt")]
     pub axis: Option<[f32; 3]>,
     /// Tilt: `[[time_s, angle_deg], …]`.
+    #[serde(default, deserialize_with = "time_angles_opt")]
     pub angles_deg: Option<Vec<[f64; 2]>>,
     /// Keyframes.
     pub keys: Option<Vec<RawKey>>,
@@ -199,6 +201,7 @@ pub struct RawKey {
     #[serde(default, deserialize_with = "exact3_opt")]
     pub euler_deg: Option<[f32; 3]>,
     /// Orientation, as for a solid.
+    #[serde(default, deserialize_with = "axis_angle_opt")]
     pub axis_angle_deg: Option<[f32; 4]>,
 }
 

@@ -83,7 +83,7 @@ fn bad_values_name_their_field() {
         "vessel.width_m",
     );
     expect_error(&MINIMAL.replace("\"cube\"", "\"vase\""), "vessel.shape");
-    expect_error(&format!("{MINIMAL}\ncount = 0"), "source.count");
+    expect_error(&format!("{MINIMAL}\ncount = 0"), "source[0].count");
     expect_error(&format!("duration_s = -1.0\n{MINIMAL}"), "duration_s");
     expect_error(&format!("time_step_s = 0.05\n{MINIMAL}"), "time_step_s");
     expect_error(&format!("fps = 0\n{MINIMAL}"), "fps");
@@ -135,6 +135,42 @@ fn values_found_in_review_are_refused() {
     // Frames end at the last whole frame.
     let s = load(&format!("duration_s = 0.3\n{MINIMAL}")).unwrap();
     assert_eq!(s.frame_count(), 7);
+}
+
+/// Found in review: a second source of no particles beside one with particles, and
+/// numbers past the end of a fixed-length list, were taken without a word.
+#[test]
+fn zero_sources_and_overlong_lists_are_refused() {
+    let second =
+        format!("{MINIMAL}\n[[source]]\nkind = \"block\"\ncenter_m = [0.0, 0.0, 0.5]\ncount = 0\n");
+    expect_error(&second, "source[1].count");
+    let solid = |extra: &str| {
+        format!(
+            "[[solid]]\nname = \"cup\"\nshape = \"cube\"\nwidth_m = 0.3\nheight_m = 0.2\n{extra}\n[[source]]\nkind = \"block\"\ncenter_m = [0.0, 0.0, 0.1]\ncount = 100\n"
+        )
+    };
+    assert!(load(&solid("axis_angle_deg = [0.0, 0.0, 1.0, 30.0]")).is_ok());
+    for (extra, field) in [
+        (
+            "axis_angle_deg = [0.0, 0.0, 1.0, 30.0, 99.0]",
+            "axis_angle_deg",
+        ),
+        ("axis_angle_deg = [0.0, 0.0, 30.0]", "axis_angle_deg"),
+        (
+            "[solid.motion]\nkind = \"tilt\"\npivot_m = [0.0, 0.0, 0.0]\naxis = [0.0, 1.0, 0.0]\nangles_deg = [[0.0, 0.0, 999.0], [1.0, 30.0]]",
+            "angles_deg",
+        ),
+        (
+            "[solid.motion]\nkind = \"keyframes\"\n[[solid.motion.keys]]\ntime_s = 0.0\naxis_angle_deg = [0.0, 0.0, 1.0, 0.0, 5.0]",
+            "axis_angle_deg",
+        ),
+    ] {
+        let e = load(&solid(extra)).unwrap_err().to_string();
+        assert!(
+            e.contains("test.toml") && e.contains(field) && e.contains("exactly"),
+            "{extra}: {e}"
+        );
+    }
 }
 
 #[test]

@@ -277,6 +277,16 @@ pub(super) fn resolve_with(
     let mut raw_counts = Vec::with_capacity(raw.source.len());
     for (k, src) in raw.source.iter().enumerate() {
         let n = raw_count(&c, k, src, &built, spacing)?;
+        let written_zero = matches!(
+            src,
+            RawSource::Block { count: Some(0), .. } | RawSource::Stream { count: Some(0), .. }
+        );
+        if written_zero {
+            return Err(c.err(
+                &format!("source[{k}].count"),
+                "zero particles: expected at least 1 (leave the source out instead)",
+            ));
+        }
         if n > MAX_PARTICLES {
             return Err(c.err(
                 &format!("source[{k}].count"),
