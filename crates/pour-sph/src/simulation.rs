@@ -208,7 +208,7 @@ impl Watchdog {
                 solids
                     .iter()
                     .filter(|s| !s.motion.is_static())
-                    .map(|s| max_solid_speed(s, scene.duration_s))
+                    .map(|s| s.max_speed_m_s(scene.duration_s))
                     .fold(0.0, Real::max)
             })
             .unwrap_or(0.0);
@@ -685,6 +685,11 @@ impl Simulation {
             next_states: &mut self.next_states,
             time_s: self.time_s,
             fixed_dt_s: self.scene.time_step_s.map(f64::from),
+            solid_speed_m_s: self
+                .states
+                .iter()
+                .map(SolidState::max_material_speed_m_s)
+                .fold(0.0, Real::max),
             remaining_s: t_end - self.time_s,
         });
         if let Some(report) = &outcome.solve {
@@ -765,18 +770,4 @@ pub fn solid_distance(solids: &[Solid], states: &[SolidState], p: Vec3) -> Real 
         .zip(states)
         .map(|(s, st)| s.shape.material_sdf(st.pose.to_local(p)))
         .fold(Real::INFINITY, Real::min)
-}
-
-/// The fastest a point of `solid`'s box moves over `duration_s` (m/s), sampled.
-fn max_solid_speed(solid: &Solid, duration_s: f64) -> Real {
-    let Some(b) = solid.shape.local_bounds() else {
-        return 0.0;
-    };
-    let reach = b.size().length() + b.center().length();
-    (0..=256)
-        .map(|k| {
-            let v = solid.state_at(duration_s * k as f64 / 256.0).velocity;
-            v.linear_m_s.length() + v.angular_rad_s.length() * reach
-        })
-        .fold(0.0, Real::max)
 }

@@ -394,3 +394,85 @@ fn the_guard_never_puts_a_particle_through_a_thin_wall() {
         );
     }
 }
+
+/// A box plunged fast into water at rest: every step is short enough that the box
+/// moves less than the Courant number times a particle spacing, as the particles
+/// themselves do (before, the step only heeded the particles' speeds: the box's first
+/// steps into the still water were up to 5 ms, several millimetres each at 2.6 m/s), and
+/// no particle is ever inside it.
+#[test]
+fn a_fast_solid_shortens_the_step() {
+    let spacing = 0.01;
+    let text = format!(
+        r#"
+name = "paddle"
+duration_s = 0.2
+fps = 10
+[liquid]
+preset = "water"
+[liquid.params]
+particle_spacing_m = {spacing}
+[[solid]]
+name = "tank"
+shape = "cube"
+width_m = 0.24
+height_m = 0.12
+wall_thickness_m = 0.01
+[[solid]]
+name = "paddle"
+shape = "cube"
+width_m = 0.04
+height_m = 0.04
+wall_thickness_m = 0.01
+container = false
+[solid.motion]
+kind = "keyframes"
+keys = [
+    {{ time_s = 0.0, position_m = [0.0, 0.0, 0.1] }},
+    {{ time_s = 0.05, position_m = [0.0, 0.0, 0.1] }},
+    {{ time_s = 0.09, position_m = [0.0, 0.0, 0.03] }},
+]
+[[source]]
+kind = "fill"
+solid = "tank"
+level_m = 0.06
+[domain]
+half_width_m = 0.3
+height_m = 0.3
+"#
+    );
+    // A fixed step that lets the box jump 10 mm is refused, naming the field and the
+    // solid.
+    let fixed = text.replace("fps = 10", "fps = 10\ntime_step_s = 0.004");
+    let e = Scene::from_toml_in(&fixed, "<test>", None, &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("time_step_s") && e.contains("`paddle`"), "{e}");
+    let scene = Scene::from_toml_in(&text, "<test>", None, &Overrides::default()).unwrap();
+    let solids = scene.build_solids().unwrap();
+    let paddle = &solids[1];
+    let mut sim = Simulation::new(scene.clone()).unwrap();
+    let n0 = sim.particles().len();
+    assert!(n0 > 500, "{n0} particles");
+    let (mut fastest, mut worst) = (0.0f32, f32::INFINITY);
+    while sim.time_s() < 0.12 {
+        let t0 = sim.time_s();
+        let speed = paddle.state_at(t0).max_material_speed_m_s();
+        sim.step(0.2).unwrap();
+        let dt = (sim.time_s() - t0) as f32;
+        fastest = fastest.max(speed);
+        assert!(
+            speed * dt <= 0.4 * spacing * 1.001,
+            "at t = {t0:.4} s the paddle moves at {speed} m/s, {} mm in a step of {dt} s",
+            speed * dt * 1e3
+        );
+        let states: Vec<_> = solids.iter().map(|s| s.state_at(sim.time_s())).collect();
+        for &x in &sim.particles().position {
+            let d = pour_sph::simulation::solid_distance(&solids, &states, x);
+            worst = worst.min(d);
+        }
+    }
+    assert!(fastest > 2.0, "the paddle's top speed {fastest} m/s");
+    assert!(worst > -1e-5, "a particle is {worst} m inside a solid");
+    assert_eq!(sim.particles().len(), n0);
+}

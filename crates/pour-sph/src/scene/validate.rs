@@ -339,6 +339,26 @@ pub(super) fn resolve_with(
                 ),
             ));
         }
+        // A fixed step does not shorten for a fast solid, as the adaptive one does: a
+        // wall that moves more than half a particle spacing a step jumps over the
+        // liquid next to it.
+        for (solid, built) in solids.iter().zip(&built) {
+            let speed = built.max_speed_m_s(duration_s);
+            if speed as f64 * dt_user > 0.5 * spacing as f64 {
+                return Err(c.err(
+                    "time_step_s",
+                    format!(
+                        "{} s: solid `{}` moves at up to {} m/s, {} mm a step, more than half the particle spacing ({} mm): choose a step below {} s, or leave it out for the adaptive one",
+                        user_number(dt as f64),
+                        solid.name,
+                        user_number(speed as f64),
+                        user_number(speed as f64 * dt_user * 1e3),
+                        user_number(spacing as f64 * 1e3),
+                        user_number(0.5 * spacing as f64 / speed as f64),
+                    ),
+                ));
+            }
+        }
     }
     let total = sources.iter().map(Source::count).sum::<usize>();
     let count_field = if overrides.particles.is_some() {

@@ -41,6 +41,30 @@ pub struct SolidState {
 }
 
 impl SolidState {
+    /// The fastest any point of its material moves (m/s), for the time step's Courant
+    /// condition: the rigid velocity's largest speed over the corners of the
+    /// material's box (the speed |v + ω × (x − o)| is convex in x, so over a box it is
+    /// largest at a corner). For a material without a box (a plane), its origin's
+    /// speed.
+    pub fn max_material_speed_m_s(&self) -> Real {
+        if self.velocity.is_zero() {
+            return 0.0;
+        }
+        match self.bound {
+            MaterialBound::Box(b) => (0..8)
+                .map(|k| {
+                    let corner = Vec3::new(
+                        if k & 1 == 0 { b.min.x } else { b.max.x },
+                        if k & 2 == 0 { b.min.y } else { b.max.y },
+                        if k & 4 == 0 { b.min.z } else { b.max.z },
+                    );
+                    self.velocity.at(&self.pose, corner).length()
+                })
+                .fold(0.0, Real::max),
+            _ => self.velocity.linear_m_s.length(),
+        }
+    }
+
     /// The state of a solid of `shape` at `pose` moving at `velocity`.
     pub fn new(shape: &Shape, pose: Pose, velocity: RigidVelocity) -> Self {
         Self {
@@ -112,6 +136,24 @@ impl MaterialBound {
 }
 
 impl Solid {
+    /// The fastest a point of its box moves over `0..=duration_s` (m/s), sampled at
+    /// 257 times: a bound for the watchdog and for fixed time steps.
+    pub fn max_speed_m_s(&self, duration_s: f64) -> Real {
+        if self.motion.is_static() {
+            return 0.0;
+        }
+        let Some(b) = self.shape.local_bounds() else {
+            return 0.0;
+        };
+        let reach = b.size().length() + b.center().length();
+        (0..=256)
+            .map(|k| {
+                let v = self.state_at(duration_s * k as f64 / 256.0).velocity;
+                v.linear_m_s.length() + v.angular_rad_s.length() * reach
+            })
+            .fold(0.0, Real::max)
+    }
+
     /// A solid.
     pub fn new(name: impl Into<String>, shape: Shape, placement: Pose, motion: Motion) -> Self {
         Self {

@@ -307,8 +307,9 @@ impl Dfsph {
     }
 
     /// The CFL time step (s, [`DfsphParams::cfl_step_s`]).
-    pub fn cfl_time_step(&self, particles: &Particles) -> Real {
-        self.params.cfl_step_s(particles.max_speed())
+    pub fn cfl_time_step(&self, particles: &Particles, solid_speed_m_s: Real) -> Real {
+        self.params
+            .cfl_step_s(particles.max_speed().max(solid_speed_m_s))
     }
 
     /// The mean of the sources computed by `source` (each particle's own value), with
@@ -793,6 +794,7 @@ impl Solver for DfsphSolver {
             next_states,
             time_s,
             fixed_dt_s,
+            solid_speed_m_s,
             remaining_s,
             ..
         } = ctx;
@@ -800,11 +802,12 @@ impl Solver for DfsphSolver {
         d.compute_density_and_factor(particles, search, &self.maps);
         let previous_dt = match (d.last_dt_s, fixed_dt_s) {
             (Some(dt), _) | (None, Some(dt)) => dt,
-            (None, None) => d.cfl_time_step(particles) as f64,
+            (None, None) => d.cfl_time_step(particles, solid_speed_m_s) as f64,
         };
         let (divergence_iterations, divergence_error_per_s) =
             d.divergence_solve(particles, previous_dt);
-        let stable = fixed_dt_s.unwrap_or_else(|| d.cfl_time_step(particles) as f64);
+        let stable =
+            fixed_dt_s.unwrap_or_else(|| d.cfl_time_step(particles, solid_speed_m_s) as f64);
         let (dt_s, last) = land_on(stable, remaining_s);
         d.last_dt_s = Some(dt_s);
         let guard = Guard::at(solids, next_states, time_s + dt_s);

@@ -47,6 +47,12 @@ pub struct StepContext<'a> {
     pub time_s: f64,
     /// The scene's fixed time step (s), if it sets one.
     pub fixed_dt_s: Option<f64>,
+    /// The fastest any solid's material moves at the start of the step (m/s,
+    /// [`crate::solid::SolidState::max_material_speed_m_s`]): the Courant condition
+    /// counts it with the particles' speeds, so that no step carries a wall past a
+    /// particle's neighbourhood (with fixed steps, a container jerked up at 30 m/s
+    /// went through the liquid it held).
+    pub solid_speed_m_s: Real,
     /// Time left to the end of the interval being advanced (s): the step is shortened
     /// so that whole equal steps land on it ([`land_on`]).
     pub remaining_s: f64,

@@ -330,12 +330,18 @@ impl Solver for PaperSolver {
             next_states,
             time_s,
             fixed_dt_s,
+            solid_speed_m_s,
             remaining_s,
         } = ctx;
         self.forces.compute_density_pressure(p, search);
         self.forces
             .compute_accelerations(p, search, &self.walls, solids, states);
-        let stable = paper_time_step(&self.forces, p, fixed_dt_s.map(|dt| dt as Real));
+        let stable = paper_time_step(
+            &self.forces,
+            p,
+            solid_speed_m_s,
+            fixed_dt_s.map(|dt| dt as Real),
+        );
         let (dt_s, last) = land_on(stable, remaining_s);
         let guard = Guard::at(solids, next_states, time_s + dt_s);
         let guard_corrections = leapfrog(p, dt_s as Real, |x_prev, x, v| guard.apply(x_prev, x, v));
@@ -383,8 +389,15 @@ impl Solver for PaperSolver {
 
 /// The `paper` step's stable Δt (s): `fixed` if the scene sets one, else the solver's
 /// Courant and force conditions on the current speeds and accelerations.
-fn paper_time_step(solver: &Muller2003, p: &Particles, fixed: Option<Real>) -> f64 {
-    fixed.unwrap_or_else(|| solver.stable_time_step(p.max_speed(), p.max_acceleration())) as f64
+fn paper_time_step(
+    solver: &Muller2003,
+    p: &Particles,
+    solid_speed_m_s: Real,
+    fixed: Option<Real>,
+) -> f64 {
+    fixed.unwrap_or_else(|| {
+        solver.stable_time_step(p.max_speed().max(solid_speed_m_s), p.max_acceleration())
+    }) as f64
 }
 
 /// Leapfrog (paper eq. 9): v(t+½) = v(t−½) + Δt a(t); x(t+Δt) = x(t) + Δt v(t+½);

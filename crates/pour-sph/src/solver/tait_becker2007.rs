@@ -111,7 +111,7 @@ impl Solver for TaitSolver {
             p.adaptive_step_s(eos.courant_time_step_s(
                 p.courant_number,
                 p.particle_spacing_m,
-                ctx.particles.max_speed(),
+                ctx.particles.max_speed().max(ctx.solid_speed_m_s),
             )) as f64
         });
         let (dt_s, last) = land_on(stable, ctx.remaining_s);
