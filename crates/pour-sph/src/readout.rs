@@ -5,7 +5,8 @@
 //! container's own frame at its pose ([`crate::solid::Shape::holds`]): for one of the
 //! paper's vessels, in the cavity below the rim; for a mesh container, inside the convex
 //! hull of its mesh and outside its material (so a bottle holds what is in its body and
-//! neck, and a cup what is below the plane of its rim, however they are turned). One
+//! neck, and a cup what is below the plane of its rim, however they are turned). A
+//! particle in more than one (a cup standing in a bowl) is held by the smallest. One
 //! held by none is *in the air* while it is above the rim of the highest container at
 //! rest (a stream on its way from a bottle into a glass, a splash), and *spilled* once
 //! it is at or below it (on the floor, on the outside of a wall); with no container at
@@ -78,11 +79,25 @@ pub fn readout(
         .filter(|(s, _)| s.motion.is_static() || !resting)
         .map(|(s, st)| st.pose.to_world(Vec3::new(0.0, 0.0, s.rim_z())).z)
         .fold(f32::NEG_INFINITY, f32::max);
+    // The smallest first, so that a particle in a cup that stands in a bowl is the
+    // cup's, not the bowl's (a box of the shape in its own frame for its size).
+    let mut order: Vec<usize> = (0..containers.len()).collect();
+    let size = |k: usize| {
+        containers[k]
+            .0
+            .shape
+            .local_bounds()
+            .map_or(f32::INFINITY, |b| b.size().x * b.size().y * b.size().z)
+    };
+    order.sort_by(|&a, &b| size(a).total_cmp(&size(b)));
     let mut held = vec![0usize; containers.len()];
     let mut airborne = 0;
     for &x in positions {
-        match containers.iter().position(|(s, st)| s.holds(st, x)) {
-            Some(k) => held[k] += 1,
+        match order
+            .iter()
+            .find(|&&k| containers[k].0.holds(containers[k].1, x))
+        {
+            Some(&k) => held[k] += 1,
             None => airborne += (x.z > rim) as usize,
         }
     }
@@ -210,5 +225,49 @@ mod tests {
         }
         let header = Readout::csv_header(&r.containers);
         assert_eq!(header.split(',').count(), r.csv_row().split(',').count());
+    }
+
+    /// A cup that stands in a larger box holds what is in it, whichever is listed
+    /// first; the box holds the rest of its own cavity.
+    #[test]
+    fn liquid_in_a_container_inside_another_is_the_inner_ones() {
+        for inner_first in [false, true] {
+            let big =
+                "[[solid]]\nname = \"big\"\nshape = \"cube\"\nwidth_m = 0.5\nheight_m = 0.3\n";
+            let small = "[[solid]]\nname = \"small\"\nshape = \"cube\"\nwidth_m = 0.1\nheight_m = 0.1\nwall_thickness_m = 0.01\nposition_m = [0.1, 0.0, 0.03]\n";
+            let solids = if inner_first {
+                format!("{small}{big}")
+            } else {
+                format!("{big}{small}")
+            };
+            let text = format!(
+                "{solids}[[source]]\nkind = \"block\"\ncenter_m = [-0.1, 0.0, 0.1]\ncount = 8\n"
+            );
+            let scene =
+                crate::scene::Scene::from_toml(&text, "t.toml", &Overrides::default()).unwrap();
+            let solids = scene.build_solids().unwrap();
+            let states: Vec<SolidState> = solids.iter().map(|s| s.state_at(0.0)).collect();
+            // Three in the small cube's cavity, two in the big one's beside it.
+            let x = [
+                Vec3::new(0.1, 0.0, 0.06),
+                Vec3::new(0.11, 0.01, 0.07),
+                Vec3::new(0.09, -0.01, 0.08),
+                Vec3::new(-0.1, 0.0, 0.1),
+                Vec3::new(-0.15, 0.05, 0.1),
+            ];
+            let r = readout(&solids, &states, 1e-6, &x, 0.0);
+            let held = |name: &str| {
+                r.containers
+                    .iter()
+                    .find(|c| c.name == name)
+                    .unwrap()
+                    .held_particles
+            };
+            assert_eq!(
+                (held("small"), held("big")),
+                (3, 2),
+                "inner first: {inner_first}"
+            );
+        }
     }
 }
