@@ -12,8 +12,10 @@
 //! at the start of every step. The scene is stored too, and a checkpoint only loads into
 //! the same scene.
 //!
-//! Layout: the line `pour checkpoint 1`, one line of JSON (the small state and the
-//! array lengths), then the arrays as little-endian f32 (vectors as x y z) and u32.
+//! Layout: the line `pour checkpoint 2`, one line of JSON (the small state and the
+//! array lengths), the arrays as little-endian f32 (vectors as x y z) and u32, and last
+//! the FNV-1a 64 hash of everything before it (little-endian), so that a damaged file is
+//! refused instead of resumed. Version 1 (no hash) is still read.
 
 use super::Simulation;
 use crate::error::{Error, Result};
@@ -22,7 +24,16 @@ use crate::scene::Scene;
 use crate::solid::{Motion, Pose, RigidVelocity, SolidState};
 use serde::{Deserialize, Serialize};
 
-const MAGIC: &[u8] = b"pour checkpoint 1\n";
+const MAGIC: &[u8] = b"pour checkpoint 2\n";
+/// The first version, without the closing hash.
+const MAGIC_V1: &[u8] = b"pour checkpoint 1\n";
+
+/// FNV-1a, 64 bits (Fowler, Noll and Vo): a checksum of the checkpoint's bytes.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
 
 #[derive(Serialize, Deserialize)]
 struct Header {
@@ -142,6 +153,8 @@ impl Simulation {
         }
         put_f32(&mut out, warm[0]);
         put_f32(&mut out, warm[1]);
+        let hash = fnv1a64(&out);
+        out.extend_from_slice(&hash.to_le_bytes());
         out
     }
 
@@ -255,9 +268,21 @@ impl Saved {
             file: file.to_string(),
             message,
         };
-        let rest = bytes
-            .strip_prefix(MAGIC)
-            .ok_or_else(|| bad("not a pour checkpoint".into()))?;
+        let rest = if let Some(rest) = bytes.strip_prefix(MAGIC) {
+            let (body, hash) = rest
+                .split_last_chunk::<8>()
+                .ok_or_else(|| bad("the file ends early (truncated checkpoint)".into()))?;
+            if fnv1a64(&bytes[..bytes.len() - 8]) != u64::from_le_bytes(*hash) {
+                return Err(bad(
+                    "it is damaged (its checksum does not match its contents): not resumed".into(),
+                ));
+            }
+            body
+        } else {
+            bytes
+                .strip_prefix(MAGIC_V1)
+                .ok_or_else(|| bad("not a pour checkpoint".into()))?
+        };
         let line_end = rest
             .iter()
             .position(|&b| b == b'\n')
@@ -293,6 +318,21 @@ impl Saved {
         let (vectors, scalars, id, warm) = read(&mut r).map_err(bad)?;
         if r.at != r.bytes.len() {
             return Err(bad("it has bytes after its last array".into()));
+        }
+        // What a run never holds: a state that is not finite, or two particles with one
+        // id.
+        let finite = vectors.iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && scalars
+                .iter()
+                .chain(&warm)
+                .all(|v| v.iter().all(|x| x.is_finite()));
+        if !finite {
+            return Err(bad("it holds values that are not finite".into()));
+        }
+        let mut sorted = id.clone();
+        sorted.sort_unstable();
+        if sorted.windows(2).any(|w| w[0] == w[1]) {
+            return Err(bad("two of its particles have the same id".into()));
         }
         Ok(Saved {
             header,
@@ -354,6 +394,51 @@ mod tests {
             let mut other = scene.clone();
             other.duration_s += 1.0;
             assert!(Simulation::from_checkpoint(other, &bytes, "ck").is_err());
+            // One changed byte in the arrays is refused by the checksum (before, a
+            // file with every 50th byte changed resumed).
+            let mut flipped = bytes.clone();
+            let k = flipped.len() * 3 / 4;
+            flipped[k] ^= 0x10;
+            let e = Simulation::from_checkpoint(scene.clone(), &flipped, "ck")
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains("ck") && e.contains("checksum"), "{name}: {e}");
+            // A first-version file (no checksum) is still read, and checked: with a
+            // particle's id repeated, or a velocity that is not finite, it is refused.
+            let v1 = [MAGIC_V1, &bytes[MAGIC.len()..bytes.len() - 8]].concat();
+            let again = Simulation::from_checkpoint(scene.clone(), &v1, "ck").unwrap();
+            assert_eq!(again.checkpoint(), bytes, "{name}: version 1");
+            let n = again.particles().len();
+            let ids_at = v1.len()
+                - 4 * (n + again
+                    .solver
+                    .carried_state()
+                    .0
+                    .iter()
+                    .map(|w| w.len())
+                    .sum::<usize>());
+            let mut same_id = v1.clone();
+            same_id.copy_within(ids_at..ids_at + 4, ids_at + 4);
+            let e = Simulation::from_checkpoint(scene.clone(), &same_id, "ck")
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains("same id"), "{name}: {e}");
+            let header_end = MAGIC_V1.len()
+                + v1[MAGIC_V1.len()..]
+                    .iter()
+                    .position(|&b| b == b'\n')
+                    .unwrap()
+                + 1;
+            let velocity_at = header_end + 12 * n;
+            let mut nan = v1.clone();
+            nan[velocity_at..velocity_at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+            let e = Simulation::from_checkpoint(scene.clone(), &nan, "ck")
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains("not finite"), "{name}: {e}");
         }
     }
 
