@@ -5,13 +5,13 @@ use super::FixedParticles;
 use super::de::{axis_angle_opt, exact3_opt, time_angles_opt};
 use super::raw::RawVessel;
 use super::validate::{Checker, resolve_lining, resolve_vessel};
-use crate::Result;
 use crate::boundary::Domain;
 use crate::math::{Aabb, Real, Vec3};
 use crate::preset::LiquidModel;
 use crate::solid::motion::euler_deg;
 use crate::solid::{AngleKey, Keyframe, MeshSolid, Motion, Pose, Shape, Solid, SolidMesh};
 use crate::vessel::Vessel;
+use crate::{Error, Result};
 use glam::Quat;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -516,12 +516,20 @@ pub(super) fn resolve_solids(
                 };
                 let mesh = match preloaded.iter().find(|(r, _)| *r == resolved) {
                     Some((_, m)) => m.clone(),
-                    None => Arc::new(MeshSolid::new(load_mesh(
-                        &resolved,
-                        scale,
-                        offset_m,
-                        &format!("{field}.file"),
-                    )?)),
+                    None => {
+                        let file_field = format!("{field}.file");
+                        let mesh = load_mesh(&resolved, scale, offset_m, &file_field).map_err(
+                            |e| match e {
+                                // Reading and parsing errors name the mesh file alone:
+                                // the scene and its field are said too.
+                                Error::Io { .. } | Error::Parse { .. } => {
+                                    c.err(&file_field, e.to_string())
+                                }
+                                other => other,
+                            },
+                        )?;
+                        Arc::new(MeshSolid::new(mesh))
+                    }
                 };
                 ShapeSpec::Mesh(MeshSpec {
                     file,

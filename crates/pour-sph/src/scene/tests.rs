@@ -173,6 +173,27 @@ fn zero_sources_and_overlong_lists_are_refused() {
     }
 }
 
+/// Found in review: a mesh that cannot be read named neither the scene nor the field,
+/// and a fill of less than a particle was rounded up to one (20 000 times the request).
+#[test]
+fn mesh_read_errors_and_tiny_fills_name_the_scene_and_field() {
+    let mesh = "[[solid]]\nname = \"cup\"\nshape = \"mesh\"\nfile = \"/nonexistent/cup.obj\"\n[[source]]\nkind = \"block\"\ncenter_m = [0.0, 0.0, 0.5]\ncount = 10\n";
+    let e = load(mesh).unwrap_err().to_string();
+    assert!(
+        e.contains("test.toml") && e.contains("solid[0].file") && e.contains("cup.obj"),
+        "{e}"
+    );
+    let fill = |amount: &str| {
+        format!(
+            "[[solid]]\nname = \"box\"\nshape = \"cube\"\nwidth_m = 0.5\n[[source]]\nkind = \"fill\"\nsolid = \"box\"\n{amount}\n"
+        )
+    };
+    expect_error(&fill("volume_ml = 0.001"), "source[0].volume_ml");
+    expect_error(&fill("volume_m3 = 1e-9"), "source[0].volume_m3");
+    expect_error(&fill("level_m = 0.001"), "source[0].level_m");
+    assert!(load(&fill("volume_ml = 500")).is_ok());
+}
+
 #[test]
 fn unknown_fields_are_rejected() {
     let e = load(&format!("colour = 1\n{MINIMAL}"))

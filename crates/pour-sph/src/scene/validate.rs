@@ -535,16 +535,43 @@ fn raw_count(
                         .iter()
                         .filter(|&&x| pose.to_local(x).z + 0.5 * spacing <= top + 1e-6)
                         .count();
-                    return Ok(n.max(1));
+                    if n == 0 {
+                        return Err(c.err(
+                            &f("level_m"),
+                            format!(
+                                "{} m is below the first layer of particles ({} m thick): no particle fits under it; give a higher level or a finer liquid.params.particle_spacing_m",
+                                user_number(*level as f64),
+                                user_number(spacing as f64)
+                            ),
+                        ));
+                    }
+                    return Ok(n);
                 }
                 _ => 0.0,
             };
-            let n = (volume / (spacing as f64).powi(3)).round() as usize;
+            let particle_m3 = (spacing as f64).powi(3);
+            let n = (volume / particle_m3).round() as usize;
+            if n == 0 {
+                let (field, unit, scale) = if volume_m3.is_some() {
+                    ("volume_m3", "m³", 1.0)
+                } else {
+                    ("volume_ml", "mL", 1.0e6)
+                };
+                return Err(c.err(
+                    &f(field),
+                    format!(
+                        "{} {unit} is less than half a particle, which holds {} {unit} at this spacing: give at least {} {unit}, or a finer liquid.params.particle_spacing_m",
+                        user_number(volume * scale),
+                        user_number(particle_m3 * scale),
+                        user_number(0.5 * particle_m3 * scale)
+                    ),
+                ));
+            }
             let room = crate::emitter::fill_positions(target, usize::MAX, spacing).len();
             if n > room {
                 return Err(c.err(&f("solid"), format!("{n} particles at rest spacing do not fit in `{solid}`: there is room for {room} ({} mL)", rounded(room as f64 * (spacing as f64).powi(3) * 1.0e6))));
             }
-            n.max(1)
+            n
         }
     })
 }
