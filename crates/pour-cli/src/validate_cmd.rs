@@ -86,8 +86,11 @@ pub struct ValidateArgs {
 
 /// Runs `pour validate`.
 pub fn run(args: &ValidateArgs) -> Result<()> {
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("{}: cannot create the folder", args.out.display()))?;
+    // The folder is made when the figures are written, so that flags refused on the
+    // way leave none behind; one that cannot be a folder is said at once.
+    if args.out.exists() && !args.out.is_dir() {
+        anyhow::bail!("{}: exists and is not a folder", args.out.display());
+    }
     let json = args.out.join(format!("{}.json", args.case.name()));
     let png = args.out.join(format!("{}.png", args.case.name()));
     let say = |s: String| {
@@ -312,7 +315,16 @@ fn dam_break_runs(
 }
 
 fn write_json(path: &Path, text: String) -> Result<()> {
-    std::fs::write(path, text + "\n").with_context(|| format!("{}: cannot write", path.display()))
+    if let Some(folder) = path.parent() {
+        std::fs::create_dir_all(folder)
+            .with_context(|| format!("{}: cannot create the folder", folder.display()))?;
+    }
+    pour_sph::io::write_atomic(path, |w| {
+        use std::io::Write;
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .with_context(|| format!("{}: cannot write", path.display()))
 }
 
 fn plot_dam_break(runs: &[dam_break::DamBreakRun], png: &Path) -> Result<()> {

@@ -112,6 +112,25 @@ fn validate_tilt_runs_each_spacing_and_extrapolates() {
     );
 }
 
+/// A flag refused before any run leaves no output folder behind.
+#[test]
+fn validate_with_a_refused_flag_leaves_no_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let o = pour(&[
+        "validate",
+        "tilt",
+        "--quick",
+        "--spacings-mm",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--spacings-mm"));
+    assert!(!out.exists(), "the folder was made");
+}
+
 #[test]
 fn validate_rejects_an_unknown_case() {
     let o = pour(&["validate", "tsunami"]);
