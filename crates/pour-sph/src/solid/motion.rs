@@ -4,7 +4,10 @@
 //!
 //! - [`Motion::Static`]: the placement, at rest.
 //! - [`Motion::Keyframes`]: world poses at given times. Positions follow a cubic Hermite
-//!   curve with Catmull–Rom tangents (C¹; zero velocity at the first and last key);
+//!   curve, each coordinate with the monotone tangents of Fritsch & Carlson 1980 (C¹;
+//!   zero velocity at the first and last key and wherever a coordinate stops or turns,
+//!   so a held pose holds: Catmull–Rom tangents swung a cup held between two moves by
+//!   centimetres);
 //!   orientations a slerp per segment with the eased parameter s(u) = 3u² − 2u³, so
 //!   the angular velocity ω = θ s'(u)/Δt · axis is zero at every key (a robot's
 //!   stop-and-turn). Before the first key and after the last the pose holds still.
@@ -307,23 +310,28 @@ fn angle_at(keys: &[AngleKey], t: f64) -> (f64, f64) {
     let slope = |i: usize| {
         (keys[i + 1].angle_deg - keys[i].angle_deg) / (keys[i + 1].time_s - keys[i].time_s)
     };
-    // Fritsch–Carlson tangents: the harmonic mean of the neighbouring slopes where they
-    // agree in sign, zero at extrema and at the ends.
     let tangent = |i: usize| {
         if i == 0 || i == n - 1 {
-            return 0.0;
-        }
-        let (a, b) = (slope(i - 1), slope(i));
-        if a * b <= 0.0 {
             0.0
         } else {
-            2.0 * a * b / (a + b)
+            monotone_tangent(slope(i - 1), slope(i))
         }
     };
     let (y0, y1) = (keys[k].angle_deg, keys[k + 1].angle_deg);
     let (m0, m1) = (tangent(k) * span, tangent(k + 1) * span);
     let (value, derivative) = hermite(y0, y1, m0, m1, u);
     (value.to_radians(), (derivative / span).to_radians())
+}
+
+/// Fritsch–Carlson's tangent at a key between slopes `a` and `b` (per second): their
+/// harmonic mean where they agree in sign, zero where the curve stops or turns, so
+/// that no segment overshoots its keys.
+fn monotone_tangent(a: f64, b: f64) -> f64 {
+    if a * b <= 0.0 {
+        0.0
+    } else {
+        2.0 * a * b / (a + b)
+    }
 }
 
 /// The cubic Hermite through (0, y0) and (1, y1) with tangents m0, m1 (per unit u):
@@ -357,13 +365,18 @@ fn keyframe_state(keys: &[Keyframe], t: f64) -> (Pose, RigidVelocity) {
     };
     let p = |i: usize| keys[i].pose.position_m.as_dvec3();
     let time = |i: usize| keys[i].time_s;
-    // Catmull–Rom tangents (per second), zero at the ends.
+    // Monotone tangents per coordinate (per second), zero at the ends.
     let tangent = |i: usize| {
         if i == 0 || i == n - 1 {
-            glam::DVec3::ZERO
-        } else {
-            (p(i + 1) - p(i - 1)) / (time(i + 1) - time(i - 1))
+            return glam::DVec3::ZERO;
         }
+        let before = (p(i) - p(i - 1)) / (time(i) - time(i - 1));
+        let after = (p(i + 1) - p(i)) / (time(i + 1) - time(i));
+        glam::DVec3::new(
+            monotone_tangent(before.x, after.x),
+            monotone_tangent(before.y, after.y),
+            monotone_tangent(before.z, after.z),
+        )
     };
     let (m0, m1) = (tangent(k) * span, tangent(k + 1) * span);
     let mut position = glam::DVec3::ZERO;
@@ -506,6 +519,29 @@ mod tests {
         let end = motion.pose_at(&Pose::IDENTITY, 5.0);
         assert_eq!(end.position_m, Vec3::new(0.3, 0.1, 0.1));
         assert!(motion.velocity_at(&Pose::IDENTITY, 5.0).is_zero());
+    }
+
+    /// A pose held between two keys holds, and no coordinate passes its keys: found in
+    /// review, a cup held at z = 0 from 0 to 1 s before a lift to 0.6 m sank to −7.4 cm
+    /// with Catmull–Rom tangents.
+    #[test]
+    fn keyframes_hold_a_held_pose_and_never_overshoot() {
+        let key = |t: f64, z: Real| Keyframe {
+            time_s: t,
+            pose: Pose::at(Vec3::new(0.0, 0.0, z)),
+        };
+        let motion = Motion::Keyframes {
+            keys: vec![key(0.0, 0.0), key(1.0, 0.0), key(1.2, 0.6), key(2.0, 0.1)],
+        };
+        check_velocities(&motion, &Pose::IDENTITY, &[0.5, 1.1, 1.5, 1.9]);
+        for k in 0..=200 {
+            let t = k as f64 * 0.01;
+            let z = motion.pose_at(&Pose::IDENTITY, t).position_m.z;
+            if t <= 1.0 {
+                assert_eq!(z, 0.0, "t = {t}: the hold moved to {z}");
+            }
+            assert!((0.0..=0.6).contains(&z), "t = {t}: z = {z} past the keys");
+        }
     }
 
     #[test]
