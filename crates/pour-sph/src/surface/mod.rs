@@ -61,7 +61,8 @@ impl SurfaceParams {
         }
     }
 
-    /// Checks that every value is finite and positive and the iso value below 1.
+    /// Checks that every value is finite and positive, the iso value below 1, the support
+    /// at least twice the radius and the cell at most the support.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, message: &str| {
             Err(Error::invalid("<surface parameters>", field, message))
@@ -75,6 +76,20 @@ impl SurfaceParams {
         }
         if !positive(self.cell_size_m) {
             return bad("cell_size_m", "must be a positive length");
+        }
+        // Kernels that do not reach a neighbour at twice the radius (the spacing) leave
+        // each particle a blob of its own; cells wider than the support step over it.
+        if self.support_radius_m < 2.0 * self.particle_radius_m {
+            return bad(
+                "support_radius_m",
+                "must be at least twice the particle radius (the spacing), so that neighbours' kernels overlap",
+            );
+        }
+        if self.cell_size_m > self.support_radius_m {
+            return bad(
+                "cell_size_m",
+                "must be at most the support radius, or the cells step over the particles",
+            );
         }
         if self.support_radius_m / self.cell_size_m > 64.0 {
             return bad("cell_size_m", "must be at least 1/64 of the support radius");
@@ -215,5 +230,44 @@ fn clip_by_obstacle(key: u64, values: &mut [f32], c: f32, h: f32, iso: f32, sdf:
         let d = sdf(p);
         let boosted = colour * (1.0 + solid_colour(d, h) / iso) - iso;
         *v = boosted.min(1.0).min(d / h);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found in review: a support below the radius gave 8 triangles for 300 particles
+    /// and a cell of 10 m an empty mesh, both without a word.
+    #[test]
+    fn parameters_that_cannot_make_a_surface_are_refused() {
+        let r = 0.0136;
+        assert!(SurfaceParams::new(r).validate().is_ok());
+        for (params, field) in [
+            (
+                SurfaceParams {
+                    support_radius_m: 0.001,
+                    ..SurfaceParams::new(r)
+                },
+                "support_radius_m",
+            ),
+            (
+                SurfaceParams {
+                    cell_size_m: 10.0,
+                    ..SurfaceParams::new(r)
+                },
+                "cell_size_m",
+            ),
+            (
+                SurfaceParams {
+                    iso_value: 1.0,
+                    ..SurfaceParams::new(r)
+                },
+                "iso_value",
+            ),
+        ] {
+            let e = params.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
     }
 }
