@@ -92,8 +92,30 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             bail!("{name}: expected 16 to 8192 pixels");
         }
     }
-    if matches!(camera.fov_deg, Some(f) if !(f.is_finite() && f > 1.0 && f < 170.0)) {
+    // As a scene file's camera is checked (its field of view 1° to 170° inclusive, its
+    // points within 10 km, apart from each other).
+    if matches!(camera.fov_deg, Some(f) if !(f.is_finite() && (1.0..=170.0).contains(&f))) {
         bail!("--fov: expected 1 to 170 degrees");
+    }
+    for (name, v) in [
+        ("--camera", camera.position_m),
+        ("--target", camera.target_m),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v.abs().max_element() <= 1.0e4)
+        {
+            bail!(
+                "--{}: expected a point within 10000 m of the origin, got {v}",
+                &name[2..]
+            );
+        }
+    }
+    if let (Some(a), Some(b)) = (camera.position_m, camera.target_m)
+        && a.distance(b) < 1e-3
+    {
+        bail!(
+            "--target: the camera looks at its own position: expected a target apart from the camera's"
+        );
     }
     // The particle files of frame `i`, in whichever format the run wrote.
     let frame_path = |i: usize| {

@@ -150,6 +150,37 @@ fn no_surface_and_no_render_leave_them_out() {
     for gone in ["surface", "render", "pour.gif", "contact_sheet.png"] {
         assert!(!out.join(gone).exists(), "{gone} written");
     }
+    // A camera a scene file would refuse is refused by `pour render` too, before any
+    // picture (found in review: one at its own target rendered flat grey frames).
+    for camera in [
+        ["--camera", "0,0,1", "--target", "0,0,1"],
+        ["--camera", "1e30,0,1", "--target", "0,0,0"],
+        ["--fov", "171", "--target", "0,0,0"],
+    ] {
+        let mut args = vec!["render", out.to_str().unwrap()];
+        args.extend(camera);
+        let o = pour_unchecked(&args);
+        assert_eq!(o.status.code(), Some(1), "{camera:?}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains(camera[0]) || e.contains("--target"),
+            "{camera:?}: {e}"
+        );
+        assert!(!out.join("render").exists(), "{camera:?}: pictures written");
+    }
+    assert!(
+        pour_unchecked(&["render", out.to_str().unwrap(), "--fov", "1"])
+            .status
+            .success()
+    );
+}
+
+/// `pour` with `args`, whatever its exit.
+fn pour_unchecked(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pour"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 #[test]
