@@ -200,6 +200,13 @@ impl RunFolder {
             }
         }
         let _ = std::fs::remove_file(dir.join(CHECKPOINT));
+        // A file no run wrote where this run writes is the user's: refused, not replaced.
+        if let Some(clash) = first_clash(dir, scene) {
+            anyhow::bail!(
+                "{}: was not written by a pour run, and this run writes a file of that name there; move it, or choose another --out",
+                clash.display()
+            );
+        }
         let foreign = count_files(dir);
         let note = (foreign > 0).then(|| {
             format!(
@@ -289,11 +296,64 @@ impl RunFolder {
     }
 }
 
+/// The subfolders a run writes its frames into.
+const FRAME_FOLDERS: [&str; 4] = ["particles", "surface", "solids", "render"];
+
+/// The files a run may write at the top of its folder, besides its manifest and lock.
+const TOP_OUTPUTS: [&str; 10] = [
+    "summary.json",
+    "readouts.csv",
+    "readouts.png",
+    "pour.gif",
+    "pour.mp4",
+    "contact_sheet.png",
+    "particles.pvd",
+    "particles.vtu.series",
+    "surface.pvd",
+    "solids.pvd",
+];
+
+/// The first file (after the previous run's were removed) that a run of `scene` would
+/// write over: one of [`TOP_OUTPUTS`], a frame it writes (`frame_NNNNN.*` below its
+/// frame count) in a [`FRAME_FOLDERS`] folder, or one of its solids' files.
+fn first_clash(dir: &Path, scene: &Scene) -> Option<std::path::PathBuf> {
+    let frames = scene.frame_count() + 1;
+    let ours = |sub: &str, path: &Path| {
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        let frame = stem
+            .strip_prefix("frame_")
+            .filter(|k| k.len() == 5)
+            .and_then(|k| k.parse::<usize>().ok());
+        match frame {
+            Some(k) => k < frames,
+            None => {
+                sub == "solids" && (stem == "poses" || scene.solids.iter().any(|s| s.name == stem))
+            }
+        }
+    };
+    let top = TOP_OUTPUTS
+        .iter()
+        .map(|name| dir.join(name))
+        .find(|p| p.exists());
+    top.or_else(|| {
+        FRAME_FOLDERS.iter().find_map(|sub| {
+            let mut entries: Vec<_> = std::fs::read_dir(dir.join(sub))
+                .ok()?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_file() && ours(sub, p))
+                .collect();
+            entries.sort();
+            entries.into_iter().next()
+        })
+    })
+}
+
 /// Files in the folder and its output subfolders that no run listed (after the
 /// previous run's files were removed): the user's own.
 fn count_files(dir: &Path) -> usize {
     let mut n = 0;
-    for sub in ["particles", "surface", "solids", "render"] {
+    for sub in FRAME_FOLDERS {
         if let Ok(entries) = std::fs::read_dir(dir.join(sub)) {
             n += entries.flatten().filter(|e| e.path().is_file()).count();
         }

@@ -243,6 +243,40 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
     // The earlier run's later frames are gone: they were its own.
     assert!(!out.join("particles/frame_00004.ply").exists());
     assert!(out.join("particles/frame_00002.ply").exists());
+    // A file of the user's where the run writes one of its own (found in review: a
+    // summary.json of the user's was replaced) stops the run before it writes anything.
+    for (k, rel) in ["summary.json", "particles/frame_00001.ply"]
+        .iter()
+        .enumerate()
+    {
+        let folder = out.with_file_name(format!("theirs{k}"));
+        let theirs = folder.join(rel);
+        std::fs::create_dir_all(theirs.parent().unwrap()).unwrap();
+        std::fs::write(&theirs, b"the user's").unwrap();
+        let o = pour(&[
+            "run",
+            "cube",
+            "--out",
+            folder.to_str().unwrap(),
+            "--duration",
+            "0.2",
+            "--fps",
+            "10",
+            "--no-render",
+            "--quiet",
+        ]);
+        assert!(!o.status.success(), "{rel}: the run went ahead");
+        let e = stderr(&o);
+        assert!(
+            e.contains(rel) && e.contains("not written by a pour run"),
+            "{e}"
+        );
+        assert_eq!(
+            std::fs::read(&theirs).unwrap(),
+            b"the user's",
+            "{rel} replaced"
+        );
+    }
 }
 
 #[test]
