@@ -115,12 +115,23 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
                 args.output.display()
             );
         }
-        if args.output.is_file() {
+        let mesh_name = args
+            .output
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .is_some_and(|e| ["obj", "ply", "vtu"].contains(&e.as_str()));
+        if args.output.is_file() || mesh_name {
             bail!(
-                "--out {}: is a file; a folder of frames needs an output folder",
+                "--out {}: is a file name; a folder of frames needs an output folder",
                 args.output.display()
             );
         }
+        // Every input is read before anything is written, so that a damaged frame
+        // leaves no meshes of the others behind.
+        frames
+            .par_iter()
+            .map(|frame| read_points(frame).map(|_| ()))
+            .collect::<pour_sph::Result<Vec<()>>>()?;
         std::fs::create_dir_all(&args.output)
             .with_context(|| format!("cannot create {}", args.output.display()))?;
         frames
@@ -149,6 +160,8 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
             if args.output.is_file() {
                 bail!("--out {}: is a file, not a folder", args.output.display());
             }
+            // Read first: a bad input leaves no empty folder behind.
+            read_points(&args.input)?;
             std::fs::create_dir_all(&args.output)
                 .with_context(|| format!("cannot create {}", args.output.display()))?;
             mesh_into_folder(&args.input, &args.output, &args.formats, &params)
@@ -156,8 +169,30 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
     }
 }
 
-/// The particle files directly in `dir` (by extension), sorted by name.
+/// The particle files directly in `dir` (by extension), sorted by name, one per name: a
+/// run's `particles/` holds each frame as `.ply` and `.vtu` (and `.bgeo`), which would
+/// all be meshed to the same outputs; the first of PLY, VTU, BGEO, then the others in
+/// [`POINT_EXTENSIONS`]' order is taken.
 fn particle_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut files = all_particle_files(dir)?;
+    let rank = |p: &PathBuf| {
+        let ext = p
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        ["ply", "vtu", "bgeo"]
+            .iter()
+            .chain(POINT_EXTENSIONS.iter())
+            .position(|&e| e == ext)
+            .unwrap_or(usize::MAX)
+    };
+    files.sort_by(|a, b| (a.file_stem(), rank(a)).cmp(&(b.file_stem(), rank(b))));
+    files.dedup_by(|later, first| later.file_stem() == first.file_stem());
+    Ok(files)
+}
+
+/// Every particle file directly in `dir` (by extension), sorted by name.
+fn all_particle_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for entry in std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
         let path = entry
@@ -297,6 +332,52 @@ mod tests {
         .expect("write");
         let err = run(&args(bad, dir.path().join("x.obj"))).expect_err("must fail");
         assert!(format!("{err:#}").contains("bad.ply"), "{err:#}");
+    }
+
+    /// Found in review: a damaged frame left the meshes of the others behind, a bad
+    /// single input an empty folder, `--out b.ply` for a folder made a folder named
+    /// `b.ply`, and a run's frames in two formats were meshed twice to the same names.
+    #[test]
+    fn a_bad_frame_leaves_nothing_and_a_frame_in_two_formats_is_meshed_once() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let frames = dir.path().join("frames");
+        std::fs::create_dir(&frames).expect("mkdir");
+        for k in 0..3 {
+            write_frame(&frames.join(format!("frame_{k:05}.ply")), &blob());
+        }
+        let good = std::fs::read(frames.join("frame_00000.ply")).expect("read");
+        std::fs::write(frames.join("frame_00003.ply"), &good[..good.len() / 2]).expect("write");
+        let out = dir.path().join("meshes");
+        let err = run(&args(frames.clone(), out.clone())).expect_err("a truncated frame");
+        assert!(format!("{err:#}").contains("frame_00003.ply"), "{err:#}");
+        assert!(!out.exists(), "meshes written before the error");
+        std::fs::remove_file(frames.join("frame_00003.ply")).expect("remove");
+        let err = run(&args(frames.clone(), dir.path().join("b.ply"))).expect_err("a file name");
+        assert!(format!("{err:#}").contains("b.ply"), "{err:#}");
+        assert!(!dir.path().join("b.ply").exists());
+        let bad = dir.path().join("bad.ply");
+        std::fs::write(
+            &bad,
+            b"ply\nformat ascii 1.0\nelement vertex 1\nend_header\n",
+        )
+        .expect("write");
+        assert!(run(&args(bad, dir.path().join("nd"))).is_err());
+        assert!(!dir.path().join("nd").exists(), "an empty folder was left");
+        // The same frames also as XYZ text: each frame is meshed once, from its PLY.
+        for k in 0..3 {
+            let text: String = blob()
+                .iter()
+                .map(|p| format!("{} {} {}\n", p[0] + 1.0, p[1], p[2]))
+                .collect();
+            std::fs::write(frames.join(format!("frame_{k:05}.xyz")), text).expect("write");
+        }
+        let picked = particle_files(&frames).expect("list");
+        assert_eq!(picked.len(), 3, "{picked:?}");
+        assert!(
+            picked
+                .iter()
+                .all(|p| p.extension().is_some_and(|e| e == "ply"))
+        );
     }
 
     /// A 4×4×4 lattice of particles 0.025 m apart.
