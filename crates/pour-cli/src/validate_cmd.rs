@@ -86,6 +86,22 @@ pub struct ValidateArgs {
 
 /// Runs `pour validate`.
 pub fn run(args: &ValidateArgs) -> Result<()> {
+    if !matches!(args.case, Case::Tilt) {
+        let tilt_only = [
+            ("--spacings-mm", args.spacings_mm.is_some()),
+            ("--angles-deg", args.angles_deg.is_some()),
+            ("--surface-tension", args.surface_tension),
+            ("--tilt-s", args.tilt_s.is_some()),
+            ("--full-cup", args.full_cup),
+            ("--max-hold-s", args.max_hold_s.is_some()),
+        ];
+        if let Some((flag, _)) = tilt_only.iter().find(|(_, given)| *given) {
+            anyhow::bail!(
+                "{flag}: applies to `pour validate tilt` only, not to `{}`",
+                args.case.name()
+            );
+        }
+    }
     // The folder is made when the figures are written, so that flags refused on the
     // way leave none behind; one that cannot be a folder is said at once.
     if args.out.exists() && !args.out.is_dir() {
@@ -194,9 +210,14 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
                 tilt::TiltConfig::full()
             };
             if let Some(mm) = &args.spacings_mm {
+                // The cup is 86 mm across: coarser than 12 mm it holds a handful of
+                // particles, finer than 0.5 mm some two million.
                 anyhow::ensure!(
-                    !mm.is_empty() && mm.iter().all(|&s| s.is_finite() && s > 0.0),
-                    "--spacings-mm: expected positive spacings in mm, got {mm:?}"
+                    !mm.is_empty()
+                        && mm
+                            .iter()
+                            .all(|&s| s.is_finite() && (0.5..=12.0).contains(&s)),
+                    "--spacings-mm: expected spacings from 0.5 to 12 mm, got {mm:?}"
                 );
                 config.spacings_m = mm.iter().map(|&s| 1e-3 * s).collect();
             }

@@ -129,6 +129,22 @@ fn validate_with_a_refused_flag_leaves_no_folder() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--spacings-mm"));
     assert!(!out.exists(), "the folder was made");
+    // A spacing the cup cannot hold, and a tilt flag given to another case, are named.
+    for args in [
+        ["tilt", "--spacings-mm", "1000"],
+        ["hydrostatic", "--angles-deg", "30"],
+    ] {
+        let mut all = vec!["validate"];
+        all.extend(args);
+        all.extend(["--quick", "--out", out.to_str().unwrap()]);
+        let o = pour(&all);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(args[1]),
+            "{args:?}"
+        );
+        assert!(!out.exists(), "{args:?}: the folder was made");
+    }
 }
 
 #[test]

@@ -152,18 +152,18 @@ fn check_dfsph(c: &Checker, p: &DfsphParams) -> Result<()> {
     )?;
     c.range(&f("min_iterations"), p.min_iterations, 0.0, 1000.0, "")?;
     c.range(
-        &f("min_divergence_iterations"),
-        p.min_divergence_iterations,
-        0.0,
-        ((p.max_iterations / 2).max(1)) as f64,
-        "(at most the divergence-free solve's limit, max_iterations / 2)",
-    )?;
-    c.range(
         &f("max_iterations"),
         p.max_iterations,
         p.min_iterations.max(1) as f64,
         10_000.0,
         "(at least min_iterations and 1)",
+    )?;
+    c.range(
+        &f("min_divergence_iterations"),
+        p.min_divergence_iterations,
+        0.0,
+        ((p.max_iterations / 2).max(1)) as f64,
+        "(at most the divergence-free solve's limit, max_iterations / 2)",
     )?;
     c.positive(&f("courant_number"), p.courant_number, 1.0, "")?;
     c.range(

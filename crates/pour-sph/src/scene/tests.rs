@@ -192,6 +192,12 @@ fn mesh_read_errors_and_tiny_fills_name_the_scene_and_field() {
     expect_error(&fill("volume_m3 = 1e-9"), "source[0].volume_m3");
     expect_error(&fill("level_m = 0.001"), "source[0].level_m");
     assert!(load(&fill("volume_ml = 500")).is_ok());
+    // The field written is the one named (max_iterations = 0 was reported against
+    // min_divergence_iterations, which the user had not written).
+    expect_error(
+        &format!("{MINIMAL}\n[liquid]\npreset = \"water\"\n[liquid.params]\nmax_iterations = 0"),
+        "liquid.params.max_iterations",
+    );
 }
 
 #[test]
