@@ -20,6 +20,9 @@ pub struct BenchArgs {
     pub repeats: usize,
 }
 
+/// The largest block `pour bench` builds (about 2 GiB with the neighbour lists).
+const MAX_BENCH_PARTICLES: usize = 10_000_000;
+
 /// A block of `n` particles at rest in an open box just wide enough: the liquid of a
 /// dam break at rest, `paper` preset.
 fn block_scene(n: usize) -> Result<Scene> {
@@ -42,6 +45,13 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Runs `pour bench`.
 pub fn run(args: &BenchArgs) -> Result<()> {
+    if let Some(n) = args
+        .sizes
+        .iter()
+        .find(|&&n| !(1..=MAX_BENCH_PARTICLES).contains(&n))
+    {
+        anyhow::bail!("--sizes: {n} particles: expected 1 to {MAX_BENCH_PARTICLES}");
+    }
     let repeats = args.repeats.max(1);
     crate::outln!(
         "pour bench: {} threads, median of {repeats}; `paper` preset, block at rest in a box",

@@ -335,6 +335,12 @@ fn bad_arguments_are_usage_errors() {
     assert!(stderr(&o).contains("paper-block"));
     let o = pour(&["--threads", "0", "scenes"]);
     assert!(!o.status.success());
+    // Block sizes a bench cannot build are named as the flag (not as scene fields).
+    for size in ["0", "99999999999"] {
+        let o = pour(&["bench", "--sizes", size]);
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains("--sizes"), "{}", stderr(&o));
+    }
     // A hundred thousand threads are refused before any is started.
     let o = pour(&["--threads", "100000", "scenes"]);
     assert!(!o.status.success());
