@@ -7,6 +7,7 @@
 //! scene that loads can run.
 
 mod check_built;
+mod counts;
 mod de;
 mod liquid;
 mod raw;
