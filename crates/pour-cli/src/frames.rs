@@ -282,6 +282,9 @@ impl FrameSink {
                     write_mesh_at(&path, &posed, None)?;
                 }
             }
+            // Listed at once: a run that fails before its first frame (a fill that does
+            // not settle) leaves them as its own, for the next run to remove.
+            sink.folder.save()?;
         }
         if let Some(last) = resume_after {
             sink.replay(last)?;

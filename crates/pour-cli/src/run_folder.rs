@@ -201,7 +201,7 @@ impl RunFolder {
         }
         let _ = std::fs::remove_file(dir.join(CHECKPOINT));
         // A file no run wrote where this run writes is the user's: refused, not replaced.
-        if let Some(clash) = first_clash(dir, scene) {
+        if let Some(clash) = first_clash(dir, &outputs) {
             anyhow::bail!(
                 "{}: was not written by a pour run, and this run writes a file of that name there; move it, or choose another --out",
                 clash.display()
@@ -299,54 +299,34 @@ impl RunFolder {
 /// The subfolders a run writes its frames into.
 const FRAME_FOLDERS: [&str; 4] = ["particles", "surface", "solids", "render"];
 
-/// The files a run may write at the top of its folder, besides its manifest and lock.
-const TOP_OUTPUTS: [&str; 10] = [
-    "summary.json",
-    "readouts.csv",
-    "readouts.png",
-    "pour.gif",
-    "pour.mp4",
-    "contact_sheet.png",
-    "particles.pvd",
-    "particles.vtu.series",
-    "surface.pvd",
-    "solids.pvd",
+/// Whether a run with these outputs writes a file.
+type WrittenWhen = fn(&Outputs) -> bool;
+
+/// The files a run may write at the top of its folder, besides its manifest and lock,
+/// and whether a run with `outputs` writes each.
+const TOP_OUTPUTS: [(&str, WrittenWhen); 10] = [
+    ("summary.json", |_| true),
+    ("readouts.csv", |_| true),
+    ("readouts.png", |_| true),
+    ("particles.pvd", |_| true),
+    ("particles.vtu.series", |_| true),
+    ("solids.pvd", |_| true),
+    ("surface.pvd", |o| o.surface),
+    ("pour.gif", |o| o.render),
+    ("pour.mp4", |o| o.render),
+    ("contact_sheet.png", |o| o.render),
 ];
 
-/// The first file (after the previous run's were removed) that a run of `scene` would
-/// write over: one of [`TOP_OUTPUTS`], a frame it writes (`frame_NNNNN.*` below its
-/// frame count) in a [`FRAME_FOLDERS`] folder, or one of its solids' files.
-fn first_clash(dir: &Path, scene: &Scene) -> Option<std::path::PathBuf> {
-    let frames = scene.frame_count() + 1;
-    let ours = |sub: &str, path: &Path| {
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
-        let frame = stem
-            .strip_prefix("frame_")
-            .filter(|k| k.len() == 5)
-            .and_then(|k| k.parse::<usize>().ok());
-        match frame {
-            Some(k) => k < frames,
-            None => {
-                sub == "solids" && (stem == "poses" || scene.solids.iter().any(|s| s.name == stem))
-            }
-        }
-    };
-    let top = TOP_OUTPUTS
+/// The first file at the top of the folder (after the previous run's were removed) that
+/// a run with `outputs` would write over ([`TOP_OUTPUTS`]). The frame folders are not
+/// looked into: a run killed within a frame leaves that frame's files unlisted, and they
+/// are its own.
+fn first_clash(dir: &Path, outputs: &Outputs) -> Option<std::path::PathBuf> {
+    TOP_OUTPUTS
         .iter()
-        .map(|name| dir.join(name))
-        .find(|p| p.exists());
-    top.or_else(|| {
-        FRAME_FOLDERS.iter().find_map(|sub| {
-            let mut entries: Vec<_> = std::fs::read_dir(dir.join(sub))
-                .ok()?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| p.is_file() && ours(sub, p))
-                .collect();
-            entries.sort();
-            entries.into_iter().next()
-        })
-    })
+        .filter(|(_, writes)| writes(outputs))
+        .map(|(name, _)| dir.join(name))
+        .find(|p| p.exists())
 }
 
 /// Files in the folder and its output subfolders that no run listed (after the

@@ -245,10 +245,7 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
     assert!(out.join("particles/frame_00002.ply").exists());
     // A file of the user's where the run writes one of its own (found in review: a
     // summary.json of the user's was replaced) stops the run before it writes anything.
-    for (k, rel) in ["summary.json", "particles/frame_00001.ply"]
-        .iter()
-        .enumerate()
-    {
+    for (k, rel) in ["summary.json", "readouts.csv"].iter().enumerate() {
         let folder = out.with_file_name(format!("theirs{k}"));
         let theirs = folder.join(rel);
         std::fs::create_dir_all(theirs.parent().unwrap()).unwrap();
@@ -277,6 +274,28 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
             "{rel} replaced"
         );
     }
+    // A file of a name the run does not write this time (no pictures) stays, and the
+    // run goes ahead.
+    let folder = out.with_file_name("theirs_gif");
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("pour.gif"), b"the user's").unwrap();
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        folder.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "--fps",
+        "10",
+        "--no-render",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(folder.join("pour.gif")).unwrap(),
+        b"the user's"
+    );
 }
 
 #[test]

@@ -141,14 +141,16 @@ impl Image {
         let n = kx * ky;
         let row = self.width as usize * 3;
         let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
-        let mut sums = vec![0u32; width as usize * 3];
+        // Sums in 64 bits: a block of more than 8 M pixels would overflow 32.
+        let n = n as u64;
+        let mut sums = vec![0u64; width as usize * 3];
         for y in 0..height as usize {
             sums.fill(0);
             for line in self.rgb[y * ky as usize * row..][..ky as usize * row].chunks_exact(row) {
                 for (x, block) in line.chunks_exact(kx as usize * 3).enumerate() {
                     for p in block.chunks_exact(3) {
                         for c in 0..3 {
-                            sums[x * 3 + c] += p[c] as u32;
+                            sums[x * 3 + c] += p[c] as u64;
                         }
                     }
                 }

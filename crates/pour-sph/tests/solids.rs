@@ -448,6 +448,17 @@ height_m = 0.3
         .unwrap_err()
         .to_string();
     assert!(e.contains("time_step_s") && e.contains("`paddle`"), "{e}");
+    // The same plunge, 20 ms long after a 5 s hold in a 10 s run: it falls between
+    // even samples of the motion (39 ms apart), and is still found.
+    let late = fixed
+        .replace("duration_s = 0.2", "duration_s = 10.0")
+        .replace("time_s = 0.05,", "time_s = 5.0,")
+        .replace("time_s = 0.09,", "time_s = 5.02,");
+    assert!(late.contains("time_s = 5.02"));
+    let e = Scene::from_toml_in(&late, "<test>", None, &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("time_step_s") && e.contains("`paddle`"), "{e}");
     let scene = Scene::from_toml_in(&text, "<test>", None, &Overrides::default()).unwrap();
     let solids = scene.build_solids().unwrap();
     let paddle = &solids[1];

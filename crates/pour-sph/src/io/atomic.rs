@@ -9,14 +9,21 @@ use std::path::{Path, PathBuf};
 ///
 /// What is already at `path` decides how:
 /// - nothing, or a regular file: a temporary file in the same folder, renamed over it;
-/// - a symbolic link: the same, at the file it points to, so the link stays a link;
-/// - a device, a pipe or a socket (`/dev/null`, `/dev/stdout`, a FIFO): written in place,
-///   since a rename would replace the device with a regular file;
+/// - a symbolic link: the same, at the file it points to (made if it does not exist), so
+///   the link stays a link;
+/// - a device, a pipe or a socket (`/dev/null`, a FIFO), or any path under `/dev` or
+///   `/proc` (`/dev/stdout`, which may be a redirected file): written in place, since a
+///   rename would replace the device, or the file behind it, with a new one;
 /// - a folder: refused.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<()> {
+    // A device path such as `/dev/stdout` may name a regular file (stdout redirected
+    // to one): renamed over, that file would lose what else goes to it.
+    if path.starts_with("/dev") || path.starts_with("/proc") {
+        return write_in_place(path, write);
+    }
     let target = match std::fs::metadata(path) {
         Ok(m) if m.is_dir() => {
             return Err(Error::io(
@@ -27,7 +34,11 @@ pub fn write_atomic(
         Ok(m) if !m.is_file() => return write_in_place(path, write),
         // Where the rename lands: through a link, at the file it names.
         Ok(_) => resolved(path),
-        Err(_) => path.to_path_buf(),
+        // Nothing there, or a link to nothing yet: the link's target is made.
+        Err(_) => match std::fs::read_link(path) {
+            Ok(to) => path.parent().map_or(to.clone(), |dir| dir.join(&to)),
+            Err(_) => path.to_path_buf(),
+        },
     };
     let name = target
         .file_name()
@@ -119,6 +130,26 @@ mod tests {
                 .is_symlink()
         );
         assert_eq!(std::fs::read_to_string(&file).unwrap(), "new");
+    }
+
+    /// A link to a file not made yet stays a link, and the file is made.
+    #[cfg(unix)]
+    #[test]
+    fn a_link_to_nothing_yet_stays_a_link() {
+        let dir = tempfile::tempdir().unwrap();
+        let link = dir.path().join("link.txt");
+        std::os::unix::fs::symlink("later.txt", &link).unwrap();
+        write_text(&link, "made").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("later.txt")).unwrap(),
+            "made"
+        );
     }
 
     /// A pipe (as `/dev/null` or `/dev/stdout`, a file that is not a regular one) is

@@ -136,8 +136,10 @@ impl MaterialBound {
 }
 
 impl Solid {
-    /// The fastest a point of its box moves over `0..=duration_s` (m/s), sampled at
-    /// 257 times: a bound for the watchdog and for fixed time steps.
+    /// The fastest a point of its box moves over `0..=duration_s` (m/s), sampled at 257
+    /// even times and at the quarters of every segment between two keys (a short move
+    /// between two holds can fall between even samples): for the watchdog and for fixed
+    /// time steps.
     pub fn max_speed_m_s(&self, duration_s: f64) -> Real {
         if self.motion.is_static() {
             return 0.0;
@@ -146,9 +148,18 @@ impl Solid {
             return 0.0;
         };
         let reach = b.size().length() + b.center().length();
-        (0..=256)
-            .map(|k| {
-                let v = self.state_at(duration_s * k as f64 / 256.0).velocity;
+        let key_times: Vec<f64> = match &self.motion {
+            Motion::Keyframes { keys } => keys.iter().map(|k| k.time_s).collect(),
+            Motion::Tilt { angles, .. } => angles.iter().map(|k| k.time_s).collect(),
+            _ => Vec::new(),
+        };
+        let even = (0..=256).map(|k| duration_s * k as f64 / 256.0);
+        let segments = key_times
+            .windows(2)
+            .flat_map(|w| (1..4).map(move |q| w[0] + (w[1] - w[0]) * q as f64 / 4.0));
+        even.chain(segments.filter(|&t| (0.0..=duration_s).contains(&t)))
+            .map(|t| {
+                let v = self.state_at(t).velocity;
                 v.linear_m_s.length() + v.angular_rad_s.length() * reach
             })
             .fold(0.0, Real::max)
