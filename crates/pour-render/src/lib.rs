@@ -126,9 +126,10 @@ pub enum Antialiasing {
     /// One sample at each centre, then four more on a rotated grid where a pixel
     /// differs from a neighbour or sees a different surface: edges get 5 samples,
     /// flat areas 1. An edge seen through the liquid first gets the two of the four
-    /// opposite about its centre, and stops at 3 samples where they agree with it. Open floor and sky away from the liquid are first sampled at
-    /// every other pixel of every other row, and where a 2×2 block's four corners
-    /// agree closely its other pixels are interpolated instead of traced.
+    /// opposite about its centre, and stops at 3 samples where they agree with it. Open
+    /// floor and sky away from the liquid are first sampled at every other pixel of
+    /// every other row, and where a 2×2 block's four corners agree closely its other
+    /// pixels are interpolated instead of traced.
     #[default]
     Adaptive,
     /// Four rotated-grid samples in every pixel.

@@ -161,12 +161,9 @@ mod tests {
     fn a_pipe_is_written_in_place() {
         use std::os::unix::fs::FileTypeExt;
         let dir = tempfile::tempdir().unwrap();
-        let fifo = dir.path().join("pipe");
-        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
-        if !made.is_ok_and(|s| s.success()) {
-            eprintln!("no mkfifo here: skipped");
+        let Some(fifo) = super::super::test_fifo(dir.path(), "pipe") else {
             return;
-        }
+        };
         let reader = {
             let fifo = fifo.clone();
             std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())

@@ -68,6 +68,19 @@ pub fn read_limited_to(path: &Path, limit: u64) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// A FIFO named `name` made in `dir` for a test, or `None` where `mkfifo` is missing.
+#[cfg(all(test, unix))]
+pub(crate) fn test_fifo(dir: &Path, name: &str) -> Option<std::path::PathBuf> {
+    let fifo = dir.join(name);
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        Some(fifo)
+    } else {
+        eprintln!("no mkfifo here: skipped");
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,12 +90,9 @@ mod tests {
     #[test]
     fn a_pipe_is_refused_without_waiting_for_it() {
         let dir = tempfile::tempdir().unwrap();
-        let fifo = dir.path().join("scene.toml");
-        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
-        if !made.is_ok_and(|s| s.success()) {
-            eprintln!("no mkfifo here: skipped");
+        let Some(fifo) = test_fifo(dir.path(), "scene.toml") else {
             return;
-        }
+        };
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let _ = tx.send(read_limited(&fifo).map(|_| ()).map_err(|e| e.to_string()));

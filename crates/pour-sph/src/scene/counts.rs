@@ -116,7 +116,7 @@ pub(super) fn raw_count(
             }
             let room = crate::emitter::fill_positions(target, usize::MAX, spacing).len();
             if n > room {
-                return Err(c.err(&f("solid"), format!("{n} particles at rest spacing do not fit in `{solid}`: there is room for {room} ({} mL)", rounded(room as f64 * (spacing as f64).powi(3) * 1.0e6))));
+                return Err(c.err(&f("solid"), format!("{n} particles at rest spacing do not fit in `{solid}`: there is room for {room} ({} mL)", rounded(room as f64 * particle_m3 * 1.0e6))));
             }
             n
         }

@@ -196,9 +196,6 @@ impl Simulation {
         if header.emitters.len() != self.emitters.len() {
             return Err(bad("its emitters do not match the scene's"));
         }
-        if !vectors[0].iter().all(|x| x.is_finite()) {
-            return Err(bad("its positions are not finite"));
-        }
         // The solids' motions: the saved ones, or (an older checkpoint) the scene's, as a
         // controller may have changed them since.
         let motions: Vec<Motion> = if header.motions.len() == self.solids.len() {
@@ -246,7 +243,7 @@ impl Simulation {
         }
         self.solver.set_solid_states(&self.states);
         if !self.search.update(&self.particles.position) {
-            return Err(bad("its positions are not finite"));
+            return Err(bad("its positions spread beyond the neighbour grid"));
         }
         Ok(())
     }

@@ -136,18 +136,14 @@ impl MaterialBound {
 }
 
 impl Solid {
-    /// The fastest a point of its box moves over `0..=duration_s` (m/s), sampled at 257
-    /// even times and at the quarters of every segment between two keys (a short move
-    /// between two holds can fall between even samples): for the watchdog and for fixed
-    /// time steps.
+    /// The fastest its material moves over `0..=duration_s` (m/s): the
+    /// [`SolidState::max_material_speed_m_s`] of its states at 257 even times and at the
+    /// quarters of every segment between two keys (a short move between two holds can
+    /// fall between even samples). For the watchdog and for fixed time steps.
     pub fn max_speed_m_s(&self, duration_s: f64) -> Real {
         if self.motion.is_static() {
             return 0.0;
         }
-        let Some(b) = self.shape.local_bounds() else {
-            return 0.0;
-        };
-        let reach = b.size().length() + b.center().length();
         let key_times: Vec<f64> = match &self.motion {
             Motion::Keyframes { keys } => keys.iter().map(|k| k.time_s).collect(),
             Motion::Tilt { angles, .. } => angles.iter().map(|k| k.time_s).collect(),
@@ -158,10 +154,7 @@ impl Solid {
             .windows(2)
             .flat_map(|w| (1..4).map(move |q| w[0] + (w[1] - w[0]) * q as f64 / 4.0));
         even.chain(segments.filter(|&t| (0.0..=duration_s).contains(&t)))
-            .map(|t| {
-                let v = self.state_at(t).velocity;
-                v.linear_m_s.length() + v.angular_rad_s.length() * reach
-            })
+            .map(|t| self.state_at(t).max_material_speed_m_s())
             .fold(0.0, Real::max)
     }
 
