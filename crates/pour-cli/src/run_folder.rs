@@ -95,10 +95,13 @@ pub struct RunFolder {
     pub manifest: Manifest,
 }
 
-fn lock(dir: &Path) -> Result<File> {
+/// Locks `dir` (made if missing) through its `.pour.lock`; also says whether this call
+/// made the lock file, so that a run refused before it writes can take it away again.
+fn lock(dir: &Path) -> Result<(File, bool)> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
     let path = dir.join(LOCK);
+    let made = !path.exists();
     let file = std::fs::OpenOptions::new()
         .create(true)
         .truncate(false)
@@ -106,7 +109,7 @@ fn lock(dir: &Path) -> Result<File> {
         .open(&path)
         .with_context(|| format!("cannot create {}", path.display()))?;
     match file.try_lock() {
-        Ok(()) => Ok(file),
+        Ok(()) => Ok((file, made)),
         Err(std::fs::TryLockError::WouldBlock) => bail!(
             "{}: another pour command is writing into this folder; wait for it, or choose another --out",
             dir.display()
@@ -176,37 +179,43 @@ impl RunFolder {
         formats: Vec<String>,
         outputs: Outputs,
     ) -> Result<(Self, Option<String>)> {
-        let lock = lock(dir)?;
-        clean_partials(dir)?;
+        let (lock, made_lock) = lock(dir)?;
         // Only the files listed by an earlier manifest are ours to remove.
-        let previous = std::fs::read_to_string(dir.join(MANIFEST))
+        let previous: BTreeSet<String> = std::fs::read_to_string(dir.join(MANIFEST))
             .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-        if let Some(files) = previous
-            .as_ref()
-            .and_then(|m| m.get("files"))
-            .and_then(|f| f.as_array())
-        {
-            for rel in files
-                .iter()
-                .filter_map(|f| f.as_str())
-                .filter(|r| inside(r))
-            {
-                let path = dir.join(rel);
-                if path.is_file() {
-                    std::fs::remove_file(&path)
-                        .with_context(|| format!("cannot remove {}", path.display()))?;
-                }
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|m| {
+                m.get("files").and_then(|f| f.as_array()).map(|files| {
+                    files
+                        .iter()
+                        .filter_map(|f| f.as_str())
+                        .filter(|r| inside(r))
+                        .map(str::to_owned)
+                        .collect()
+                })
+            })
+            .unwrap_or_default();
+        // A file no run wrote where this run writes is the user's: refused, not replaced,
+        // before anything is removed, so that the folder is left as it was found.
+        if let Some(clash) = first_clash(dir, &outputs, &previous) {
+            drop(lock);
+            if made_lock {
+                let _ = std::fs::remove_file(dir.join(LOCK));
             }
-        }
-        let _ = std::fs::remove_file(dir.join(CHECKPOINT));
-        // A file no run wrote where this run writes is the user's: refused, not replaced.
-        if let Some(clash) = first_clash(dir, &outputs) {
             anyhow::bail!(
                 "{}: was not written by a pour run, and this run writes a file of that name there; move it, or choose another --out",
                 clash.display()
             );
         }
+        clean_partials(dir)?;
+        for rel in &previous {
+            let path = dir.join(rel);
+            if path.is_file() {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("cannot remove {}", path.display()))?;
+            }
+        }
+        let _ = std::fs::remove_file(dir.join(CHECKPOINT));
         let foreign = count_files(dir);
         let note = (foreign > 0).then(|| {
             format!(
@@ -246,7 +255,7 @@ impl RunFolder {
                 dir.display()
             );
         }
-        let lock = lock(dir)?;
+        let (lock, _) = lock(dir)?;
         clean_partials(dir)?;
         let mut manifest =
             read_manifest(dir)?.with_context(|| format!("{}: no {MANIFEST}", dir.display()))?;
@@ -317,14 +326,18 @@ const TOP_OUTPUTS: [(&str, WrittenWhen); 10] = [
     ("contact_sheet.png", |o| o.render),
 ];
 
-/// The first file at the top of the folder (after the previous run's were removed) that
-/// a run with `outputs` would write over ([`TOP_OUTPUTS`]). The frame folders are not
-/// looked into: a run killed within a frame leaves that frame's files unlisted, and they
-/// are its own.
-fn first_clash(dir: &Path, outputs: &Outputs) -> Option<std::path::PathBuf> {
+/// The first file at the top of the folder, not listed by the previous run (`ours`),
+/// that a run with `outputs` would write over ([`TOP_OUTPUTS`]). The frame folders are
+/// not looked into: a run killed within a frame leaves that frame's files unlisted, and
+/// they are its own.
+fn first_clash(
+    dir: &Path,
+    outputs: &Outputs,
+    ours: &BTreeSet<String>,
+) -> Option<std::path::PathBuf> {
     TOP_OUTPUTS
         .iter()
-        .filter(|(_, writes)| writes(outputs))
+        .filter(|(name, writes)| writes(outputs) && !ours.contains(*name))
         .map(|(name, _)| dir.join(name))
         .find(|p| p.exists())
 }

@@ -273,6 +273,10 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
             b"the user's",
             "{rel} replaced"
         );
+        assert!(
+            !folder.join(".pour.lock").exists(),
+            "{rel}: the refused run left its lock file"
+        );
     }
     // A file of a name the run does not write this time (no pictures) stays, and the
     // run goes ahead.
@@ -296,6 +300,26 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
         std::fs::read(folder.join("pour.gif")).unwrap(),
         b"the user's"
     );
+    // With pictures the same folder is refused, and the run that is there stays whole:
+    // the refusal comes before the last run's files are removed.
+    let listed = manifest(&folder)["files"].as_array().unwrap().clone();
+    let o = pour(&[
+        "run",
+        "cube",
+        "--out",
+        folder.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "--fps",
+        "10",
+        "--quiet",
+    ]);
+    assert!(!o.status.success(), "the run went ahead over pour.gif");
+    assert!(stderr(&o).contains("pour.gif"), "{}", stderr(&o));
+    for rel in &listed {
+        let rel = rel.as_str().unwrap();
+        assert!(folder.join(rel).is_file(), "{rel} of the last run removed");
+    }
 }
 
 #[test]
