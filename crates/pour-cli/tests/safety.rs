@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{files, pour, stderr};
+use common::{files, pour, run_cube, stderr};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -199,18 +199,7 @@ fn a_second_run_into_a_busy_folder_is_refused() {
 fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
-    let o = pour(&[
-        "run",
-        "cube",
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "0.4",
-        "--fps",
-        "10",
-        "--no-render",
-        "--quiet",
-    ]);
+    let o = run_cube(&out, "0.4", &["--no-render", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     // The user's own files, and a partial file of a killed writer.
     let mine = out.join("particles/frame_00099.ply");
@@ -218,17 +207,7 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
     std::fs::write(out.join("notes.txt"), b"mine").unwrap();
     let partial = out.join("surface/.frame_00001.ply.partial-99999");
     std::fs::write(&partial, b"half").unwrap();
-    let o = pour(&[
-        "run",
-        "cube",
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "0.2",
-        "--fps",
-        "10",
-        "--no-render",
-    ]);
+    let o = run_cube(&out, "0.2", &["--no-render"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("not written by a pour run"),
@@ -250,18 +229,7 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
         let theirs = folder.join(rel);
         std::fs::create_dir_all(theirs.parent().unwrap()).unwrap();
         std::fs::write(&theirs, b"the user's").unwrap();
-        let o = pour(&[
-            "run",
-            "cube",
-            "--out",
-            folder.to_str().unwrap(),
-            "--duration",
-            "0.2",
-            "--fps",
-            "10",
-            "--no-render",
-            "--quiet",
-        ]);
+        let o = run_cube(&folder, "0.2", &["--no-render", "--quiet"]);
         assert!(!o.status.success(), "{rel}: the run went ahead");
         let e = stderr(&o);
         assert!(
@@ -283,18 +251,7 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
     let folder = out.with_file_name("theirs_gif");
     std::fs::create_dir_all(&folder).unwrap();
     std::fs::write(folder.join("pour.gif"), b"the user's").unwrap();
-    let o = pour(&[
-        "run",
-        "cube",
-        "--out",
-        folder.to_str().unwrap(),
-        "--duration",
-        "0.2",
-        "--fps",
-        "10",
-        "--no-render",
-        "--quiet",
-    ]);
+    let o = run_cube(&folder, "0.2", &["--no-render", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read(folder.join("pour.gif")).unwrap(),
@@ -303,17 +260,7 @@ fn a_new_run_removes_only_what_the_last_run_wrote_and_leftovers() {
     // With pictures the same folder is refused, and the run that is there stays whole:
     // the refusal comes before the last run's files are removed.
     let listed = manifest(&folder)["files"].as_array().unwrap().clone();
-    let o = pour(&[
-        "run",
-        "cube",
-        "--out",
-        folder.to_str().unwrap(),
-        "--duration",
-        "0.2",
-        "--fps",
-        "10",
-        "--quiet",
-    ]);
+    let o = run_cube(&folder, "0.2", &["--quiet"]);
     assert!(!o.status.success(), "the run went ahead over pour.gif");
     assert!(stderr(&o).contains("pour.gif"), "{}", stderr(&o));
     for rel in &listed {

@@ -13,6 +13,24 @@ pub fn pour(args: &[&str]) -> Output {
         .expect("the pour binary runs")
 }
 
+/// `pour run cube --out OUT --duration DURATION_S --fps 10`, then `extra` (such as
+/// `--no-render`, `--quiet`).
+pub fn run_cube(out: &Path, duration_s: &str, extra: &[&str]) -> Output {
+    let out = out.to_str().expect("a UTF-8 path");
+    let mut args = vec![
+        "run",
+        "cube",
+        "--out",
+        out,
+        "--duration",
+        duration_s,
+        "--fps",
+        "10",
+    ];
+    args.extend_from_slice(extra);
+    pour(&args)
+}
+
 /// What it printed on standard error.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
