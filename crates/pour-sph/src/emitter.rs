@@ -195,14 +195,34 @@ fn disc_offsets(dir: Vec3, radius: Real, spacing: Real) -> Vec<Vec3> {
     out
 }
 
-/// Up to `count` points of a cubic lattice of spacing `spacing` (m) in `solid`'s cavity
-/// at its pose at time 0, lowest first: the lattice is the solid's own (upright), its
-/// first layer half a spacing above the cavity's bottom, and a point is taken where the
-/// solid holds liquid at least half a spacing from its material (so that the liquid's
-/// volume ends at the wall). Fewer points come back if the cavity has room for fewer.
-pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) -> Vec<Vec3> {
+/// Up to `count` points of a cubic lattice of spacing `spacing` (m) in the cavity of
+/// `solids[target]` at its pose at time 0, lowest first: the lattice is the solid's own
+/// (upright), its first layer half a spacing above the cavity's bottom, and a point is
+/// taken where the solid holds liquid at least half a spacing from the material of every
+/// solid at time 0 (so that the liquid's volume ends at the walls, and goes round a
+/// spoon standing in the cup or another container's wall through the cavity). Fewer
+/// points come back if the cavity has room for fewer.
+pub fn fill_positions(
+    solids: &[crate::solid::Solid],
+    target: usize,
+    count: usize,
+    spacing: Real,
+) -> Vec<Vec3> {
+    let solid = &solids[target];
     let Some(b) = solid.shape.local_bounds() else {
         return Vec::new();
+    };
+    let others: Vec<(&crate::solid::Solid, crate::solid::SolidState)> = solids
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| k != target)
+        .map(|(_, o)| (o, o.state_at(0.0)))
+        .collect();
+    let clear_of_others = |x: Vec3| {
+        others.iter().all(|(o, st)| {
+            st.bound.beyond(x, 0.499 * spacing)
+                || o.shape.material_sdf(st.pose.to_local(x)) >= 0.499 * spacing
+        })
     };
     let s = spacing;
     let bottom = solid.inner_bottom_z();
@@ -219,10 +239,14 @@ pub fn fill_positions(solid: &crate::solid::Solid, count: usize, spacing: Real) 
             for i in x0..x1 {
                 let p = Vec3::new((i as Real + 0.5) * s, (j as Real + 0.5) * s, z);
                 if solid.shape.holds(p) && solid.shape.material_sdf(p) >= 0.499 * s {
+                    let x = pose.to_world(p);
+                    if !clear_of_others(x) {
+                        continue;
+                    }
                     if out.len() == count {
                         break 'layers;
                     }
-                    out.push(pose.to_world(p));
+                    out.push(x);
                 }
             }
         }

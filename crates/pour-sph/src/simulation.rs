@@ -308,7 +308,7 @@ impl Simulation {
                     emitters.push(StreamEmitter::new(*spec, spacing));
                 }
                 Source::Fill { solid, count } => {
-                    if let Some((k, (target, state))) = solids
+                    if let Some((k, (_, state))) = solids
                         .iter()
                         .zip(&states)
                         .enumerate()
@@ -316,7 +316,7 @@ impl Simulation {
                     {
                         // At rest with its container (which may already move).
                         fill_of.resize(particles.len(), None);
-                        for x in fill_positions(target, *count, spacing) {
+                        for x in fill_positions(&solids, k, *count, spacing) {
                             fill_of.push(Some(k));
                             particles.push(x, state.velocity.at(&state.pose, x), rho0);
                         }

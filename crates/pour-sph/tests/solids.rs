@@ -233,6 +233,45 @@ keys = [{ time_s = 0.0, position_m = [-0.16, 0.0, 0.0] }]
     assert!(r.containers[1].fill_height_m > 0.0);
 }
 
+/// Found in review: a fill took only its own container's material into account, so a
+/// cup standing through another's cavity was filled through its wall, and the settling
+/// threw the liquid out of it at 3 m/s.
+#[test]
+fn a_fill_goes_round_the_material_of_other_solids() {
+    let s = 0.006;
+    let through = r#"
+[solid.motion]
+kind = "keyframes"
+keys = [{ time_s = 0.0, position_m = [0.05, 0.0, 0.0] }]
+"#;
+    let apart = r#"
+[solid.motion]
+kind = "keyframes"
+keys = [{ time_s = 0.0, position_m = [0.2, 0.0, 0.0] }]
+"#;
+    let room = |motion: &str| {
+        let scene = two_cups(s, 150.0, 0.1, motion);
+        let solids = scene.build_solids().unwrap();
+        let source = solids.iter().position(|x| x.name == "source").unwrap();
+        let points = pour_sph::emitter::fill_positions(&solids, source, usize::MAX, s);
+        let states: Vec<_> = solids.iter().map(|x| x.state_at(0.0)).collect();
+        for x in &points {
+            let d = pour_sph::simulation::solid_distance(&solids, &states, *x);
+            assert!(d >= 0.499 * s, "a fill point {d} m from a solid's material");
+        }
+        points.len()
+    };
+    let (overlapped, alone) = (room(through), room(apart));
+    assert!(
+        overlapped < alone,
+        "the other cup's wall takes no room: {overlapped} of {alone} points"
+    );
+    // Filled and settled, nothing is thrown: the first step from rest stays slow.
+    let sim = Simulation::new(two_cups(s, 150.0, 0.1, through)).unwrap();
+    let first = sim.settling().first_speed_m_s;
+    assert!(first < 0.5, "the first settling step reached {first} m/s");
+}
+
 #[test]
 fn a_mesh_that_is_not_closed_is_refused_with_the_file_and_an_edge() {
     let dir = tempfile::tempdir().unwrap();

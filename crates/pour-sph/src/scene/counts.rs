@@ -27,7 +27,11 @@ pub(super) fn raw_count(
             level_m,
         } => {
             let f = |name: &str| format!("source[{k}].{name}");
-            let Some(target) = solids.iter().find(|x| &x.name == solid && x.container) else {
+            let Some((index, target)) = solids
+                .iter()
+                .enumerate()
+                .find(|(_, x)| &x.name == solid && x.container)
+            else {
                 let names: Vec<&str> = solids
                     .iter()
                     .filter(|x| x.container)
@@ -78,7 +82,7 @@ pub(super) fn raw_count(
                     // The lattice points whose cells lie below the level.
                     let pose = target.state_at(0.0).pose;
                     let top = target.inner_bottom_z() + level;
-                    let n = crate::emitter::fill_positions(target, usize::MAX, spacing)
+                    let n = crate::emitter::fill_positions(solids, index, usize::MAX, spacing)
                         .iter()
                         .filter(|&&x| pose.to_local(x).z + 0.5 * spacing <= top + 1e-6)
                         .count();
@@ -114,7 +118,7 @@ pub(super) fn raw_count(
                     ),
                 ));
             }
-            let room = crate::emitter::fill_positions(target, usize::MAX, spacing).len();
+            let room = crate::emitter::fill_positions(solids, index, usize::MAX, spacing).len();
             if n > room {
                 return Err(c.err(&f("solid"), format!("{n} particles at rest spacing do not fit in `{solid}`: there is room for {room} ({} mL)", rounded(room as f64 * particle_m3 * 1.0e6))));
             }
