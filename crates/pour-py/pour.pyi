@@ -158,9 +158,13 @@ class Simulation:
     def scene(self) -> Scene:
         """A copy of the scene this simulation runs."""
     def step(self, t_end: Optional[float] = None) -> None:
-        """One adaptive step, not past `t_end` (default: a full step, t_end = infinity)."""
+        """One adaptive step, not past `t_end` (default: a full step, t_end = infinity).
+        `ValueError` if `t_end` is before the current time; a `t_end` closer than the
+        solver's shortest step (DFSPH: 0.01 s per metre of spacing) moves the clock
+        alone. After a `SimulationError` every call but `reset()` raises it again."""
     def advance_to(self, t: float) -> None:
-        """Advances to time `t` (s) exactly, GIL released; `SimulationError` if unstable."""
+        """Advances to time `t` (s) exactly, GIL released; `SimulationError` if unstable
+        (and from then on, until `reset()`)."""
     @property
     def time(self) -> float:
         """Simulated time (s)."""
@@ -210,7 +214,8 @@ class Simulation:
         angular_velocity: Optional[Sequence[float]] = None,
     ) -> None:
         """Moves `solid` from now on from this pose with these constant velocities (its
-        walls move with them exactly; the liquid follows). Raises SceneError."""
+        walls move with them exactly; the liquid follows). Raises SceneError (also for
+        coordinates or speeds beyond ±1e4, or a zero quaternion)."""
     def set_tilt(
         self,
         solid: str,
@@ -220,7 +225,8 @@ class Simulation:
         axis: Optional[Sequence[float]] = None,
     ) -> None:
         """Tilts `solid` from now on: `angle_deg` from its placement about its tilt axis
-        (the scene's, or `pivot` and `axis`), changing at `rate_deg_s`."""
+        (the scene's, or `pivot` and `axis`), changing at `rate_deg_s` (both within
+        ±1e6; the pivot within ±1e4 m). Raises SceneError."""
     def tilt(self, solid: str) -> Optional[Tuple[float, float]]:
         """The tilt angle (degrees) and rate (degrees/s) of `solid` now, or None."""
     def write_frame(

@@ -55,13 +55,44 @@ create_exception!(
     "The simulation became unstable (non-finite state, impossible speeds, liquid through the floor): the message says at which step and the likely cause."
 );
 
+/// The process that last used the engine (0: none yet).
+static ENGINE_PROCESS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+/// Refuses to run in a process forked from one that used the engine's thread pool:
+/// `fork` copies the pool but not its worker threads, so the first parallel loop would
+/// wait for ever (found in review: `multiprocessing.Pool` with Linux's default `fork`
+/// hung). A forked process whose parent never started the pool starts its own.
+fn fork_guard() -> PyResult<()> {
+    use std::sync::atomic::Ordering::Relaxed;
+    let me = std::process::id();
+    let last = ENGINE_PROCESS.load(Relaxed);
+    if last != me {
+        // The first use here; `build_global` fails only if the pool was started before,
+        // which in a new process means in the parent it was forked from.
+        if last != 0 && rayon::ThreadPoolBuilder::new().build_global().is_err() {
+            return Err(PourError::new_err(
+                "pour was used in the process this one was forked from, and its worker threads do not survive a fork: start worker processes with multiprocessing's `spawn` or `forkserver` method (`multiprocessing.get_context(\"spawn\")`, or `mp_context=` of `ProcessPoolExecutor`), or use pour only in the workers",
+            ));
+        }
+        ENGINE_PROCESS.store(me, Relaxed);
+    }
+    Ok(())
+}
+
 /// Where a scene's TOML text comes from, kept so that edits re-resolve it.
 #[derive(Clone, Debug)]
 enum Origin {
     /// A built-in scene by name.
     BuiltIn(String),
-    /// TOML text; `file` names it in error messages (a path or `<python>`).
-    Toml { text: String, file: String },
+    /// TOML text; `file` names it in error messages (a path or `<python>`), and its
+    /// mesh files are found from `dir` (the scene file's folder, or the working folder
+    /// when the text was given), fixed when the scene was made: an edit or a pickle
+    /// read elsewhere finds the same meshes.
+    Toml {
+        text: String,
+        file: String,
+        dir: PathBuf,
+    },
 }
 
 /// A checked scene: what to simulate, with every default filled in.
@@ -85,12 +116,15 @@ impl Scene {
     fn resolve(origin: &Origin, overrides: &Overrides) -> pour_sph::Result<pour_sph::scene::Scene> {
         match origin {
             Origin::BuiltIn(name) => pour_sph::scene::Scene::built_in(name, overrides),
-            Origin::Toml { text, file } => pour_sph::scene::Scene::from_toml(text, file, overrides),
+            Origin::Toml { text, file, dir } => {
+                pour_sph::scene::Scene::from_toml_in(text, file, Some(dir), overrides)
+            }
         }
         .map_err(in_python_words)
     }
 
     fn new(origin: Origin, overrides: Overrides) -> PyResult<Self> {
+        fork_guard()?;
         let resolved = Self::resolve(&origin, &overrides).map_err(engine_error)?;
         Ok(Self {
             origin,
@@ -101,12 +135,27 @@ impl Scene {
 
     /// Applies `change` to the overrides and re-resolves; unchanged on error.
     fn edit(&mut self, change: impl FnOnce(&mut Overrides)) -> PyResult<()> {
+        fork_guard()?;
         let mut overrides = self.overrides;
         change(&mut overrides);
         self.resolved = Self::resolve(&self.origin, &overrides).map_err(engine_error)?;
         self.overrides = overrides;
         Ok(())
     }
+}
+
+/// The folder of the scene file at `path`, absolute (mesh paths are relative to it).
+fn scene_folder(path: &Path) -> PathBuf {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::path::absolute(&folder).unwrap_or(folder)
+}
+
+/// The working folder now, absolute (for scenes given as text).
+fn working_folder() -> PathBuf {
+    std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."))
 }
 
 #[pymethods]
@@ -129,6 +178,7 @@ impl Scene {
     /// line) if it is not a valid scene.
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
+        fork_guard()?;
         // The engine's reader first: its size limit, UTF-8 check and messages.
         let resolved = pour_sph::scene::Scene::from_file(&path, &Overrides::default())
             .map_err(engine_error)?;
@@ -137,6 +187,7 @@ impl Scene {
             origin: Origin::Toml {
                 text,
                 file: path.display().to_string(),
+                dir: scene_folder(&path),
             },
             overrides: Overrides::default(),
             resolved,
@@ -153,6 +204,7 @@ impl Scene {
             Origin::Toml {
                 text: text.to_string(),
                 file: file.to_string(),
+                dir: working_folder(),
             },
             Overrides::default(),
         )
@@ -248,7 +300,10 @@ impl Scene {
     fn __reduce__<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (bool, String, String, PickledOverrides))> {
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (bool, String, String, PickledOverrides, Option<PathBuf>),
+    )> {
         let o = &self.overrides;
         let edits = (
             o.particles,
@@ -257,21 +312,25 @@ impl Scene {
             o.neighbors.map(|n| n.name().to_string()),
             o.preset.map(|p| p.name().to_string()),
         );
-        let (built_in, text, file) = match &self.origin {
-            Origin::BuiltIn(name) => (true, name.clone(), String::new()),
-            Origin::Toml { text, file } => (false, text.clone(), file.clone()),
+        let (built_in, text, file, dir) = match &self.origin {
+            Origin::BuiltIn(name) => (true, name.clone(), String::new(), None),
+            Origin::Toml { text, file, dir } => {
+                (false, text.clone(), file.clone(), Some(dir.clone()))
+            }
         };
         let unpickle = py.get_type::<Scene>().getattr("_unpickle")?;
-        Ok((unpickle, (built_in, text, file, edits)))
+        Ok((unpickle, (built_in, text, file, edits, dir)))
     }
 
     /// The scene of [`Self::__reduce__`]'s state.
     #[staticmethod]
+    #[pyo3(signature = (built_in, text, file, edits, dir = None))]
     fn _unpickle(
         built_in: bool,
         text: String,
         file: String,
         edits: PickledOverrides,
+        dir: Option<PathBuf>,
     ) -> PyResult<Self> {
         let (particles, duration_s, fps, neighbors, preset) = edits;
         let bad = |what: &str, name: &str| {
@@ -290,7 +349,11 @@ impl Scene {
         let origin = if built_in {
             Origin::BuiltIn(text)
         } else {
-            Origin::Toml { text, file }
+            Origin::Toml {
+                text,
+                file,
+                dir: dir.unwrap_or_else(working_folder),
+            }
         };
         let overrides = Overrides {
             particles,
@@ -351,6 +414,10 @@ struct Simulation {
     scene: Scene,
     /// The state it was made in, as checkpoint bytes, for `reset()` (shared by copies).
     start: Arc<[u8]>,
+    /// Why a step failed, if one did: the state is then broken (not finite, or thrown),
+    /// and reading it on would give wrong read-outs, so every call but `reset()` raises
+    /// this again (found in review: the read-outs counted the broken liquid as spilled).
+    failed: Option<String>,
 }
 
 // The engine's simulation moves into the closure that runs with the GIL released (and
@@ -371,9 +438,21 @@ impl Simulation {
         reconstruct_surface(&self.sim.particles().position, &params, Some(&solid))
     }
 
+    /// `SimulationError` if an earlier step failed ([`Self::failed`]).
+    fn usable(&self) -> PyResult<()> {
+        fork_guard()?;
+        match &self.failed {
+            None => Ok(()),
+            Some(why) => Err(SimulationError::new_err(format!(
+                "an earlier step failed, so the state is not usable; call reset() or make a new Simulation. It failed with: {why}"
+            ))),
+        }
+    }
+
     /// Steps until `t_end` (or one step if `one`), with the GIL released, taking it back
     /// every [`SIGNAL_CHECK_EVERY`] to let Ctrl-C (KeyboardInterrupt) through.
     fn run(&mut self, py: Python<'_>, t_end: f64, one: bool) -> PyResult<()> {
+        self.usable()?;
         loop {
             let sim = &mut self.sim;
             let done = py.detach(|| -> pour_sph::Result<bool> {
@@ -391,12 +470,56 @@ impl Simulation {
                 }
                 Ok(true)
             });
-            if done.map_err(engine_error)? {
+            let done = match done {
+                Ok(done) => done,
+                Err(e) => {
+                    if matches!(e, pour_sph::Error::Diverged { .. }) {
+                        self.failed = Some(e.to_string());
+                    }
+                    return Err(engine_error(e));
+                }
+            };
+            if done {
                 return Ok(());
             }
             py.check_signals()?;
         }
     }
+}
+
+/// The largest coordinate a pose or pivot may have (m): the engine's positions are
+/// f32, which keep millimetres only within some ten kilometres.
+const MAX_COORDINATE: f64 = 1.0e4;
+/// The largest velocity component a pose may have (m/s, rad/s).
+const MAX_SPEED: f64 = 1.0e4;
+/// The largest tilt angle or rate (degrees, degrees per second).
+const MAX_DEGREES: f64 = 1.0e6;
+
+/// `v` as the engine's vector, each component finite and within ±`limit` (found in
+/// review: 1e30 passed as a finite f64 and lost the solid's position in f32); else
+/// `SceneError`, as the engine's own check of a pose raises.
+fn bounded(name: &str, v: [f64; 3], limit: f64) -> PyResult<Vec3> {
+    if v.iter().all(|c| c.abs() <= limit) {
+        Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32))
+    } else {
+        Err(SceneError::new_err(format!(
+            "{name} = {v:?}: expected finite components within ±{limit:e}"
+        )))
+    }
+}
+
+/// `v` scaled to length 1 in f64 (a quaternion or an axis of any finite size: its
+/// square overflowed in f32 and the solid turned to NaN, found in review).
+fn unit(name: &str, v: &[f64]) -> PyResult<Vec<f64>> {
+    let largest = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    if !largest.is_finite() || largest == 0.0 {
+        return Err(SceneError::new_err(format!(
+            "{name} = {v:?}: expected finite components, not all zero"
+        )));
+    }
+    let scaled: Vec<f64> = v.iter().map(|c| c / largest).collect();
+    let length = scaled.iter().map(|c| c * c).sum::<f64>().sqrt();
+    Ok(scaled.iter().map(|c| c / length).collect())
 }
 
 #[pymethods]
@@ -405,7 +528,12 @@ impl Simulation {
     /// densities and pressures computed (as frame 0 of `pour run`). Raises
     /// `SceneError` if the scene cannot run.
     #[new]
-    fn py_new(py: Python<'_>, scene: &Scene) -> PyResult<Self> {
+    fn py_new(py: Python<'_>, scene: &Bound<'_, Scene>) -> PyResult<Self> {
+        fork_guard()?;
+        // A copy, and the scene let go before the GIL is: another thread may edit it
+        // meanwhile (found in review: a sweep's `scene.particles = n` raised "Already
+        // borrowed" while a Simulation of it was being made).
+        let scene: Scene = scene.borrow().clone();
         let resolved = scene.resolved.clone();
         let sim = py
             .detach(|| -> pour_sph::Result<_> {
@@ -417,7 +545,8 @@ impl Simulation {
         Ok(Self {
             start: sim.checkpoint().into(),
             sim,
-            scene: scene.clone(),
+            scene,
+            failed: None,
         })
     }
 
@@ -425,8 +554,9 @@ impl Simulation {
     /// particles, time, figures, emitters, the solver's warm starts, and each solid's
     /// pose and motion (one set by `set_pose` or `set_tilt` too).
     /// `Simulation.from_checkpoint(scene, data)` goes on from it bit for bit.
-    fn checkpoint<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.sim.checkpoint())
+    fn checkpoint<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        self.usable()?;
+        Ok(PyBytes::new(py, &self.sim.checkpoint()))
     }
 
     /// The simulation of `scene` in the state `data` holds (from `checkpoint()` of a
@@ -434,7 +564,9 @@ impl Simulation {
     /// back to that state. Raises `SceneError` for data that is damaged or of another
     /// scene.
     #[staticmethod]
-    fn from_checkpoint(py: Python<'_>, scene: &Scene, data: &[u8]) -> PyResult<Self> {
+    fn from_checkpoint(py: Python<'_>, scene: &Bound<'_, Scene>, data: &[u8]) -> PyResult<Self> {
+        fork_guard()?;
+        let scene: Scene = scene.borrow().clone();
         let resolved = scene.resolved.clone();
         let sim = py
             .detach(|| {
@@ -443,8 +575,9 @@ impl Simulation {
             .map_err(engine_error)?;
         Ok(Self {
             sim,
-            scene: scene.clone(),
+            scene,
             start: data.into(),
+            failed: None,
         })
     }
 
@@ -454,10 +587,13 @@ impl Simulation {
     /// or building the walls again (seconds for a filled cup). That state is kept as
     /// checkpoint bytes, about 80 bytes per particle.
     fn reset(&mut self, py: Python<'_>) -> PyResult<()> {
+        fork_guard()?;
         let (sim, start) = (&mut self.sim, &self.start);
         // In place: the walls (density maps, fixed particles) are kept, not built again.
         py.detach(|| sim.restore_checkpoint(start, "<start>"))
-            .map_err(engine_error)
+            .map_err(engine_error)?;
+        self.failed = None;
+        Ok(())
     }
 
     /// An independent copy of the simulation in its state now (its walls' density maps,
@@ -469,6 +605,7 @@ impl Simulation {
             sim: self.sim.clone(),
             scene: self.scene.clone(),
             start: self.start.clone(),
+            failed: self.failed.clone(),
         }
     }
 
@@ -490,6 +627,7 @@ impl Simulation {
         Bound<'py, PyAny>,
         (Scene, Bound<'py, PyBytes>, Bound<'py, PyBytes>),
     )> {
+        self.usable()?;
         let unpickle = py.get_type::<Simulation>().getattr("_unpickle")?;
         let state = PyBytes::new(py, &self.sim.checkpoint());
         Ok((
@@ -500,7 +638,12 @@ impl Simulation {
 
     /// The simulation of [`Self::__reduce__`]'s state.
     #[staticmethod]
-    fn _unpickle(py: Python<'_>, scene: &Scene, state: &[u8], start: &[u8]) -> PyResult<Self> {
+    fn _unpickle(
+        py: Python<'_>,
+        scene: &Bound<'_, Scene>,
+        state: &[u8],
+        start: &[u8],
+    ) -> PyResult<Self> {
         let mut made = Self::from_checkpoint(py, scene, state)?;
         made.start = start.into();
         Ok(made)
@@ -516,12 +659,24 @@ impl Simulation {
     /// `t_end` (s) the step is shortened so as not to pass it, and so that the time up
     /// to it is met in whole equal steps, as `advance_to` and `pour run` step;
     /// without, it is a full step (`t_end` = infinity): stepping with `step()` alone
-    /// lands on no frame time. Raises `SimulationError` if the run became unstable.
+    /// lands on no frame time. A `t_end` nearer than the solver's shortest step (DFSPH:
+    /// 0.01 s per metre of spacing, 40 µs at 4 mm) moves the clock alone: a step that
+    /// short would throw the liquid. Raises `ValueError` if `t_end` is before the
+    /// current time, `SimulationError` if the run became unstable (and then again on
+    /// every call but `reset()`: the state is broken).
     #[pyo3(signature = (t_end = None))]
     fn step(&mut self, py: Python<'_>, t_end: Option<f64>) -> PyResult<()> {
         let t_end = t_end.unwrap_or(f64::INFINITY);
         if t_end.is_nan() {
             return Err(PyValueError::new_err("t_end is NaN"));
+        }
+        // The engine takes no step then; a step back is a mistake worth saying (found
+        // in review: the `paper` step integrated backwards).
+        if t_end < self.sim.time_s() {
+            return Err(PyValueError::new_err(format!(
+                "t_end = {t_end} s is before the simulation's time {} s: it does not go back (reset() goes back to the start)",
+                self.sim.time_s()
+            )));
         }
         self.run(py, t_end, true)
     }
@@ -639,6 +794,7 @@ impl Simulation {
     /// container of the scene (every solid that holds liquid), in the scene's order,
     /// each measured in its own frame at its pose now.
     fn readouts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.usable()?;
         let r = self.sim.readout();
         let d = PyDict::new(py);
         d.set_item("time_s", r.time_s)?;
@@ -709,18 +865,24 @@ impl Simulation {
     fn set_pose(
         &mut self,
         solid: &str,
-        position: [f32; 3],
-        quaternion: [f32; 4],
-        velocity: Option<[f32; 3]>,
-        angular_velocity: Option<[f32; 3]>,
+        position: [f64; 3],
+        quaternion: [f64; 4],
+        velocity: Option<[f64; 3]>,
+        angular_velocity: Option<[f64; 3]>,
     ) -> PyResult<()> {
+        self.usable()?;
+        let q = unit("quaternion", &quaternion)?;
         let pose = pour_sph::solid::Pose {
-            position_m: Vec3::from(position),
-            orientation: glam::Quat::from_array(quaternion),
+            position_m: bounded("position", position, MAX_COORDINATE)?,
+            orientation: glam::Quat::from_xyzw(q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32),
         };
         let v = pour_sph::solid::RigidVelocity {
-            linear_m_s: Vec3::from(velocity.unwrap_or([0.0; 3])),
-            angular_rad_s: Vec3::from(angular_velocity.unwrap_or([0.0; 3])),
+            linear_m_s: bounded("velocity", velocity.unwrap_or([0.0; 3]), MAX_SPEED)?,
+            angular_rad_s: bounded(
+                "angular_velocity",
+                angular_velocity.unwrap_or([0.0; 3]),
+                MAX_SPEED,
+            )?,
         };
         self.sim
             .set_solid_motion(solid, pose, v)
@@ -740,11 +902,25 @@ impl Simulation {
         solid: &str,
         angle_deg: f64,
         rate_deg_s: f64,
-        pivot: Option<[f32; 3]>,
-        axis: Option<[f32; 3]>,
+        pivot: Option<[f64; 3]>,
+        axis: Option<[f64; 3]>,
     ) -> PyResult<()> {
+        self.usable()?;
+        for (name, value) in [("angle_deg", angle_deg), ("rate_deg_s", rate_deg_s)] {
+            if value.is_nan() || value.abs() > MAX_DEGREES {
+                return Err(SceneError::new_err(format!(
+                    "{name} = {value}: expected a finite number of degrees within ±{MAX_DEGREES:e}"
+                )));
+            }
+        }
         let given = match (pivot, axis) {
-            (Some(p), Some(a)) => Some((Vec3::from(p), Vec3::from(a))),
+            (Some(p), Some(a)) => {
+                let a = unit("axis", &a)?;
+                Some((
+                    bounded("pivot", p, MAX_COORDINATE)?,
+                    Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32),
+                ))
+            }
             (None, None) => None,
             _ => {
                 return Err(PyValueError::new_err(
@@ -786,6 +962,7 @@ impl Simulation {
         formats: Option<Vec<String>>,
         surface: bool,
     ) -> PyResult<Vec<PathBuf>> {
+        self.usable()?;
         let formats = formats.unwrap_or_else(|| vec!["vtu".into(), "ply".into()]);
         let (particle_formats, mesh_formats) = parse_formats(&formats)?;
         let time_s = self.sim.time_s();
@@ -862,6 +1039,7 @@ impl Simulation {
         width: Option<u32>,
         height: Option<u32>,
     ) -> PyResult<()> {
+        self.usable()?;
         let scene = self.sim.scene();
         let mut camera = scene.camera;
         camera.width_px = Some(width.or(camera.width_px).unwrap_or(960).max(2));

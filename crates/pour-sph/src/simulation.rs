@@ -635,6 +635,12 @@ impl Simulation {
         Ok(())
     }
 
+    /// The shortest step the solver takes (s, [`Solver::min_step_s`]): a request to
+    /// advance by less moves the clock alone.
+    pub fn min_step_s(&self) -> f64 {
+        self.solver.min_step_s()
+    }
+
     /// Puts the particles in the grid's cell order, so that neighbours are near each
     /// other in memory: a pass over a million shuffled particles is 4× slower than in
     /// cell order (docs/performance.md). Every per-particle array moves together;
@@ -665,8 +671,21 @@ impl Simulation {
         Ok(())
     }
 
-    /// One step, not past `t_end`.
+    /// One step, not past `t_end`. Nothing happens when `t_end` is not after the current
+    /// time (the clock never goes back). When it is less than the solver's shortest step
+    /// ahead ([`Self::min_step_s`]: a float32 time, or a rounding), the clock moves to
+    /// `t_end` and the liquid and the solids stay as they are, for a step that short would
+    /// throw the liquid (found in review: a 1.5 ns step of `cup-to-cup` ended the run).
     pub fn step(&mut self, t_end: f64) -> Result<()> {
+        let remaining = t_end - self.time_s;
+        // Not after now (or NaN): nothing to do.
+        if remaining.is_nan() || remaining <= 0.0 {
+            return Ok(());
+        }
+        if remaining < self.solver.min_step_s() {
+            self.time_s = t_end;
+            return Ok(());
+        }
         let rho0 = self.rest_density;
         for e in &mut self.emitters {
             e.emit(self.time_s, &mut self.particles, &self.search, rho0);

@@ -161,3 +161,30 @@ fn liquid_params_are_checked_against_the_chosen_preset() {
         "{e}"
     );
 }
+
+/// Found in review (from Python): a step to a time 1.5 ns ahead (a float32 time) threw
+/// `cup-to-cup`'s water at 3 km/s, and a step to an earlier time integrated backwards.
+/// Now the first moves the clock alone and the second does nothing; a real step after
+/// them is as before.
+#[test]
+fn a_sliver_or_a_step_back_leaves_the_liquid_as_it_is() {
+    let overrides = Overrides {
+        particles: Some(400),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(Scene::built_in("cup-to-cup", &overrides).unwrap()).unwrap();
+    sim.advance_to(0.1).unwrap();
+    let (positions, steps) = (sim.particles().position.clone(), sim.stats().steps);
+    let min = sim.min_step_s();
+    assert!((min - 0.01 * 0.004).abs() < 1e-9, "{min}");
+    sim.step(0.05).unwrap();
+    assert_eq!(sim.time_s(), 0.1);
+    sim.step(0.1 + 1.5e-9).unwrap();
+    sim.advance_to(0.1 + 0.5 * min).unwrap();
+    assert_eq!(sim.time_s(), 0.1 + 0.5 * min);
+    assert_eq!(sim.stats().steps, steps, "a sliver took a step");
+    assert_eq!(sim.particles().position, positions);
+    sim.advance_to(0.2).unwrap();
+    let fastest = sim.particles().max_speed();
+    assert!(fastest < 1.0, "{fastest} m/s after the slivers");
+}

@@ -57,6 +57,19 @@ fn overrides_apply_and_are_checked() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("--particles") && e.contains("zero"), "{e}");
+    // Shared so that a source gets none: refused as the override, not as that source.
+    let two = format!(
+        "{MINIMAL}\n[[source]]\nkind = \"block\"\ncount = 100\ncenter_m = [0.0, 0.0, 0.3]\n"
+    );
+    let one = Overrides {
+        particles: Some(1),
+        ..Default::default()
+    };
+    let e = Scene::from_toml(&two, "t", &one).unwrap_err().to_string();
+    assert!(
+        e.contains("--particles") && e.contains("leaves source[1] with none"),
+        "{e}"
+    );
 }
 
 fn expect_error(text: &str, field: &str) {

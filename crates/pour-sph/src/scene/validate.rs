@@ -309,6 +309,21 @@ pub(super) fn resolve_with(
             }
             None => raw_counts[k],
         };
+        // Found in review: `--particles 1` with two sources left the second with none,
+        // which only the built scene's check refused, naming `source[1].count`.
+        if let Some(total) = overrides.particles
+            && count == 0
+            && total > 0
+        {
+            return Err(c.err(
+                "--particles",
+                format!(
+                    "{total} shared among the scene's {} sources leaves source[{k}] with none: expected at least {}",
+                    raw.source.len(),
+                    raw.source.len()
+                ),
+            ));
+        }
         assigned += count;
         sources.push(resolve_source(&c, k, s, count, spacing)?);
     }

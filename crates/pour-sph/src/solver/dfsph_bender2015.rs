@@ -776,10 +776,22 @@ impl DfsphSolver {
     }
 }
 
+/// The shortest DFSPH step per metre of particle spacing (s/m), [`Solver::min_step_s`].
+pub const MIN_STEP_S_PER_M: f64 = 0.01;
+
 impl Solver for DfsphSolver {
     fn refresh_density(&mut self, particles: &mut Particles, search: &NeighborSearch) {
         self.dfsph
             .compute_density_and_factor(particles, search, &self.maps);
+    }
+
+    /// [`MIN_STEP_S_PER_M`] × the spacing: the constant-density solve removes a density
+    /// error ε within the step, so a step Δt moves particles at about ε s/Δt. At 0.1 %
+    /// (its tolerance) and Δt = s × 0.01 s/m that is 0.1 m/s; a 1 ns step of the 4 mm
+    /// `cup-to-cup` threw a particle at 3 km/s, 10 µs raised the fastest from 0.29 to
+    /// 0.38 m/s, 30 µs left it as it was.
+    fn min_step_s(&self) -> f64 {
+        MIN_STEP_S_PER_M * self.dfsph.params.particle_spacing_m as f64
     }
 
     /// Densities and factors for the current positions, the divergence-free solve

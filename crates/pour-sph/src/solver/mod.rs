@@ -139,6 +139,14 @@ pub trait Solver: SolverClone + std::fmt::Debug + Send + Sync {
     /// The stability limits of the explicit terms, for the message of a run that blew up.
     fn stability_limits(&self) -> Vec<StabilityLimit>;
 
+    /// The shortest step it takes (s). A request to advance by less is met by moving the
+    /// clock alone ([`crate::simulation::Simulation::step`]). An explicit step takes any
+    /// length (0); an incompressible solve, which corrects the density error within one
+    /// step, needs more than a sliver.
+    fn min_step_s(&self) -> f64 {
+        0.0
+    }
+
     /// Whether the solver reads the neighbour search's lists more than once per step
     /// (then caching them pays; a solver that keeps its own pairs does not need them).
     fn reads_neighbor_lists_twice(&self) -> bool {
