@@ -230,7 +230,13 @@ impl Scene {
     }
 
     #[setter]
-    fn set_particles(&mut self, count: usize) -> PyResult<()> {
+    fn set_particles(&mut self, count: i64) -> PyResult<()> {
+        // Taken as a signed number so that a negative one is named, not an OverflowError.
+        let count = usize::try_from(count).map_err(|_| {
+            PyValueError::new_err(format!(
+                "particles = {count}: expected a count of at least 1"
+            ))
+        })?;
         self.edit(|o| o.particles = Some(count))
     }
 
@@ -958,7 +964,7 @@ impl Simulation {
         &self,
         py: Python<'_>,
         folder: PathBuf,
-        index: Option<usize>,
+        index: Option<i64>,
         formats: Option<Vec<String>>,
         surface: bool,
     ) -> PyResult<Vec<PathBuf>> {
@@ -966,7 +972,14 @@ impl Simulation {
         let formats = formats.unwrap_or_else(|| vec!["vtu".into(), "ply".into()]);
         let (particle_formats, mesh_formats) = parse_formats(&formats)?;
         let time_s = self.sim.time_s();
-        let index = index.unwrap_or_else(|| (time_s * self.sim.scene().fps).round() as usize);
+        let index = match index {
+            Some(k) => usize::try_from(k).map_err(|_| {
+                PyValueError::new_err(format!(
+                    "index = {k}: expected a frame number of at least 0"
+                ))
+            })?,
+            None => (time_s * self.sim.scene().fps).round() as usize,
+        };
         let name = format!("frame_{index:05}");
         py.detach(|| -> pour_sph::Result<Vec<PathBuf>> {
             let mut written = Vec::new();
@@ -1030,16 +1043,28 @@ impl Simulation {
     /// `pour run` renders its frames (the scene's camera, framing the vessel and the
     /// sources; adaptive anti-aliasing), `width` × `height` pixels (default the scene's
     /// camera size, else 960 × 720). Takes seconds at full size; the GIL is released.
-    /// Raises `OSError` if the file cannot be written.
+    /// Raises `OSError` if the file cannot be written, `ValueError` for a size outside
+    /// 16 to 8192 pixels (the scene's camera's range).
     #[pyo3(signature = (path, width = None, height = None))]
     fn render_png(
         &self,
         py: Python<'_>,
         path: PathBuf,
-        width: Option<u32>,
-        height: Option<u32>,
+        width: Option<i64>,
+        height: Option<i64>,
     ) -> PyResult<()> {
         self.usable()?;
+        // Refused rather than clamped (found in review: 9000 became 8192 and 0 became 2).
+        let side = |name: &str, v: Option<i64>| -> PyResult<Option<u32>> {
+            match v {
+                Some(px) if !(16..=8192).contains(&px) => Err(PyValueError::new_err(format!(
+                    "{name} = {px}: expected 16 to 8192 pixels"
+                ))),
+                Some(px) => Ok(Some(px as u32)),
+                None => Ok(None),
+            }
+        };
+        let (width, height) = (side("width", width)?, side("height", height)?);
         let scene = self.sim.scene();
         let mut camera = scene.camera;
         camera.width_px = Some(width.or(camera.width_px).unwrap_or(960).max(2));

@@ -151,3 +151,21 @@ center_m = [0.0, 0.0, 0.6]
     with pytest.raises(pour.SceneError, match="particles"):
         s.particles = 1
     assert s.particles == 200
+
+
+def test_messages_name_the_argument_the_user_gave():
+    s = pour.Scene.built_in("cube")
+    with pytest.raises(ValueError, match="particles = -1"):
+        s.particles = -1
+    with pytest.raises(pour.SceneError, match="duration_s") as e:
+        s.duration_s = 86400  # too many frames at 25 fps: it named fps
+    assert "fps`" not in str(e.value), e.value
+    with pytest.raises(pour.SceneError) as e:
+        s.duration_s = 1e300
+    assert len(str(e.value)) < 300 and "1e300" in str(e.value), e.value
+    s.particles = 100
+    sim = pour.Simulation(s)
+    with pytest.raises(ValueError, match="width = 9000"):
+        sim.render_png("never.png", width=9000)
+    with pytest.raises(ValueError, match="index = -1"):
+        sim.write_frame("never", index=-1)

@@ -198,7 +198,7 @@ impl Scene {
     ) -> crate::Result<Scene> {
         let syntax = |e: toml::de::Error| crate::Error::Parse {
             file: file.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            message: clipped_lines(e.to_string().trim_end(), 160),
         };
         let document = toml::Deserializer::parse(text).map_err(syntax)?;
         // The path of the value that failed (`source[0].count`), in the user's words.
@@ -319,6 +319,18 @@ impl Scene {
     pub fn frame_count(&self) -> usize {
         (self.duration_s * self.fps + 1e-6).floor() as usize
     }
+}
+
+/// `text` with each line cut to `width` characters: the parser quotes the line it
+/// stopped at, and a line of a megabyte made a message of one (found in review).
+fn clipped_lines(text: &str, width: usize) -> String {
+    text.lines()
+        .map(|line| match line.char_indices().nth(width) {
+            Some((cut, _)) => format!("{}…", &line[..cut]),
+            None => line.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[cfg(test)]

@@ -376,3 +376,27 @@ fn dfsph_scenes_are_held_to_the_pairs_index_width() {
         limit + 1
     );
 }
+
+#[test]
+fn a_parse_error_on_a_long_line_quotes_only_its_start() {
+    let text = format!("name = \"{}\" x\n", "a".repeat(100_000));
+    let e = Scene::from_toml(&text, "long.toml", &Overrides::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("long.toml") && e.len() < 2000,
+        "{} bytes",
+        e.len()
+    );
+}
+
+#[test]
+fn numbers_far_from_one_are_written_with_an_exponent() {
+    use super::validate::{rounded, user_number};
+    assert_eq!(user_number(1e300), "1e300");
+    assert_eq!(user_number(2.5e-9), "2.5e-9");
+    assert_eq!(user_number(1e-9f32 as f64), "1e-9");
+    assert_eq!(user_number(0.004), "0.004");
+    assert_eq!(rounded(2.16e6), "2160000");
+    assert_eq!(rounded(1e300), "1.000e300");
+}

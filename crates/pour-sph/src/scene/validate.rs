@@ -96,7 +96,15 @@ fn slack(bound: f64) -> f64 {
 /// (`0.03`, not 0.029999999329447746).
 pub fn user_number(x: f64) -> String {
     let f = x as f32;
-    if f as f64 == x && f.is_finite() {
+    let user_f32 = f as f64 == x && f.is_finite();
+    // Beyond these Rust writes every digit (1e300 as 301 of them, found in review).
+    if x.is_finite() && x != 0.0 && !(1.0e-6..1.0e16).contains(&x.abs()) {
+        if user_f32 {
+            format!("{f:e}")
+        } else {
+            format!("{x:e}")
+        }
+    } else if user_f32 {
         format!("{f}")
     } else {
         format!("{x}")
@@ -107,6 +115,9 @@ pub fn user_number(x: f64) -> String {
 pub fn rounded(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
+    }
+    if !(1.0e-6..1.0e16).contains(&x.abs()) {
+        return format!("{x:.3e}");
     }
     let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
     let s = format!("{x:.digits$}");
@@ -167,18 +178,41 @@ pub(super) fn resolve_with(
         1000.0,
         "frames per second",
     )?;
+    // Both checks need both values: the one given as an override is blamed (found in
+    // review: `--duration 86400` was reported as the scene file's `fps`).
+    let blame = |preferred: (Option<f64>, &'static str),
+                 other: (Option<f64>, &'static str),
+                 file_field: &'static str| {
+        if preferred.0.is_some() {
+            (&cli, preferred.1)
+        } else if other.0.is_some() {
+            (&cli, other.1)
+        } else {
+            (&c, file_field)
+        }
+    };
+    let (duration_flag, fps_flag) = (
+        (overrides.duration_s, "--duration"),
+        (overrides.fps, "--fps"),
+    );
+    let (d_text, f_text) = (user_number(duration_s), user_number(fps));
     if duration_s * fps < 1.0 - 1e-6 {
-        return Err(c.err(
-            "duration_s",
-            format!("{duration_s} s at {fps} frames per second is less than one frame: expected at least 1/fps = {:.4} s", 1.0 / fps),
+        let (checker, field) = blame(fps_flag, duration_flag, "duration_s");
+        return Err(checker.err(
+            field,
+            format!(
+                "{d_text} s at {f_text} frames per second is less than one frame: expected a duration of at least 1/fps = {} s",
+                rounded(1.0 / fps)
+            ),
         ));
     }
     if duration_s * fps > 1.0e6 {
-        return Err(c.err(
-            "fps",
+        let (checker, field) = blame(duration_flag, fps_flag, "fps");
+        return Err(checker.err(
+            field,
             format!(
-                "{} frames are too many: duration_s × fps must be at most 1000000",
-                duration_s * fps
+                "{d_text} s at {f_text} frames per second is {} frames, too many: the duration × fps must be at most 1000000",
+                rounded(duration_s * fps)
             ),
         ));
     }
