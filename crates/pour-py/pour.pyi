@@ -159,9 +159,12 @@ class Simulation:
         """A copy of the scene this simulation runs."""
     def step(self, t_end: Optional[float] = None) -> None:
         """One adaptive step, not past `t_end` (default: a full step, t_end = infinity).
-        `ValueError` if `t_end` is before the current time; a `t_end` closer than the
-        solver's shortest step (DFSPH: 0.01 s per metre of spacing) moves the clock
-        alone. After a `SimulationError` every call but `reset()` raises it again."""
+        `ValueError` if `t_end` is before the current time by more than the shortest
+        step; a `t_end` closer than the solver's shortest step (DFSPH: 0.01 s per metre
+        of spacing) moves the clock alone, so repeated calls closer than that do not
+        move the liquid. After a `SimulationError`, stepping, read-outs, checkpoints,
+        pickling, frames and poses raise it again until `reset()`; the arrays, time and
+        solids stay readable."""
     def advance_to(self, t: float) -> None:
         """Advances to time `t` (s) exactly, GIL released; `SimulationError` if unstable
         (and from then on, until `reset()`)."""

@@ -198,10 +198,11 @@ impl RunFolder {
         // A file no run wrote where this run writes is the user's: refused, not replaced,
         // before anything is removed, so that the folder is left as it was found.
         if let Some(clash) = first_clash(dir, &outputs, &previous) {
-            drop(lock);
+            // Unlinked while still held, so that no other run locks it in between.
             if made_lock {
                 let _ = std::fs::remove_file(dir.join(LOCK));
             }
+            drop(lock);
             anyhow::bail!(
                 "{}: was not written by a pour run, and this run writes a file of that name there; move it, or choose another --out",
                 clash.display()

@@ -421,8 +421,10 @@ struct Simulation {
     /// The state it was made in, as checkpoint bytes, for `reset()` (shared by copies).
     start: Arc<[u8]>,
     /// Why a step failed, if one did: the state is then broken (not finite, or thrown),
-    /// and reading it on would give wrong read-outs, so every call but `reset()` raises
-    /// this again (found in review: the read-outs counted the broken liquid as spilled).
+    /// and reading it on would give wrong read-outs, so every call that steps, reads
+    /// out, writes, pickles or moves a solid raises this again until `reset()` (found in
+    /// review: the read-outs counted the broken liquid as spilled). The raw arrays, the
+    /// time and the solids stay readable, for debugging.
     failed: Option<String>,
 }
 
@@ -667,18 +669,22 @@ impl Simulation {
     /// without, it is a full step (`t_end` = infinity): stepping with `step()` alone
     /// lands on no frame time. A `t_end` nearer than the solver's shortest step (DFSPH:
     /// 0.01 s per metre of spacing, 40 µs at 4 mm) moves the clock alone: a step that
-    /// short would throw the liquid. Raises `ValueError` if `t_end` is before the
-    /// current time, `SimulationError` if the run became unstable (and then again on
-    /// every call but `reset()`: the state is broken).
+    /// short would throw the liquid (so repeated calls each closer than that do not
+    /// move the liquid). Raises `ValueError` if `t_end` is before the current time by
+    /// more than that step, `SimulationError` if the run became unstable (and then
+    /// again from every call that steps, reads out, writes, copies out or moves a
+    /// solid, until `reset()`; the particle arrays, time and solids stay readable).
     #[pyo3(signature = (t_end = None))]
     fn step(&mut self, py: Python<'_>, t_end: Option<f64>) -> PyResult<()> {
         let t_end = t_end.unwrap_or(f64::INFINITY);
         if t_end.is_nan() {
             return Err(PyValueError::new_err("t_end is NaN"));
         }
+        self.usable()?;
         // The engine takes no step then; a step back is a mistake worth saying (found
-        // in review: the `paper` step integrated backwards).
-        if t_end < self.sim.time_s() {
+        // in review: the `paper` step integrated backwards). Nearer than the shortest
+        // step it is a rounding (a float32 time) either way, and nothing is done.
+        if t_end < self.sim.time_s() - self.sim.min_step_s() {
             return Err(PyValueError::new_err(format!(
                 "t_end = {t_end} s is before the simulation's time {} s: it does not go back (reset() goes back to the start)",
                 self.sim.time_s()

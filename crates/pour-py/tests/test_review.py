@@ -54,6 +54,8 @@ def test_a_sliver_moves_the_clock_and_a_step_back_is_refused():
     np.testing.assert_array_equal(sim.positions, x)
     with pytest.raises(ValueError, match="does not go back"):
         sim.step(0.05)
+    sim.step(np.float32(0.1) - 1e-7)  # a float32 rounding below now: nothing either
+    assert sim.steps == steps
     sim.advance_to(0.2)
     assert float(np.abs(sim.velocities).max()) < 1.0
 

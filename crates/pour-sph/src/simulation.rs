@@ -635,10 +635,15 @@ impl Simulation {
         Ok(())
     }
 
-    /// The shortest step the solver takes (s, [`Solver::min_step_s`]): a request to
-    /// advance by less moves the clock alone.
+    /// The shortest step taken (s): the solver's ([`Solver::min_step_s`]), and never more
+    /// than the scene's fixed `time_step_s`. A request to advance by less moves the
+    /// clock alone.
     pub fn min_step_s(&self) -> f64 {
-        self.solver.min_step_s()
+        let solver = self.solver.min_step_s();
+        match self.scene.time_step_s {
+            Some(dt) => solver.min(f64::from(dt)),
+            None => solver,
+        }
     }
 
     /// Puts the particles in the grid's cell order, so that neighbours are near each
@@ -682,7 +687,7 @@ impl Simulation {
         if remaining.is_nan() || remaining <= 0.0 {
             return Ok(());
         }
-        if remaining < self.solver.min_step_s() {
+        if remaining < self.min_step_s() {
             self.time_s = t_end;
             return Ok(());
         }

@@ -188,3 +188,26 @@ fn a_sliver_or_a_step_back_leaves_the_liquid_as_it_is() {
     let fastest = sim.particles().max_speed();
     assert!(fastest < 1.0, "{fastest} m/s after the slivers");
 }
+
+/// Found in review: with a longest step under the sliver threshold, a frame's last
+/// steps were skipped. The threshold is never above the liquid's own longest step.
+#[test]
+fn a_liquid_set_to_step_short_is_not_skipped() {
+    let overrides = Overrides {
+        particles: Some(200),
+        ..Default::default()
+    };
+    let mut scene = Scene::built_in("cup-to-cup", &overrides).unwrap();
+    if let pour_sph::preset::LiquidModel::Dfsph(p) = &mut scene.liquid.params {
+        p.max_time_step_s = 1.0e-5;
+    }
+    let mut sim = Simulation::new(scene).unwrap();
+    assert!(sim.min_step_s() <= 1.0e-5, "{}", sim.min_step_s());
+    let steps = sim.stats().steps;
+    sim.advance_to(1.0e-4).unwrap();
+    assert!(
+        sim.stats().steps - steps >= 10,
+        "{} steps",
+        sim.stats().steps - steps
+    );
+}

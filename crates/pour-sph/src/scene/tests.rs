@@ -70,6 +70,19 @@ fn overrides_apply_and_are_checked() {
         e.contains("--particles") && e.contains("leaves source[1] with none"),
         "{e}"
     );
+    // The total it asks for is one that works (2000 and 100: about 21, not 2).
+    let enough: usize = e
+        .rsplit("at least ")
+        .next()
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("{e}"));
+    assert!(enough > 2, "{e}");
+    let at = |n| Overrides {
+        particles: Some(n),
+        ..Default::default()
+    };
+    assert!(Scene::from_toml(&two, "t", &at(enough)).is_ok(), "{e}");
+    assert!(Scene::from_toml(&two, "t", &at(enough - 1)).is_err(), "{e}");
 }
 
 fn expect_error(text: &str, field: &str) {

@@ -111,6 +111,24 @@ pub fn user_number(x: f64) -> String {
     }
 }
 
+/// `total` particles shared among sources that ask for `raw` (summing to `raw_total`)
+/// in proportion, the last taking the remainder.
+fn shared(raw: &[usize], raw_total: usize, total: usize) -> Vec<usize> {
+    let mut assigned = 0usize;
+    raw.iter()
+        .enumerate()
+        .map(|(k, &n)| {
+            let count = if k + 1 == raw.len() {
+                total.saturating_sub(assigned)
+            } else {
+                ((n as f64 / raw_total.max(1) as f64) * total as f64).round() as usize
+            };
+            assigned += count;
+            count
+        })
+        .collect()
+}
+
 /// A computed bound to four significant digits (`0.05429`, `10000`).
 pub fn rounded(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
@@ -197,7 +215,7 @@ pub(super) fn resolve_with(
     );
     let (d_text, f_text) = (user_number(duration_s), user_number(fps));
     if duration_s * fps < 1.0 - 1e-6 {
-        let (checker, field) = blame(fps_flag, duration_flag, "duration_s");
+        let (checker, field) = blame(duration_flag, fps_flag, "duration_s");
         return Err(checker.err(
             field,
             format!(
@@ -332,33 +350,35 @@ pub(super) fn resolve_with(
     }
     // Each count is at most MAX_PARTICLES and there are few sources: no overflow.
     let raw_total: usize = raw_counts.iter().sum();
+    let counts = match overrides.particles {
+        Some(total) => shared(&raw_counts, raw_total, total),
+        None => raw_counts.clone(),
+    };
+    // Found in review: `--particles 1` with two sources left the second with none,
+    // which only the built scene's check refused, naming `source[1].count`.
+    if let Some(total) = overrides.particles
+        && total > 0
+        && let Some(k) = counts.iter().position(|&n| n == 0)
+    {
+        // A source's share rounds to one from about half a particle of it on; the rounding
+        // of the others decides the rest, a few totals further.
+        let from = raw_counts
+            .iter()
+            .map(|&n| (0.5 * raw_total as f64 / n.max(1) as f64).ceil() as usize)
+            .fold(raw_counts.len(), usize::max);
+        let enough = (from..from + 64 * raw_counts.len())
+            .find(|&t| shared(&raw_counts, raw_total, t).iter().all(|&n| n > 0))
+            .unwrap_or(raw_total);
+        return Err(c.err(
+            "--particles",
+            format!(
+                "{total} shared among the scene's {} sources in proportion to their counts leaves source[{k}] with none: expected at least {enough}",
+                raw.source.len()
+            ),
+        ));
+    }
     let mut sources = Vec::new();
-    let mut assigned = 0usize;
-    for (k, s) in raw.source.iter().enumerate() {
-        let count = match overrides.particles {
-            // Shared in proportion; the last source takes the remainder.
-            Some(total) if k + 1 == raw.source.len() => total.saturating_sub(assigned),
-            Some(total) => {
-                ((raw_counts[k] as f64 / raw_total.max(1) as f64) * total as f64).round() as usize
-            }
-            None => raw_counts[k],
-        };
-        // Found in review: `--particles 1` with two sources left the second with none,
-        // which only the built scene's check refused, naming `source[1].count`.
-        if let Some(total) = overrides.particles
-            && count == 0
-            && total > 0
-        {
-            return Err(c.err(
-                "--particles",
-                format!(
-                    "{total} shared among the scene's {} sources leaves source[{k}] with none: expected at least {}",
-                    raw.source.len(),
-                    raw.source.len()
-                ),
-            ));
-        }
-        assigned += count;
+    for (k, (s, &count)) in raw.source.iter().zip(&counts).enumerate() {
         sources.push(resolve_source(&c, k, s, count, spacing)?);
     }
     for (k, s) in sources.iter().enumerate() {

@@ -789,9 +789,11 @@ impl Solver for DfsphSolver {
     /// error ε within the step, so a step Δt moves particles at about ε s/Δt. At 0.1 %
     /// (its tolerance) and Δt = s × 0.01 s/m that is 0.1 m/s; a 1 ns step of the 4 mm
     /// `cup-to-cup` threw a particle at 3 km/s, 10 µs raised the fastest from 0.29 to
-    /// 0.38 m/s, 30 µs left it as it was.
+    /// 0.38 m/s, 30 µs left it as it was. Never more than its own longest step
+    /// (`max_time_step_s`), so that a liquid set to step shorter is not skipped.
     fn min_step_s(&self) -> f64 {
-        MIN_STEP_S_PER_M * self.dfsph.params.particle_spacing_m as f64
+        let p = &self.dfsph.params;
+        (MIN_STEP_S_PER_M * p.particle_spacing_m as f64).min(p.max_time_step_s as f64)
     }
 
     /// Densities and factors for the current positions, the divergence-free solve
