@@ -291,6 +291,20 @@ impl Saved {
                 "it belongs to another scene than the run's (the scene changed since)".into(),
             ));
         }
+        // The checksum holds against damage, not against edited bytes with the sum made
+        // again (found in review: a negative time or a zero mass was taken).
+        if !(header.time_s.is_finite() && header.time_s >= 0.0) {
+            return Err(bad(format!(
+                "its time {} s is not a time of a run (expected 0 or more)",
+                header.time_s
+            )));
+        }
+        if !(header.mass_kg.is_finite() && header.mass_kg > 0.0) {
+            return Err(bad(format!(
+                "its particle mass {} kg is not a mass (expected more than 0)",
+                header.mass_kg
+            )));
+        }
         let n = header.particles;
         let mut r = Reader {
             bytes: &rest[line_end + 1..],
@@ -401,6 +415,24 @@ mod tests {
                 .map(|e| e.to_string())
                 .unwrap_or_default();
             assert!(e.contains("ck") && e.contains("checksum"), "{name}: {e}");
+            // Edited bytes with the checksum made again (found in review): a negative
+            // time or a zero mass is refused.
+            let body = &bytes[MAGIC.len()..bytes.len() - 8];
+            let line = body.iter().position(|&b| b == b'\n').unwrap();
+            for (key, value, said) in [("time_s", -1.0, "time"), ("mass_kg", 0.0, "mass")] {
+                let mut header: serde_json::Value = serde_json::from_slice(&body[..line]).unwrap();
+                header[key] = serde_json::json!(value);
+                let mut forged = MAGIC.to_vec();
+                forged.extend_from_slice(&serde_json::to_vec(&header).unwrap());
+                forged.extend_from_slice(&body[line..]);
+                let hash = fnv1a64(&forged);
+                forged.extend_from_slice(&hash.to_le_bytes());
+                let e = Simulation::from_checkpoint(scene.clone(), &forged, "ck")
+                    .err()
+                    .map(|e| e.to_string())
+                    .unwrap_or_default();
+                assert!(e.contains(said), "{name}: {key}: {e}");
+            }
             // A first-version file (no checksum) is still read, and checked: with a
             // particle's id repeated, or a velocity that is not finite, it is refused.
             let v1 = [MAGIC_V1, &bytes[MAGIC.len()..bytes.len() - 8]].concat();
