@@ -495,39 +495,10 @@ impl Simulation {
     }
 }
 
-/// The largest coordinate a pose or pivot may have (m): the engine's positions are
-/// f32, which keep millimetres only within some ten kilometres.
-const MAX_COORDINATE: f64 = 1.0e4;
-/// The largest velocity component a pose may have (m/s, rad/s).
-const MAX_SPEED: f64 = 1.0e4;
-/// The largest tilt angle or rate (degrees, degrees per second).
-const MAX_DEGREES: f64 = 1.0e6;
-
-/// `v` as the engine's vector, each component finite and within ±`limit` (found in
-/// review: 1e30 passed as a finite f64 and lost the solid's position in f32); else
-/// `SceneError`, as the engine's own check of a pose raises.
-fn bounded(name: &str, v: [f64; 3], limit: f64) -> PyResult<Vec3> {
-    if v.iter().all(|c| c.abs() <= limit) {
-        Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32))
-    } else {
-        Err(SceneError::new_err(format!(
-            "{name} = {v:?}: expected finite components within ±{limit:e}"
-        )))
-    }
-}
-
-/// `v` scaled to length 1 in f64 (a quaternion or an axis of any finite size: its
-/// square overflowed in f32 and the solid turned to NaN, found in review).
-fn unit(name: &str, v: &[f64]) -> PyResult<Vec<f64>> {
-    let largest = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-    if !largest.is_finite() || largest == 0.0 {
-        return Err(SceneError::new_err(format!(
-            "{name} = {v:?}: expected finite components, not all zero"
-        )));
-    }
-    let scaled: Vec<f64> = v.iter().map(|c| c / largest).collect();
-    let length = scaled.iter().map(|c| c * c).sum::<f64>().sqrt();
-    Ok(scaled.iter().map(|c| c / length).collect())
+/// `v` as the engine's f32 vector (a value beyond f32 becomes infinite, which the
+/// engine refuses, naming the argument).
+fn f32s(v: [f64; 3]) -> Vec3 {
+    Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
 }
 
 #[pymethods]
@@ -883,18 +854,14 @@ impl Simulation {
         angular_velocity: Option<[f64; 3]>,
     ) -> PyResult<()> {
         self.usable()?;
-        let q = unit("quaternion", &quaternion)?;
+        let q = quaternion.map(|c| c as f32);
         let pose = pour_sph::solid::Pose {
-            position_m: bounded("position", position, MAX_COORDINATE)?,
-            orientation: glam::Quat::from_xyzw(q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32),
+            position_m: f32s(position),
+            orientation: glam::Quat::from_array(q),
         };
         let v = pour_sph::solid::RigidVelocity {
-            linear_m_s: bounded("velocity", velocity.unwrap_or([0.0; 3]), MAX_SPEED)?,
-            angular_rad_s: bounded(
-                "angular_velocity",
-                angular_velocity.unwrap_or([0.0; 3]),
-                MAX_SPEED,
-            )?,
+            linear_m_s: f32s(velocity.unwrap_or([0.0; 3])),
+            angular_rad_s: f32s(angular_velocity.unwrap_or([0.0; 3])),
         };
         self.sim
             .set_solid_motion(solid, pose, v)
@@ -918,21 +885,8 @@ impl Simulation {
         axis: Option<[f64; 3]>,
     ) -> PyResult<()> {
         self.usable()?;
-        for (name, value) in [("angle_deg", angle_deg), ("rate_deg_s", rate_deg_s)] {
-            if value.is_nan() || value.abs() > MAX_DEGREES {
-                return Err(SceneError::new_err(format!(
-                    "{name} = {value}: expected a finite number of degrees within ±{MAX_DEGREES:e}"
-                )));
-            }
-        }
         let given = match (pivot, axis) {
-            (Some(p), Some(a)) => {
-                let a = unit("axis", &a)?;
-                Some((
-                    bounded("pivot", p, MAX_COORDINATE)?,
-                    Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32),
-                ))
-            }
+            (Some(p), Some(a)) => Some((f32s(p), f32s(a))),
             (None, None) => None,
             _ => {
                 return Err(PyValueError::new_err(

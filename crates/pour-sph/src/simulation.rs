@@ -404,19 +404,12 @@ impl Simulation {
         velocity: RigidVelocity,
     ) -> Result<()> {
         let k = self.solid_index(name)?;
-        let finite = pose.position_m.is_finite()
-            && pose.orientation.is_finite()
-            && velocity.linear_m_s.is_finite()
-            && velocity.angular_rad_s.is_finite();
-        if !finite || pose.orientation.length() < 1e-6 {
-            return Err(Error::invalid(
-                "<simulation>",
-                "pose",
-                "expected a finite position, a non-zero finite quaternion and finite velocities",
-            ));
-        }
+        within("position", pose.position_m, MAX_CONTROL_M)?;
+        within("velocity", velocity.linear_m_s, MAX_CONTROL_M)?;
+        within("angular_velocity", velocity.angular_rad_s, MAX_CONTROL_M)?;
+        let q = unit("quaternion", pose.orientation.to_array())?;
         let pose = Pose {
-            orientation: pose.orientation.normalize(),
+            orientation: glam::Quat::from_array(q),
             ..pose
         };
         self.solids[k].motion = Motion::Controlled {
@@ -463,22 +456,21 @@ impl Simulation {
                 format!("`{name}` has no tilt motion in its scene: give the pivot and the axis"),
             ));
         };
-        if !(angle_deg.is_finite()
-            && rate_deg_s.is_finite()
-            && pivot_m.is_finite()
-            && axis.is_finite())
-            || axis.length() < 1e-6
-        {
-            return Err(Error::invalid(
-                "<simulation>",
-                "tilt",
-                "expected a finite angle, rate and pivot, and a non-zero axis",
-            ));
+        for (field, value) in [("angle_deg", angle_deg), ("rate_deg_s", rate_deg_s)] {
+            if value.is_nan() || value.abs() > MAX_CONTROL_DEG {
+                return Err(Error::invalid(
+                    "<simulation>",
+                    field,
+                    format!("{value}: expected degrees within ±{MAX_CONTROL_DEG:e}"),
+                ));
+            }
         }
+        within("pivot", pivot_m, MAX_CONTROL_M)?;
+        let [x, y, z] = unit("axis", axis.to_array())?;
         self.solids[k].motion = Motion::ControlledTilt {
             base,
             pivot_m,
-            axis: axis.normalize(),
+            axis: Vec3::new(x, y, z),
             from_s: self.time_s,
             angle_rad: angle_deg.to_radians(),
             rate_rad_s: rate_deg_s.to_radians(),
@@ -785,6 +777,46 @@ impl Simulation {
         self.stats.max_density_error_seen = self.stats.max_density_error_seen.max(max_err);
         Ok(())
     }
+}
+
+/// The largest coordinate (m) and speed (m/s, rad/s) a controller may give a solid: the
+/// engine's f32 positions keep millimetres only within some ten kilometres (found in
+/// review: a pivot at 1e30 m moved a cup to the origin).
+pub const MAX_CONTROL_M: Real = 1.0e4;
+/// The largest tilt angle (degrees) or rate (degrees per second) a controller may set.
+pub const MAX_CONTROL_DEG: f64 = 1.0e6;
+
+/// `Ok` if every component of `v` is finite and within ±`limit`, else an error naming
+/// `field`.
+fn within(field: &str, v: Vec3, limit: Real) -> Result<()> {
+    // `max_element` passes over NaN, so finiteness is asked first.
+    if v.is_finite() && v.abs().max_element() <= limit {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "<simulation>",
+            field,
+            format!("{v}: expected finite components within ±{limit:e}"),
+        ))
+    }
+}
+
+/// `v` scaled to length 1, through its largest component first, so that a quaternion
+/// or an axis of any finite size is taken (found in review: the square of a 3e19
+/// quaternion overflowed and the solid turned to NaN); an error naming `field` if it is
+/// not finite or zero.
+fn unit<const N: usize>(field: &str, v: [Real; N]) -> Result<[Real; N]> {
+    let largest = v.iter().fold(0.0, |m: Real, c| m.max(c.abs()));
+    if !largest.is_finite() || largest == 0.0 || v.iter().any(|c| c.is_nan()) {
+        return Err(Error::invalid(
+            "<simulation>",
+            field,
+            format!("{v:?}: expected finite components, not all zero"),
+        ));
+    }
+    let scaled = v.map(|c| c / largest);
+    let length = scaled.iter().map(|c| c * c).sum::<Real>().sqrt();
+    Ok(scaled.map(|c| c / length))
 }
 
 /// Signed distance from `p` to the nearest of `solids` at `states` (m).
